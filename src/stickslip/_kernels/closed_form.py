@@ -1,0 +1,226 @@
+"""Closed-form motion between switching events (paper section 3.1, eqs. 8-12).
+
+Slip in direction sigma = sgn(x' - x_v) obeys the linear equation
+
+    x'' + lam x' + x = -sigma x_fk + F(t),   F(t) = sum_k a_k cos(Omega_k t + psi_k).
+
+Its solution from a segment start (t0, x0, v0) is written as
+
+    x(t0 + s) = -sigma x_fk + x_h(s) + sum_{k standard} a_k beta_k cos(Omega_k t - theta_k + psi_k)
+                + x_res(s)
+
+* the steady response of each standard harmonic (eq. 8), beta_k = 1/|1 - Omega_k^2 + i lam Omega_k|,
+  theta_k = atan2(lam Omega_k, 1 - Omega_k^2) (atan2, not tan^-1: the lag exceeds pi/2 above
+  resonance);
+* the free motion x_h with the initial values that make the sum match (x0, v0) (eqs. 9-10),
+  written with c(s) = cos ps | 1 | cosh ps and S(s) = sin(ps)/p | s | sinh(ps)/p for
+  lam < 2 | = 2 | > 2, which is continuous through critical damping:
+
+      x_h(s) = e^{-lam s/2} [X c + (V + lam X/2) S],   v_h(s) = e^{-lam s/2} [V c - (X + lam V/2) S];
+
+* at most one harmonic close to resonance (beta_k > BETA_RESONANT) in secular form: its response
+  from zero initial values, Re[A0 g(s)] with g = int_0^s h(s-u) e^{i Omega u} du and
+  h(t) = e^{-lam t/2} sin(pt)/p.  g is built from phi1(z) = (e^z - 1)/z evaluated without
+  cancellation, so that exact resonance (lam = 0, Omega = 1) gives the secular term s e^{is}/2i
+  and nearby frequencies lose no digits.
+
+Stick (eq. 12): x = x0 + x_v s, and the friction needed to hold the mass on the belt is
+G(t) = -lam x_v - x + F(t); stick lasts while |G| <= x_fs (eq. 14).
+
+``t`` is always time within the forcing period plus the segment's own time, never the
+absolute time: the kernels reduce absolute time modulo T = 2 pi / omega so that the
+arguments of cos/sin stay small for tau up to 1e7 and beyond.
+"""
+
+import math
+
+from numba import njit
+
+from .layout import (AMP, BP3, BP4, CA2, CA3, COSTH, HEAD, HLAM, KAPPA, KRES, LAM, NH, OM,
+                     PFREQ, PSI, SINTH, STRIDE, XFK, XV, BETA)
+
+
+@njit(cache=True)
+def forcing(prm, t):
+    """F(t), F'(t), F''(t)."""
+    f0 = f1 = f2 = 0.0
+    for k in range(int(prm[NH])):
+        o = HEAD + STRIDE * k
+        a = prm[o + AMP]
+        om = prm[o + OM]
+        alpha = om * t + prm[o + PSI]
+        c = math.cos(alpha)
+        sn = math.sin(alpha)
+        f0 += a * c
+        f1 -= a * om * sn
+        f2 -= a * om * om * c
+    return f0, f1, f2
+
+
+@njit(cache=True)
+def forced_response(prm, t):
+    """Steady response of the standard harmonics and the full forcing at t.
+
+    Returns (xp, vp, F, F') where xp, vp exclude the resonant harmonic and the constant
+    -sigma x_fk, and F, F' include every harmonic.  One sin/cos pair per harmonic serves all
+    four: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
+    """
+    kres = int(prm[KRES])
+    xp = vp = f0 = f1 = 0.0
+    for k in range(int(prm[NH])):
+        o = HEAD + STRIDE * k
+        a = prm[o + AMP]
+        om = prm[o + OM]
+        alpha = om * t + prm[o + PSI]
+        c = math.cos(alpha)
+        sn = math.sin(alpha)
+        f0 += a * c
+        f1 -= a * om * sn
+        if k != kres:
+            ab = a * prm[o + BETA]
+            ct = prm[o + COSTH]
+            st = prm[o + SINTH]
+            xp += ab * (c * ct + sn * st)
+            vp -= ab * om * (sn * ct - c * st)
+    return xp, vp, f0, f1
+
+
+@njit(cache=True)
+def free_transition(prm, s):
+    """(e^{-lam s/2} c(s), e^{-lam s/2} S(s)): the two functions of the free motion.
+
+    The state transition matrix of y' = A y, A = [[0, 1], [-1, -lam]], is
+    Psi(s) = [[ec + lam eS/2, eS], [-eS, ec - lam eS/2]].
+    """
+    hl = prm[HLAM]
+    kappa = prm[KAPPA]
+    p = prm[PFREQ]
+    if kappa > 0.0:
+        e = math.exp(-hl * s) if hl != 0.0 else 1.0
+        ps = p * s
+        return e * math.cos(ps), e * math.sin(ps) / p
+    if kappa == 0.0:
+        e = math.exp(-hl * s)
+        return e, e * s
+    ps = p * s
+    if ps < 20.0:
+        e = math.exp(-hl * s)
+        return e * math.cosh(ps), e * math.sinh(ps) / p
+    # over-damped, long times: combine exponents so cosh cannot overflow; p - lam/2 is
+    # written as -1/(lam/2 + p) to avoid cancellation for lam >> 2
+    slow = math.exp(-s / (hl + p))
+    fast = math.exp(-(hl + p) * s)
+    return 0.5 * (slow + fast), 0.5 * (slow - fast) / p
+
+
+@njit(cache=True)
+def _phi1(zr, zi):
+    """phi1(z) = (e^z - 1)/z for complex z = zr + i zi, without cancellation."""
+    if zr * zr + zi * zi < 1e-8:
+        z = complex(zr, zi)
+        return 1.0 + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z / 120.0)))
+    em1 = math.expm1(zr)
+    hs = math.sin(0.5 * zi)
+    num = complex(em1 * math.cos(zi) - 2.0 * hs * hs, math.exp(zr) * math.sin(zi))
+    return num / complex(zr, zi)
+
+
+@njit(cache=True)
+def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
+    """(x_r, v_r): the resonant harmonic's response from zero initial values at s = 0.
+
+    c0 + i s0 = e^{i(Omega t0 + psi)} at the segment start, ca + i sa = e^{i(Omega t + psi)}
+    at t = t0 + s, (ec, eS) from ``free_transition``.  Only used for kappa > 0.
+    """
+    kres = int(prm[KRES])
+    o = HEAD + STRIDE * kres
+    a = prm[o + AMP]
+    om = prm[o + OM]
+    hl = prm[HLAM]
+    p = prm[PFREQ]
+    a0 = complex(a * c0, a * s0)
+    eiw = complex(ca, sa) * complex(c0, -s0)            # e^{i Omega s}
+    er1 = complex(ec, p * eS)                           # e^{r1 s}, r1 = -lam/2 + i p
+    er2 = complex(ec, -p * eS)                          # e^{r2 s}
+    e1 = s * er1 * _phi1(hl * s, (om - p) * s)
+    e2 = (eiw - er2) / complex(hl, om + p)
+    r1 = complex(-hl, p)
+    r2 = complex(-hl, -p)
+    d = complex(0.0, 2.0 * p)
+    g = (e1 - e2) / d
+    gp = (r1 * e1 - r2 * e2) / d
+    return (a0 * g).real, (a0 * gp).real
+
+
+@njit(cache=True)
+def slip_setup(prm, t0, x0, v0, sig):
+    """Initial values (X, V) of the free part, and e^{i(Omega t0 + psi)} of the resonant one."""
+    xp, vp, f0, f1 = forced_response(prm, t0)
+    X = x0 + sig * prm[XFK] - xp
+    V = v0 - vp
+    kres = int(prm[KRES])
+    c0 = s0 = 0.0
+    if kres >= 0:
+        o = HEAD + STRIDE * kres
+        alpha = prm[o + OM] * t0 + prm[o + PSI]
+        c0 = math.cos(alpha)
+        s0 = math.sin(alpha)
+    return X, V, c0, s0
+
+
+@njit(cache=True)
+def slip_state(prm, t0, sig, X, V, c0, s0, s):
+    """Slip state at t0 + s.
+
+    Returns (x, v, acc, ec, eS, nh, nr, F') with acc = x'' from the equation of motion,
+    (ec, eS) the free transition at s, nh = |(x_h, v_h)| and nr = |(x_r, v_r)| the sizes of
+    the free and resonant parts (they bound the higher derivatives, see ``events``).
+    """
+    t = t0 + s
+    ec, eS = free_transition(prm, s)
+    hl = prm[HLAM]
+    xh = ec * X + (V + hl * X) * eS
+    vh = ec * V - (X + hl * V) * eS
+    xp, vp, f0, f1 = forced_response(prm, t)
+    x = -sig * prm[XFK] + xh + xp
+    v = vh + vp
+    nr = 0.0
+    kres = int(prm[KRES])
+    if kres >= 0:
+        o = HEAD + STRIDE * kres
+        alpha = prm[o + OM] * t + prm[o + PSI]
+        xr, vr = resonant_response(prm, s, c0, s0, math.cos(alpha), math.sin(alpha), ec, eS)
+        x += xr
+        v += vr
+        nr = math.hypot(xr, vr)
+    acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
+    return x, v, acc, ec, eS, math.hypot(xh, vh), nr, f1
+
+
+@njit(cache=True)
+def slip_bounds(prm, nh, nr, h):
+    """Bounds of |x'''| and |x''''| over [s, s + h] during slip.
+
+    The free part's energy x_h^2 + v_h^2 never grows (d/ds = -2 lam v_h^2), so
+    |x_h^(m+1)| <= |row 2 of A^m| * nh at any later time.  The resonant part is driven by
+    a_r cos(...): its size grows by at most a_r h over the step.
+    """
+    b3 = prm[CA2] * nh + prm[BP3]
+    b4 = prm[CA3] * nh + prm[BP4]
+    kres = int(prm[KRES])
+    if kres >= 0:
+        o = HEAD + STRIDE * kres
+        a = abs(prm[o + AMP])
+        om = prm[o + OM]
+        lam = prm[LAM]
+        ny = nr + a * h
+        b3 += prm[CA2] * ny + a * (lam + om)
+        b4 += prm[CA3] * ny + a * (abs(lam * lam - 1.0) + lam * om + om * om)
+    return b3, b4
+
+
+@njit(cache=True)
+def needed_friction(prm, t, x):
+    """G = -lam x_v - x + F(t): the friction force that holds the mass on the belt (eq. 14)."""
+    f0, f1, f2 = forcing(prm, t)
+    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f1, f2

@@ -1,0 +1,339 @@
+"""The event-to-event state machine, the stick-to-slip map H and its derivative.
+
+State between calls: absolute time tau = k T + r (k whole periods, 0 <= r < T, T = 2 pi/omega
+kept as a double-double), position x, velocity v and mode (0 stick, +1 slip with x' > x_v,
+-1 slip with x' < x_v).  Only r enters cos/sin, so accuracy does not decay with tau.
+
+Variations.  A perturbation is carried as (dtau, dx, dv): "the current event happens at
+tau + dtau in state y + dy".  Through a slip segment (linear flow, transition Psi(s)):
+
+    dy_fixed = Psi(s) (dy0 - f+(t0, y0) dtau0)         f+ = (v0, x0'') of the new slip field
+    dtau1    = -dv_fixed / x''(t1-)                     (event v = x_v)
+    dx1      = dx_fixed + x_v dtau1,  dv1 = 0,
+
+through stick (x = x1 + x_v (t - t1), event G = +-x_fs):
+
+    dtau2 = (dx1 - x_v dtau1) / G'(t2),   dx2 = F'(t2) dtau2 (eq. 19),   dv2 = 0.
+
+Using the new field in f+ is exactly the saltation matrix of each switch (see
+shared/notes/nonsmooth-sensitivity.md).  Starting at a breakaway with (1, F'(t_n), 0) gives
+H'(phi_n) = dtau_{n+1}/dtau_n at the next breakaway (the scale eta/N of phi cancels).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .closed_form import needed_friction, slip_setup, slip_state
+from .events import (FOUND, NONFINITE, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
+                     slip_search, stick_search, ROUND)
+from .layout import FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFS, XV, two_prod
+
+# event kinds
+NO_KIND, SLIP_STICK, STICK_SLIP, REVERSAL = 0, 1, 2, 3
+# statuses of next_event (search outcomes plus these)
+EVENT = 0
+END = 1
+NO_EVENT = 6     # no switching within s_cap of the last event
+# status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
+
+REBASE = 64.0    # restart a long segment from its current state every REBASE periods
+
+
+@njit(cache=True, inline="always")
+def wrap(k, r, prm):
+    """Keep r in [0, T): move whole periods from r into k."""
+    per = prm[PER_HI]
+    if r >= per:
+        m = math.floor(r / per)
+        r = (r - m * per) - m * prm[PER_LO]
+        k += m
+    return k, r
+
+
+@njit(cache=True)
+def abs_time(k, r, prm):
+    """tau = k T + r with T in double-double (exact product via two_prod)."""
+    p, e = two_prod(k, prm[PER_HI])
+    return p + (e + k * prm[PER_LO] + r)
+
+
+@njit(cache=True)
+def phase(r, prm):
+    """phi = omega tau mod 2 pi (eq. 16), in [0, 2 pi)."""
+    phi = prm[OMEGA] * r
+    if phi >= TWO_PI_HI:
+        phi -= TWO_PI_HI
+    if phi < 0.0:
+        phi += TWO_PI_HI
+    return phi
+
+
+@njit(cache=True)
+def start_mode(prm, r, x, v):
+    """Mode of a start state; released = True if it starts stuck but cannot stay stuck.
+
+    v == x_v means stuck on the belt.  A stuck start whose needed friction already exceeds
+    x_fs (or equals it and is growing) is released at once, in the direction of G.
+    """
+    xv = prm[XV]
+    if v != xv:
+        return (1 if v > xv else -1), False
+    G, G1, f1, f2 = needed_friction(prm, r, x)
+    xfs = prm[XFS]
+    tol = ROUND * (xfs + abs(x) + prm[FSUM] + abs(prm[LAM] * xv))
+    if G > xfs or (G >= xfs - tol and G1 > 0.0):
+        return 1, True
+    if G < -xfs or (G <= -xfs + tol and G1 < 0.0):
+        return -1, True
+    return 0, False
+
+
+@njit(cache=True)
+def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
+    """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
+
+    Returns (status, kind, k, r, x, v, mode, s, dtau, dx, dv, fprime, steps) where s is the
+    time advanced, fprime = F'(t) at a breakaway (for the next derivative's start) and
+    steps the number of closed-form evaluations in the searches.
+    """
+    xv = prm[XV]
+    xfs = prm[XFS]
+    hl = prm[HLAM]
+    s_total = 0.0
+    steps = 0
+    rebase = REBASE * prm[PER_HI]
+    n_pieces = int(min(s_cap, s_end) / rebase) + 2
+    for piece in range(n_pieces):
+        s_lim = min(min(s_end, s_cap) - s_total, rebase)
+        if mode == 0:
+            out, s, x1, dirn, G1, f1, n = stick_search(prm, r, x, s_lim, max_steps)
+            steps += n + 1
+            s_total += s
+            k, r = wrap(k, r + s, prm)
+            if out == FOUND:
+                dt2 = (dx - xv * dtau) / G1 if G1 != 0.0 else math.inf
+                return (EVENT, STICK_SLIP, k, r, x1, xv, dirn, s_total, dt2, f1 * dt2, 0.0,
+                        f1, steps)
+            if out != REACHED:
+                return out, NO_KIND, k, r, x1, xv, 0, s_total, dtau, dx, dv, 0.0, steps
+            dx = dx - xv * dtau           # continue from a fixed time: no time shift
+            dtau = 0.0
+            x = x1
+        else:
+            sig = float(mode)
+            out, s, x1, v1, acc, ec, eS, acc0, n = slip_search(prm, r, x, v, sig, s_lim,
+                                                               max_steps)
+            steps += n + 2
+            s_total += s
+            k, r = wrap(k, r + s, prm)
+            # dy_fixed = Psi(s) (dy0 - f+ dtau0)
+            ux = dx - v * dtau
+            uv = dv - acc0 * dtau
+            fx = (ec + hl * eS) * ux + eS * uv
+            fv = -eS * ux + (ec - hl * eS) * uv
+            if out == REACHED:
+                x, v = x1, v1
+                dtau, dx, dv = 0.0, fx, fv
+            elif out == FOUND:
+                dt1 = -fv / acc if acc != 0.0 else math.inf
+                dtau, dx, dv = dt1, fx + xv * dt1, 0.0
+                x, v = x1, xv
+                G, G1, f1, f2 = needed_friction(prm, r, x)
+                if abs(G) <= xfs:
+                    return (EVENT, SLIP_STICK, k, r, x, v, 0, s_total, dtau, dx, dv, f1,
+                            steps)
+                new = 1 if G > 0.0 else -1
+                if new != mode:
+                    return (EVENT, REVERSAL, k, r, x, v, new, s_total, dtau, dx, dv, f1,
+                            steps)
+                # touched belt speed and was pushed back: no switch, slip goes on
+            else:
+                return out, NO_KIND, k, r, x1, v1, mode, s_total, dtau, dx, dv, 0.0, steps
+        if s_total >= s_end:
+            return END, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps
+        if s_total >= s_cap:
+            break
+    return NO_EVENT, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps
+
+
+@njit(cache=True)
+def segment_state(prm, mode, r0, x0, v0, s):
+    """State at time s after a segment start (r0, x0, v0) in the given mode."""
+    if mode == 0:
+        return x0 + prm[XV] * s, prm[XV]
+    sig = float(mode)
+    X, V, c0, s0 = slip_setup(prm, r0, x0, v0, sig)
+    x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, r0, sig, X, V, c0, s0, s)
+    return x, v
+
+
+@njit(cache=True)
+def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
+            max_steps, s_cap, max_events):
+    """Iterate the stick-to-slip map: n breakaways after `transient` discarded ones.
+
+    state = [k, r, x, v, mode] is read and overwritten with the state at the last event.
+    Outputs of length L are written at index i % L (L < n keeps only the last L points).
+    The derivative of point i needs the breakaway i + 1, which is found but not stored.
+    Returns (count, status, sum_log, events, evaluations): count stored points, status
+    EVENT if all n (with derivatives) were found, else why it stopped.
+    """
+    k, r, x, v = state[0], state[1], state[2], state[3]
+    mode = int(state[4])
+    m0, released = start_mode(prm, r, x, v)
+    if mode == 0 or m0 != 0:
+        mode = m0
+    L = out_t.shape[0]
+    total = transient + n
+    found = 0                 # breakaways found so far
+    sum_log = 0.0
+    dtau = dx = dv = 0.0
+    status = EVENT
+    evals = 0
+    n_ev = 0
+    for n_ev in range(max_events):
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
+            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap)
+        evals += nst
+        if st != EVENT:
+            status = st
+            break
+        if kind != STICK_SLIP:
+            continue
+        i = found - transient     # index of this breakaway among the kept ones
+        if i - 1 >= 0 and i - 1 < n:
+            out_der[(i - 1) % L] = dtau
+            sum_log += math.log(abs(dtau))
+        if found == total:
+            found += 1
+            break
+        if i >= 0:
+            j = i % L
+            out_t[j] = abs_time(k, r, prm)
+            out_phi[j] = phase(r, prm)
+            out_x[j] = x
+            out_dir[j] = mode
+            out_der[j] = math.nan
+        found += 1
+        dtau, dx, dv = 1.0, f1, 0.0
+    else:
+        status = STEP_LIMIT
+    state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
+    count = min(max(found - transient, 0), n)
+    if found > total:
+        status = EVENT
+    elif status == EVENT:
+        status = STEP_LIMIT
+    return count, status, sum_log, n_ev + 1, evals
+
+
+@njit(cache=True, parallel=True)
+def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
+                  out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
+    """run_map for every row of prms on all cores (dynamic chunks: uneven work)."""
+    for i in prange(prms.shape[0]):
+        c, st, sl, ne, ev = run_map(prms[i], n, transient, states[i], out_t[i], out_phi[i],
+                                    out_x[i], out_dir[i], out_der[i], max_steps, s_cap,
+                                    max_events)
+        out_count[i] = c
+        out_status[i] = st
+        out_sumlog[i] = sl
+
+
+@njit(cache=True)
+def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode, ev_k, ev_r,
+                   smp_k, smp_r, smp_x, smp_v, smp_start, max_steps, s_cap):
+    """Record every event up to time k_end T + r_end, and fill dense samples on the way.
+
+    state = [k, r, x, v, mode, released] (released: the start is an immediate breakaway,
+    recorded as the first event).  The event arrays have a capacity; when full the call
+    returns and can be continued from the updated state.  Samples are times (smp_k, smp_r),
+    sorted, filled from index smp_start; each is evaluated from the segment that holds it,
+    so sampling never changes the events.  Returns (n_events, status, next_sample).
+    """
+    k, r, x, v = state[0], state[1], state[2], state[3]
+    mode = int(state[4])
+    per_hi = prm[PER_HI]
+    cap = ev_t.shape[0]
+    j = smp_start
+    n_smp = smp_k.shape[0]
+    n = 0
+    status = EVENT
+    if state[5] != 0.0:
+        ev_t[0] = abs_time(k, r, prm)
+        ev_x[0], ev_v[0], ev_kind[0], ev_mode[0] = x, v, STICK_SLIP, mode
+        ev_k[0], ev_r[0] = k, r
+        n = 1
+        state[5] = 0.0
+    while n < cap:
+        s_end = (k_end - k) * per_hi + (r_end - r)
+        k0, r0, x0, v0, m0 = k, r, x, v, mode
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
+            prm, k, r, x, v, mode, s_end, 0.0, 0.0, 0.0, max_steps, s_cap)
+        final = st == PERM_SLIP or st == PERM_STICK
+        if final:
+            # no switch ever again: the segment's closed form holds up to the end
+            s = s_end
+            k, r = wrap(k0, r0 + s, prm)
+            x, v = segment_state(prm, m0, r0, x0, v0, s)
+            mode = m0
+        # samples inside this segment: from its start state, in its mode
+        while j < n_smp:
+            sj = (smp_k[j] - k0) * per_hi + (smp_r[j] - r0)
+            if sj > s:
+                break
+            smp_x[j], smp_v[j] = segment_state(prm, m0, r0, x0, v0, max(sj, 0.0))
+            j += 1
+        if st != EVENT:
+            status = st
+            break
+        ev_t[n] = abs_time(k, r, prm)
+        ev_x[n], ev_v[n], ev_kind[n], ev_mode[n] = x, v, kind, mode
+        ev_k[n], ev_r[n] = k, r
+        n += 1
+    state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
+    return n, status, j
+
+
+@njit(cache=True)
+def run_section(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_steps, s_cap,
+                max_events):
+    """Poincare section {phi = omega r_sec}: the state at tau = j T + r_sec for successive j.
+
+    The first `transient` section times are discarded.  Events are computed exactly as in
+    run_map (samples do not perturb them).  Returns (count, status).
+    """
+    k, r, x, v = state[0], state[1], state[2], state[3]
+    mode = int(state[4])
+    m0, released = start_mode(prm, r, x, v)
+    if mode == 0 or m0 != 0:
+        mode = m0
+    per_hi = prm[PER_HI]
+    kj = k if r_sec >= r else k + 1.0   # first section time at or after the start
+    count = -transient
+    status = EVENT
+    for it in range(max_events):
+        k0, r0, x0, v0, mm = k, r, x, v, mode
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
+            prm, k, r, x, v, mode, math.inf, 0.0, 0.0, 0.0, max_steps, s_cap)
+        final = st == PERM_SLIP or st == PERM_STICK   # closed form holds for ever
+        while count < n:
+            sj = (kj - k0) * per_hi + (r_sec - r0)
+            if sj > s and not final:
+                break
+            xs, vs = segment_state(prm, mm, r0, x0, v0, max(sj, 0.0))
+            if count >= 0:
+                out_x[count], out_v[count], out_mode[count] = xs, vs, mm
+            count += 1
+            kj += 1.0
+        if count >= n:
+            break
+        if st != EVENT:
+            status = st
+            break
+    else:
+        status = STEP_LIMIT
+    state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
+    return max(count, 0), status

@@ -1,0 +1,219 @@
+"""Event detection that cannot miss a switching event.
+
+Every switching function g (relative velocity during slip, distance of the needed friction
+from +-x_fs during stick) is kept non-negative on the current segment.  At a point where g,
+g' are known and |g''| <= B on the step, Taylor's theorem gives
+
+    g(s + h) >= g + g' h - B h^2 / 2,
+
+so g has no zero before the smallest positive root of the right-hand side:
+
+    h_safe = 2 g / (-g' + sqrt(g'^2 + 2 B g))      (written without cancellation).
+
+Stepping by h_safe can never jump over a root, two close roots included, and a tangency
+(grazing) is either reached (g falls below the rounding level with g' <= 0) or passed
+(g' turns positive).  Near a simple root h_safe converges to it quadratically from the safe
+side, like Newton's method, so no separate root polishing is needed; the last residual is
+removed by one first-order correction without a further evaluation.  B comes from the closed
+form (``closed_form.slip_bounds``; F'' bound during stick), never from a sampling step.
+
+Every search is bounded by a step count and reports why it stopped.
+"""
+
+import math
+
+from numba import njit
+
+from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
+                          slip_state)
+from .layout import BP3, F2SUM, F3SUM, FSUM, KRES, LAM, PER_HI, VP, XFS, XV
+
+# search outcomes
+FOUND = 0        # a root of the switching function
+REACHED = 1      # reached s_max without a root
+PERM_SLIP = 2    # proved: slip never reaches belt speed again
+PERM_STICK = 3   # proved: the needed friction never reaches x_fs again
+STEP_LIMIT = 4   # gave up after max_steps steps (should not happen; reported, never hidden)
+NONFINITE = 5    # a NaN or inf appeared (reported, never hidden)
+
+EPS = 2.220446049250313e-16
+ROUND = 16.0 * EPS       # rounding level of a switching function, relative to its scale
+
+
+@njit(cache=True, inline="always")
+def safe_step(g, gp, b):
+    """Largest h with g + gp h - b h^2/2 > 0 on [0, h) (g >= 0)."""
+    if gp >= 0.0:
+        if b <= 0.0:
+            return math.inf
+        return (gp + math.sqrt(gp * gp + 2.0 * b * g)) / b
+    den = -gp + math.sqrt(gp * gp + 2.0 * b * g)
+    return 2.0 * g / den if den > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def leaving_step(gp, gpp, b3):
+    """A first step away from a root at s = 0 when the function leaves it (g = 0).
+
+    Uses g(h) >= gp h + gpp h^2/2 - b3 h^3/6 and takes half the first positive root of the
+    right-hand side, so that g at the new point is clearly above the rounding level.
+    """
+    c2 = 0.5 * gpp
+    c3 = b3 / 6.0
+    if c3 <= 0.0:
+        return math.inf
+    # root of gp + c2 h - c3 h^2 = 0
+    disc = c2 * c2 + 4.0 * c3 * gp
+    if disc < 0.0:
+        return 0.0
+    return 0.5 * (c2 + math.sqrt(disc)) / (2.0 * c3)
+
+
+@njit(cache=True)
+def steady_margin(prm, sig):
+    """Rigorous lower bound of sigma (v_p(t) - x_v) over one forcing period.
+
+    v_p is the steady velocity of the standard harmonics.  Sampled on a grid of spacing h, a
+    function with |f''| <= B lies at most B h^2 / 8 below the chord between two samples.
+    """
+    per = prm[PER_HI]
+    b = prm[BP3]
+    n = 256
+    if b > 0.0:
+        n = max(n, min(200000, int(per * math.sqrt(b / (8.0 * 1e-6))) + 1))
+    h = per / n
+    lo = math.inf
+    for i in range(n):
+        xp, vp, f0, f1 = forced_response(prm, i * h)
+        lo = min(lo, sig * (vp - prm[XV]))
+    return lo - b * h * h / 8.0
+
+
+@njit(cache=True)
+def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
+    """First time s in (0, s_max] at which x' = x_v during slip in direction sig.
+
+    Returns (outcome, s, x, v, acc, ec, eS, acc0, steps): the state at s (at the root v = x_v
+    exactly), the free transition (ec, eS) at s and the acceleration acc0 at the start, both
+    needed by the map derivative.
+    """
+    xv = prm[XV]
+    X, V, c0, s0 = slip_setup(prm, t0, x0, v0, sig)
+    x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, 0.0)
+    acc0 = acc
+    g = sig * (v - xv)
+    gp = sig * acc
+    scale = abs(xv) + abs(v) + nh + prm[VP] + nr
+    tol = ROUND * scale
+    # the resonant part's bound holds for steps up to cap; the others for any step
+    cap = math.pi if prm[KRES] >= 0 else math.inf
+    margin = -sig * xv - prm[VP]        # crude steady margin, refined below if needed
+    refined = False
+    undamped = prm[LAM] == 0.0
+    s = 0.0
+    h = 0.0
+    if g <= tol:
+        # leaving the belt speed (after a breakaway or a reversal)
+        b3, b4 = slip_bounds(prm, nh, nr, cap)
+        gpp = sig * (-prm[LAM] * acc - v + f1)
+        h = min(leaving_step(gp, gpp, b4), cap)
+        if not h > 0.0:
+            h = 1e-9 * (1.0 + abs(t0))
+    else:
+        h = -1.0
+    for step in range(max_steps):
+        if h < 0.0:
+            # test the current point, then choose the next step
+            if not (math.isfinite(g) and math.isfinite(gp)):
+                return NONFINITE, s, x, v, acc, ec, eS, acc0, step
+            if g < 0.0 or (g <= tol and gp <= 0.0):
+                if gp < 0.0:
+                    ds = g / -gp  # first-order polish: the residual g/|g'| is a few ulps
+                    x += v * ds
+                    s += ds
+                return FOUND, s, x, xv, acc, ec, eS, acc0, step
+            if prm[KRES] < 0 and margin > 0.0 and nh < margin:
+                return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step
+            if (step == 256 and not undamped and not refined and prm[KRES] < 0):
+                margin = steady_margin(prm, sig)
+                refined = True
+            b3, b4 = slip_bounds(prm, nh, nr, cap)
+            h = min(safe_step(g, gp, b3), cap)
+        if s + h >= s_max:
+            h = s_max - s
+            s = s_max
+            x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+            return REACHED, s, x, v, acc, ec, eS, acc0, step
+        s += h
+        x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        g = sig * (v - xv)
+        gp = sig * acc
+        h = -1.0
+    return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps
+
+
+@njit(cache=True)
+def stick_search(prm, t0, x0, s_max, max_steps):
+    """First time s in [0, s_max] at which |G| = x_fs while stuck (eq. 14).
+
+    Returns (outcome, s, x, direction, G', F', steps): direction = sgn G is the slip
+    direction entered; G' and F' at the breakaway feed the map derivative.  With x_v = 0
+    the needed friction is periodic, so one period without a breakaway proves permanent stick.
+    """
+    xv = prm[XV]
+    xfs = prm[XFS]
+    per = prm[PER_HI]
+    b = prm[F2SUM]
+    G, G1, f1, f2 = needed_friction(prm, t0, x0)
+    if xv == 0.0 and abs(x0) + prm[FSUM] < xfs:
+        return PERM_STICK, 0.0, x0, 0, G1, f1, 0
+    scale = xfs + abs(prm[LAM] * xv) + abs(x0) + prm[FSUM]
+    tol = ROUND * scale
+    s = 0.0
+    x = x0
+    # distances to the two breakaway thresholds, both kept >= 0
+    for step in range(max_steps):
+        if not (math.isfinite(G) and math.isfinite(G1)):
+            return NONFINITE, s, x, 0, G1, f1, step
+        dp = xfs - G
+        dm = xfs + G
+        if step == 0:
+            # at the start a root counts only if the mass is pushed out of the stick band
+            if dp <= tol and (-G1 < 0.0 or (G1 == 0.0 and -f2 < 0.0)):
+                return FOUND, s, x, 1, G1, f1, step
+            if dm <= tol and (G1 < 0.0 or (G1 == 0.0 and f2 < 0.0)):
+                return FOUND, s, x, -1, G1, f1, step
+        else:
+            if dp < 0.0 or (dp <= tol and G1 >= 0.0):
+                ds = dp / G1 if G1 > 0.0 else 0.0
+                return FOUND, s + ds, x + xv * ds, 1, G1, f1, step
+            if dm < 0.0 or (dm <= tol and G1 <= 0.0):
+                ds = dm / -G1 if G1 < 0.0 else 0.0
+                return FOUND, s + ds, x + xv * ds, -1, G1, f1, step
+        if xv == 0.0 and s > per:
+            return PERM_STICK, s, x, 0, G1, f1, step
+        if dp <= tol or dm <= tol:
+            # starting on a threshold and moving inwards
+            c = prm[F3SUM]
+            if dp <= tol:
+                h = leaving_step(-G1, -f2, c)
+            else:
+                h = leaving_step(G1, f2, c)
+            if not h > 0.0:
+                h = 1e-9 * (1.0 + abs(t0))
+            if dp > tol:
+                h = min(h, safe_step(dp, -G1, b))
+            if dm > tol:
+                h = min(h, safe_step(dm, G1, b))
+        else:
+            h = min(safe_step(dp, -G1, b), safe_step(dm, G1, b))
+        if xv == 0.0:
+            h = min(h, per)
+        if s + h >= s_max:
+            s = s_max
+            x = x0 + xv * s
+            return REACHED, s, x, 0, G1, f1, step
+        s += h
+        x = x0 + xv * s
+        G, G1, f1, f2 = needed_friction(prm, t0 + s, x)
+    return STEP_LIMIT, s, x, 0, G1, f1, max_steps

@@ -1,0 +1,91 @@
+"""The one-point stick-to-slip map H: phi_n -> phi_{n+1} (paper eq. 20), single and batched."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _runner as R
+from ._kernels.engine import run_map, run_map_batch
+from .model import Oscillator
+from .solution import MapOrbit, stop_reason
+
+__all__ = ["stick_slip_map", "map_batch", "BatchOrbits"]
+
+
+def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=None,
+                   t0=0.0) -> MapOrbit:
+    """Iterate the stick-to-slip map: n breakaways after `transient` discarded ones.
+
+    A breakaway (stick -> slip) happens when the needed friction reaches +-xfs (eq. 14); its
+    position follows from its phase alone (eq. 19),
+    x_n = -lam xv -+ xfs + F(tau_n), so H is one-dimensional.  With transient=0, orbit.t[0]
+    is the first breakaway strictly after t0.  orbit.derivative[i] = H'(phi_i) is analytic:
+    the linear flow's transition matrix between events times the saltation of each switch.
+    """
+    osc = R.check_oscillator(osc)
+    n = R.check_count("n", n)
+    transient = R.check_count("transient", transient, lo=0)
+    state = R.start_state(osc, x0, v0, t0)
+    out = [np.full(n, np.nan) for _ in range(5)]
+    count, status, _, _, _ = run_map(osc._row, n, transient, state, *out, R.MAX_STEPS,
+                                     R.s_cap(osc), R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+    t, phi, x, direction, der = (o[:count] for o in out)
+    return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
+                    stop_reason=stop_reason(status), final_state=state)
+
+
+@dataclass(frozen=True)
+class BatchOrbits:
+    """Map orbits of many parameter sets (rows), as arrays (rows, keep).
+
+    count[i] points were found for row i (< n only where status says why); sum_log[i] is
+    sum ln|H'| over them, so exponent = sum_log / n_derivatives; final_states[i] is the
+    engine state at the last event (to continue a sweep from it).
+    """
+    t: np.ndarray
+    phi: np.ndarray
+    x: np.ndarray
+    direction: np.ndarray
+    derivative: np.ndarray
+    count: np.ndarray
+    status: np.ndarray
+    sum_log: np.ndarray
+    final_states: np.ndarray
+
+    def exponents(self, n: int) -> np.ndarray:
+        """Lyapunov exponent per row (eq. 21); nan where the map stopped early."""
+        ok = (self.count == n) & (self.status == 0)
+        return np.where(ok, self.sum_log / n, np.nan)
+
+    def reasons(self) -> list:
+        return [stop_reason(s) for s in self.status]
+
+
+def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep: int | None = None,
+              s_cap: float = 1e4) -> BatchOrbits:
+    """run the map for every parameter row on all cores (numba prange).
+
+    rows : (m, row_length) parameter rows (``Oscillator.row``, or built by the sweeps);
+    states : (m, 5) start states [k, r, x, v, mode] (see ``_runner.start_state``), updated
+    in place to the final states; keep : how many of the last points to return per row
+    (default n; less keeps memory flat for long runs, the exponent still uses all n).
+    """
+    rows = np.ascontiguousarray(rows, dtype=float)
+    states = np.ascontiguousarray(states, dtype=float)
+    m = rows.shape[0]
+    keep = n if keep is None else max(1, min(keep, n))
+    out = [np.full((m, keep), np.nan) for _ in range(5)]
+    count = np.zeros(m, np.int64)
+    status = np.zeros(m, np.int64)
+    sum_log = np.zeros(m)
+    run_map_batch(rows, n, transient, states, *out, count, status, sum_log, R.MAX_STEPS,
+                  s_cap, R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+    if keep < n:
+        # the kernel keeps the last `keep` points in a ring: put them in time order
+        first = np.where(count > keep, count % keep, 0)
+        idx = (np.arange(keep)[None, :] + first[:, None]) % keep
+        out = [np.take_along_axis(o, idx, axis=1) for o in out]
+    return BatchOrbits(t=out[0], phi=out[1], x=out[2], direction=out[3], derivative=out[4],
+                       count=count, status=status, sum_log=sum_log, final_states=states)

@@ -1,0 +1,86 @@
+"""simulate: the motion in time, event by event, with optional dense samples."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _runner as R
+from ._kernels import engine as _eng
+from ._kernels.engine import run_trajectory, start_mode
+from .model import Oscillator, _real
+from .solution import EVENT_KINDS, Events, Trajectory, stop_reason
+
+__all__ = ["simulate"]
+
+
+def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
+             max_events: int = 10_000_000) -> Trajectory:
+    """Integrate the motion exactly from t0 to t_end.
+
+    Every switching event in (t0, t_end] is located (slip -> stick, stick -> slip and
+    velocity reversals without stick); between events the closed form is exact.
+
+    Parameters
+    ----------
+    osc : Oscillator
+    t_end : float >= t0
+        Final time tau.
+    x0, v0, t0 : start; v0=None means stuck on the belt (v0 = xv), the default start being
+        stuck at x = 0, tau = 0.  A stuck start whose needed friction exceeds xfs is released
+        at once: it is recorded as a "stick-slip" event at t0.
+    dt : float > 0, optional
+        Spacing of dense samples t0, t0 + dt, ... <= t_end (traj.t, traj.x, traj.v).
+    max_events : bound on the number of events recorded.
+    """
+    osc = R.check_oscillator(osc)
+    state = R.start_state(osc, x0, v0, t0)
+    t0 = float(t0)
+    t_end = _real("t_end", t_end)
+    if t_end < t0:
+        raise ValueError(f"t_end must be >= t0; got t_end={t_end!r} < t0={t0!r}")
+    max_events = R.check_count("max_events", max_events)
+    row = osc._row
+    if dt is None:
+        smp_t = np.empty(0)
+    else:
+        dt = _real("dt", dt, 0.0, lo_open=True)
+        n_smp = int(np.floor((t_end - t0) / dt * (1 + 1e-12))) + 1
+        if n_smp > 50_000_000:
+            raise ValueError(f"dt gives {n_smp} samples; dt must be >= {(t_end - t0) / 5e7:g}"
+                             " (at most 5e7 samples)")
+        smp_t = t0 + dt * np.arange(n_smp)
+    smp_k, smp_r = R.split_times(row, smp_t)
+    smp_x = np.full(len(smp_t), np.nan)
+    smp_v = np.full(len(smp_t), np.nan)
+
+    mode, released = start_mode(row, state[1], state[2], state[3])
+    state = np.append(state, 1.0 if released else 0.0)
+    if state[4] == 0 or mode != 0:
+        state[4] = mode
+    k_end, r_end = R.split_time(row, t_end)
+
+    chunks, n_total, j, status = [], 0, 0, _eng.EVENT
+    cap = 4096
+    while n_total < max_events:
+        cap = min(cap * 2, max_events - n_total, 1 << 22)
+        buf = [np.empty(cap) for _ in range(4)] + [np.empty(cap, np.int64) for _ in range(2)] \
+            + [np.empty(cap) for _ in range(2)]
+        ev_t, ev_x, ev_v, _, _, _, ev_k, ev_r = buf
+        n, status, j = run_trajectory(row, state, k_end, r_end, ev_t, ev_x, ev_v, buf[4],
+                                      buf[5], ev_k, ev_r, smp_k, smp_r, smp_x, smp_v, j,
+                                      R.MAX_STEPS, R.s_cap(osc))
+        chunks.append([b[:n] for b in (ev_t, ev_x, ev_v, buf[4], buf[5])])
+        n_total += n
+        if n < cap:
+            break
+    else:
+        status = _eng.STEP_LIMIT
+
+    ev = [np.concatenate([c[i] for c in chunks]) for i in range(5)]
+    kinds = np.array([EVENT_KINDS[int(c)] for c in ev[3]], dtype="<U10")
+    events = Events(time=ev[0], x=ev[1], v=ev[2], kind=kinds, mode=ev[4])
+    R.finite_or_raise("dense samples", smp_x[:j])
+    final_t = float(_eng.abs_time(state[0], state[1], row))
+    return Trajectory(events=events, t=smp_t[:j], x=smp_x[:j], v=smp_v[:j],
+                      final=(final_t, state[2], state[3], int(state[4])),
+                      stop_reason=stop_reason(status))
