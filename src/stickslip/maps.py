@@ -11,7 +11,7 @@ from ._kernels.engine import run_map, run_map_batch
 from .model import Oscillator
 from .solution import MapOrbit, stop_reason
 
-__all__ = ["stick_slip_map", "map_batch", "BatchOrbits"]
+__all__ = ["stick_slip_map", "map_batch", "BatchOrbits", "pack_rows", "start_states"]
 
 
 def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=None,
@@ -34,6 +34,23 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     t, phi, x, direction, der = (o[:count] for o in out)
     return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
                     stop_reason=stop_reason(status), final_state=state)
+
+
+def pack_rows(oscs) -> np.ndarray:
+    """Kernel parameter rows of many oscillators, padded to a common number of harmonics
+    (a padded harmonic has amplitude 0 and is skipped by the kernels: NH counts the real ones).
+    """
+    rows = [o._row for o in oscs]
+    width = max(len(r) for r in rows)
+    out = np.zeros((len(rows), width))
+    for i, r in enumerate(rows):
+        out[i, :len(r)] = r
+    return out
+
+
+def start_states(oscs, x0=0.0, v0=None, t0=0.0) -> np.ndarray:
+    """(m, 5) engine start states, one per oscillator (same start for all)."""
+    return np.stack([R.start_state(o, x0, v0, t0) for o in oscs])
 
 
 @dataclass(frozen=True)
