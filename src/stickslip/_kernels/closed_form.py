@@ -41,9 +41,15 @@ from .layout import (AMP, BP3, BP4, CA2, CA3, COSTH, HEAD, HLAM, KAPPA, KRES, LA
 
 
 @njit(cache=True)
-def forcing(prm, t):
-    """F(t), F'(t), F''(t)."""
-    f0 = f1 = f2 = 0.0
+def forced_response(prm, t):
+    """Steady response of the standard harmonics and the full forcing at t.
+
+    Returns (xp, vp, F, F', F'') where xp, vp exclude the resonant harmonic and the constant
+    -sigma x_fk, and F, F', F'' include every harmonic.  One sin/cos pair per harmonic serves
+    all five: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
+    """
+    kres = int(prm[KRES])
+    xp = vp = f0 = f1 = f2 = 0.0
     for k in range(int(prm[NH])):
         o = HEAD + STRIDE * k
         a = prm[o + AMP]
@@ -54,35 +60,13 @@ def forcing(prm, t):
         f0 += a * c
         f1 -= a * om * sn
         f2 -= a * om * om * c
-    return f0, f1, f2
-
-
-@njit(cache=True)
-def forced_response(prm, t):
-    """Steady response of the standard harmonics and the full forcing at t.
-
-    Returns (xp, vp, F, F') where xp, vp exclude the resonant harmonic and the constant
-    -sigma x_fk, and F, F' include every harmonic.  One sin/cos pair per harmonic serves all
-    four: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
-    """
-    kres = int(prm[KRES])
-    xp = vp = f0 = f1 = 0.0
-    for k in range(int(prm[NH])):
-        o = HEAD + STRIDE * k
-        a = prm[o + AMP]
-        om = prm[o + OM]
-        alpha = om * t + prm[o + PSI]
-        c = math.cos(alpha)
-        sn = math.sin(alpha)
-        f0 += a * c
-        f1 -= a * om * sn
         if k != kres:
             ab = a * prm[o + BETA]
             ct = prm[o + COSTH]
             st = prm[o + SINTH]
             xp += ab * (c * ct + sn * st)
             vp -= ab * om * (sn * ct - c * st)
-    return xp, vp, f0, f1
+    return xp, vp, f0, f1, f2
 
 
 @njit(cache=True)
@@ -155,7 +139,7 @@ def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
 @njit(cache=True)
 def slip_setup(prm, t0, x0, v0, sig):
     """Initial values (X, V) of the free part, and e^{i(Omega t0 + psi)} of the resonant one."""
-    xp, vp, f0, f1 = forced_response(prm, t0)
+    xp, vp, f0, f1, f2 = forced_response(prm, t0)
     X = x0 + sig * prm[XFK] - xp
     V = v0 - vp
     kres = int(prm[KRES])
@@ -181,7 +165,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
     hl = prm[HLAM]
     xh = ec * X + (V + hl * X) * eS
     vh = ec * V - (X + hl * V) * eS
-    xp, vp, f0, f1 = forced_response(prm, t)
+    xp, vp, f0, f1, f2 = forced_response(prm, t)
     x = -sig * prm[XFK] + xh + xp
     v = vh + vp
     nr = 0.0
@@ -221,6 +205,7 @@ def slip_bounds(prm, nh, nr, h):
 
 @njit(cache=True)
 def needed_friction(prm, t, x):
-    """G = -lam x_v - x + F(t): the friction force that holds the mass on the belt (eq. 14)."""
-    f0, f1, f2 = forcing(prm, t)
+    """(G, G', F', F''): G = -lam x_v - x + F(t) is the friction force that holds the mass on
+    the belt (eq. 14); G' = -x_v + F'(t) while stuck."""
+    xp, vp, f0, f1, f2 = forced_response(prm, t)
     return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f1, f2

@@ -37,7 +37,9 @@ STEP_LIMIT = 4   # gave up after max_steps steps (should not happen; reported, n
 NONFINITE = 5    # a NaN or inf appeared (reported, never hidden)
 
 EPS = 2.220446049250313e-16
-ROUND = 16.0 * EPS       # rounding level of a switching function, relative to its scale
+# rounding level of a switching function relative to its scale; small enough that a
+# graze missed or touched by 1e-14 is still told apart at unit scale
+ROUND = 4.0 * EPS
 
 
 @njit(cache=True, inline="always")
@@ -84,7 +86,7 @@ def steady_margin(prm, sig):
     h = per / n
     lo = math.inf
     for i in range(n):
-        xp, vp, f0, f1 = forced_response(prm, i * h)
+        xp, vp, f0, f1, f2 = forced_response(prm, i * h)
         lo = min(lo, sig * (vp - prm[XV]))
     return lo - b * h * h / 8.0
 
@@ -144,6 +146,9 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             s = s_max
             x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
             return REACHED, s, x, v, acc, ec, eS, acc0, step
+        if t0 + (s + h) == t0 + s and step > 0:
+            # the safe step is below the resolution of time: the root is here
+            return FOUND, s, x, xv, acc, ec, eS, acc0, step
         s += h
         x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
         g = sig * (v - xv)
@@ -213,6 +218,9 @@ def stick_search(prm, t0, x0, s_max, max_steps):
             s = s_max
             x = x0 + xv * s
             return REACHED, s, x, 0, G1, f1, step
+        if t0 + (s + h) == t0 + s and step > 0:
+            # below the resolution of time: the threshold is reached here
+            return FOUND, s, x, (1 if dp < dm else -1), G1, f1, step
         s += h
         x = x0 + xv * s
         G, G1, f1, f2 = needed_friction(prm, t0 + s, x)
