@@ -6,7 +6,7 @@ import numpy as np
 
 from . import _runner as R
 from ._kernels import engine as _eng
-from ._kernels.engine import run_trajectory, start_mode
+from ._kernels.engine import run_trajectory
 from .model import Oscillator, _real
 from .solution import EVENT_KINDS, Events, Trajectory, stop_reason
 
@@ -53,23 +53,16 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     smp_x = np.full(len(smp_t), np.nan)
     smp_v = np.full(len(smp_t), np.nan)
 
-    mode, released = start_mode(row, state[1], state[2], state[3])
-    state = np.append(state, 1.0 if released else 0.0)
-    if state[4] == 0 or mode != 0:
-        state[4] = mode
     k_end, r_end = R.split_time(row, t_end)
-
     chunks, n_total, j, status = [], 0, 0, _eng.EVENT
     cap = 4096
     while n_total < max_events:
         cap = min(cap * 2, max_events - n_total, 1 << 22)
-        buf = [np.empty(cap) for _ in range(4)] + [np.empty(cap, np.int64) for _ in range(2)] \
-            + [np.empty(cap) for _ in range(2)]
-        ev_t, ev_x, ev_v, _, _, _, ev_k, ev_r = buf
-        n, status, j = run_trajectory(row, state, k_end, r_end, ev_t, ev_x, ev_v, buf[4],
-                                      buf[5], ev_k, ev_r, smp_k, smp_r, smp_x, smp_v, j,
-                                      R.MAX_STEPS, R.s_cap(osc))
-        chunks.append([b[:n] for b in (ev_t, ev_x, ev_v, buf[4], buf[5])])
+        buf = [np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64),
+               np.empty(cap, np.int64)]
+        n, status, j = run_trajectory(row, state, k_end, r_end, *buf, smp_k, smp_r, smp_x,
+                                      smp_v, j, not chunks, R.MAX_STEPS, R.s_cap(osc))
+        chunks.append([b[:n] for b in buf])
         n_total += n
         if n < cap:
             break

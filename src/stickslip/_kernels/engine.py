@@ -91,6 +91,19 @@ def start_mode(prm, r, x, v):
 
 
 @njit(cache=True)
+def resolve_start(prm, state):
+    """Settle the mode of a start state [k, r, x, v, mode] in place; True if released.
+
+    A state given as stuck (mode 0) or whose velocity says slip takes the mode start_mode
+    finds; a slip mode with v == x_v (the state right after a reversal) is kept.
+    """
+    m0, released = start_mode(prm, state[1], state[2], state[3])
+    if state[4] == 0.0 or m0 != 0:
+        state[4] = m0
+    return released
+
+
+@njit(cache=True)
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
@@ -180,11 +193,9 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     Returns (count, status, sum_log, events, evaluations): count stored points, status
     EVENT if all n (with derivatives) were found, else why it stopped.
     """
+    resolve_start(prm, state)
     k, r, x, v = state[0], state[1], state[2], state[3]
     mode = int(state[4])
-    m0, released = start_mode(prm, r, x, v)
-    if mode == 0 or m0 != 0:
-        mode = m0
     L = out_t.shape[0]
     total = transient + n
     found = 0                 # breakaways found so far
@@ -243,16 +254,17 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
 
 
 @njit(cache=True)
-def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode, ev_k, ev_r,
-                   smp_k, smp_r, smp_x, smp_v, smp_start, max_steps, s_cap):
+def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
+                   smp_k, smp_r, smp_x, smp_v, smp_start, first, max_steps, s_cap):
     """Record every event up to time k_end T + r_end, and fill dense samples on the way.
 
-    state = [k, r, x, v, mode, released] (released: the start is an immediate breakaway,
-    recorded as the first event).  The event arrays have a capacity; when full the call
-    returns and can be continued from the updated state.  Samples are times (smp_k, smp_r),
+    state = [k, r, x, v, mode].  On the first call (first=True) a start that is released at
+    once is recorded as a stick-slip event at t0.  The event arrays have a capacity; when
+    full the call returns and can be continued (first=False) from the updated state.  Samples are times (smp_k, smp_r),
     sorted, filled from index smp_start; each is evaluated from the segment that holds it,
     so sampling never changes the events.  Returns (n_events, status, next_sample).
     """
+    released = resolve_start(prm, state) if first else False
     k, r, x, v = state[0], state[1], state[2], state[3]
     mode = int(state[4])
     per_hi = prm[PER_HI]
@@ -261,12 +273,10 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
     n_smp = smp_k.shape[0]
     n = 0
     status = EVENT
-    if state[5] != 0.0:
+    if released:
         ev_t[0] = abs_time(k, r, prm)
         ev_x[0], ev_v[0], ev_kind[0], ev_mode[0] = x, v, STICK_SLIP, mode
-        ev_k[0], ev_r[0] = k, r
         n = 1
-        state[5] = 0.0
     while n < cap:
         s_end = (k_end - k) * per_hi + (r_end - r)
         k0, r0, x0, v0, m0 = k, r, x, v, mode
@@ -291,7 +301,6 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
             break
         ev_t[n] = abs_time(k, r, prm)
         ev_x[n], ev_v[n], ev_kind[n], ev_mode[n] = x, v, kind, mode
-        ev_k[n], ev_r[n] = k, r
         n += 1
     state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
     return n, status, j
@@ -305,11 +314,9 @@ def run_section(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_ste
     The first `transient` section times are discarded.  Events are computed exactly as in
     run_map (samples do not perturb them).  Returns (count, status).
     """
+    resolve_start(prm, state)
     k, r, x, v = state[0], state[1], state[2], state[3]
     mode = int(state[4])
-    m0, released = start_mode(prm, r, x, v)
-    if mode == 0 or m0 != 0:
-        mode = m0
     per_hi = prm[PER_HI]
     kj = k if r_sec >= r else k + 1.0   # first section time at or after the start
     count = -transient
