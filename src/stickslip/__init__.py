@@ -6,10 +6,12 @@ Coulomb friction (static x_fs > kinetic x_fk), driven by u0 cos(eta tau) + u0 co
 """
 
 from .analysis import lyapunov, poincare_section
+from .bifurcation import bifurcation
 from .maps import map_batch, stick_slip_map
 from .model import Oscillator
 from .simulate import simulate
 from .solution import Events, LyapunovResult, MapOrbit, PoincareSection, Trajectory
+from .sweeps import sweep
 
 __version__ = "0.1.0"
 

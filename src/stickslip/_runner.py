@@ -7,7 +7,7 @@ from numbers import Integral
 
 import numpy as np
 
-from ._kernels.layout import PER_HI, PER_LO, XV
+from ._kernels.layout import PER_HI, PER_LO, XV, two_prod
 from .model import Oscillator, _real
 
 # Bounds that keep every loop finite; each is reported when hit, never hidden.
@@ -34,24 +34,29 @@ def check_count(name: str, value, lo: int = 1, hi: int = 10**9) -> int:
     return int(value)
 
 
+def _remainder(row: np.ndarray, t, k):
+    """t - k T, with k T exact as p + e (two_prod): a rounded k*T_hi would misplace a start
+    at tau ~ 1e7 by half an ulp of tau (~1e-9)."""
+    p, e = two_prod.py_func(k, row[PER_HI])
+    return ((t - p) - e) - k * row[PER_LO]
+
+
 def split_time(row: np.ndarray, t) -> tuple[float, float]:
     """tau -> (k, r) with tau = k T + r, 0 <= r < T (T as a double-double)."""
-    per = row[PER_HI]
-    k = math.floor(t / per)
-    r = (t - k * per) - k * row[PER_LO]
+    k = math.floor(t / row[PER_HI])
+    r = _remainder(row, t, k)
     if r < 0.0:
         k -= 1
-        r = (t - k * per) - k * row[PER_LO]
+        r = _remainder(row, t, k)
     return float(k), float(r)
 
 
 def split_times(row: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    per = row[PER_HI]
-    k = np.floor(t / per)
-    r = (t - k * per) - k * row[PER_LO]
+    k = np.floor(t / row[PER_HI])
+    r = _remainder(row, t, k)
     neg = r < 0
     k[neg] -= 1
-    r[neg] = (t[neg] - k[neg] * per) - k[neg] * row[PER_LO]
+    r[neg] = _remainder(row, t[neg], k[neg])
     return k, r
 
 

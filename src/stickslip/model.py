@@ -50,7 +50,8 @@ def _describe(lo, hi, lo_open) -> str:
 
 def _positive_int(name: str, value) -> int:
     if isinstance(value, bool) or not isinstance(value, (Integral, np.integer)):
-        if isinstance(value, Real) and float(value).is_integer() and math.isfinite(value):
+        if (not isinstance(value, bool) and isinstance(value, Real)
+                and float(value).is_integer() and math.isfinite(value)):
             value = int(value)
         else:
             raise ValueError(f"{name} must be a positive integer (1, 2, 3, ...); got {value!r}")
@@ -152,6 +153,7 @@ class Oscillator:
         bad = set(friction) - {"lam", "xfk", "xfs", "xv"}
         if bad:
             raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: lam, xfk, xfs, xv")
+        omega = _real("omega", omega, 0.0, lo_open=True)  # name the caller's parameter
         return cls(eta=omega, M=1, N=1, u0=0.0, amplitudes=tuple(amplitudes),
                    multiples=tuple(multiples),
                    phases=None if phases is None else tuple(phases), **friction)

@@ -40,7 +40,7 @@ from .layout import (AMP, BP3, BP4, CA2, CA3, COSTH, HEAD, HLAM, KAPPA, KRES, LA
                      PFREQ, PSI, SINTH, STRIDE, XFK, XV, BETA)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def forced_response(prm, t):
     """Steady response of the standard harmonics and the full forcing at t.
 
@@ -69,7 +69,7 @@ def forced_response(prm, t):
     return xp, vp, f0, f1, f2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def free_transition(prm, s):
     """(e^{-lam s/2} c(s), e^{-lam s/2} S(s)): the two functions of the free motion.
 
@@ -97,7 +97,7 @@ def free_transition(prm, s):
     return 0.5 * (slow + fast), 0.5 * (slow - fast) / p
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _phi1(zr, zi):
     """phi1(z) = (e^z - 1)/z for complex z = zr + i zi, without cancellation."""
     if zr * zr + zi * zi < 1e-8:
@@ -109,7 +109,7 @@ def _phi1(zr, zi):
     return num / complex(zr, zi)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
     """(x_r, v_r): the resonant harmonic's response from zero initial values at s = 0.
 
@@ -136,9 +136,10 @@ def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
     return (a0 * g).real, (a0 * gp).real
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def slip_setup(prm, t0, x0, v0, sig):
-    """Initial values (X, V) of the free part, and e^{i(Omega t0 + psi)} of the resonant one."""
+    """Initial values (X, V) of the free part, e^{i(Omega t0 + psi)} of the resonant one, and
+    F(t0), F'(t0) (the start's acceleration follows from them: no second evaluation)."""
     xp, vp, f0, f1, f2 = forced_response(prm, t0)
     X = x0 + sig * prm[XFK] - xp
     V = v0 - vp
@@ -149,10 +150,10 @@ def slip_setup(prm, t0, x0, v0, sig):
         alpha = prm[o + OM] * t0 + prm[o + PSI]
         c0 = math.cos(alpha)
         s0 = math.sin(alpha)
-    return X, V, c0, s0
+    return X, V, c0, s0, f0, f1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def slip_state(prm, t0, sig, X, V, c0, s0, s):
     """Slip state at t0 + s.
 
@@ -178,10 +179,11 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
         v += vr
         nr = math.hypot(xr, vr)
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
-    return x, v, acc, ec, eS, math.hypot(xh, vh), nr, f1
+    # sqrt, not hypot (3x slower): nh only scales bounds, |xh|, |vh| are far from overflow
+    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def slip_bounds(prm, nh, nr, h):
     """Bounds of |x'''| and |x''''| over [s, s + h] during slip.
 
@@ -203,7 +205,7 @@ def slip_bounds(prm, nh, nr, h):
     return b3, b4
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def needed_friction(prm, t, x):
     """(G, G', F', F''): G = -lam x_v - x + F(t) is the friction force that holds the mass on
     the belt (eq. 14); G' = -x_v + F'(t) while stuck."""

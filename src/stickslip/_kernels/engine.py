@@ -28,7 +28,8 @@ from numba import njit, prange
 from .closed_form import needed_friction, slip_setup, slip_state
 from .events import (FOUND, NONFINITE, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
                      slip_search, stick_search, ROUND)
-from .layout import FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFS, XV, two_prod
+from .layout import (FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFK, XFS, XV,
+                     two_prod)
 
 # event kinds
 NO_KIND, SLIP_STICK, STICK_SLIP, REVERSAL = 0, 1, 2, 3
@@ -52,14 +53,14 @@ def wrap(k, r, prm):
     return k, r
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def abs_time(k, r, prm):
     """tau = k T + r with T in double-double (exact product via two_prod)."""
     p, e = two_prod(k, prm[PER_HI])
     return p + (e + k * prm[PER_LO] + r)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def phase(r, prm):
     """phi = omega tau mod 2 pi (eq. 16), in [0, 2 pi)."""
     phi = prm[OMEGA] * r
@@ -70,7 +71,7 @@ def phase(r, prm):
     return phi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def start_mode(prm, r, x, v):
     """Mode of a start state; released = True if it starts stuck but cannot stay stuck.
 
@@ -90,7 +91,7 @@ def start_mode(prm, r, x, v):
     return 0, False
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def resolve_start(prm, state):
     """Settle the mode of a start state [k, r, x, v, mode] in place; True if released.
 
@@ -103,12 +104,12 @@ def resolve_start(prm, state):
     return released
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
     Returns (status, kind, k, r, x, v, mode, s, dtau, dx, dv, fprime, steps) where s is the
-    time advanced, fprime = F'(t) at a breakaway (for the next derivative's start) and
+    time advanced, fprime = F'(t) at a breakaway (for the next derivative's start, else 0) and
     steps the number of closed-form evaluations in the searches.
     """
     xv = prm[XV]
@@ -138,7 +139,7 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
             sig = float(mode)
             out, s, x1, v1, acc, ec, eS, acc0, n = slip_search(prm, r, x, v, sig, s_lim,
                                                                max_steps)
-            steps += n + 2
+            steps += n + 1
             s_total += s
             k, r = wrap(k, r + s, prm)
             # dy_fixed = Psi(s) (dy0 - f+ dtau0)
@@ -153,7 +154,10 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
                 dt1 = -fv / acc if acc != 0.0 else math.inf
                 dtau, dx, dv = dt1, fx + xv * dt1, 0.0
                 x, v = x1, xv
-                G, G1, f1, f2 = needed_friction(prm, r, x)
+                # needed friction at the root from the equation of motion there (v = x_v):
+                # x'' = G - sig x_fk, so no further evaluation
+                G = acc + sig * prm[XFK]
+                f1 = 0.0
                 if abs(G) <= xfs:
                     return (EVENT, SLIP_STICK, k, r, x, v, 0, s_total, dtau, dx, dv, f1,
                             steps)
@@ -171,18 +175,18 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
     return NO_EVENT, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def segment_state(prm, mode, r0, x0, v0, s):
     """State at time s after a segment start (r0, x0, v0) in the given mode."""
     if mode == 0:
         return x0 + prm[XV] * s, prm[XV]
     sig = float(mode)
-    X, V, c0, s0 = slip_setup(prm, r0, x0, v0, sig)
+    X, V, c0, s0, f0, f1 = slip_setup(prm, r0, x0, v0, sig)
     x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, r0, sig, X, V, c0, s0, s)
     return x, v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             max_steps, s_cap, max_events):
     """Iterate the stick-to-slip map: n breakaways after `transient` discarded ones.
@@ -253,7 +257,7 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
         out_sumlog[i] = sl
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
                    smp_k, smp_r, smp_x, smp_v, smp_start, first, max_steps, s_cap):
     """Record every event up to time k_end T + r_end, and fill dense samples on the way.
@@ -306,7 +310,7 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
     return n, status, j
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_section(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_steps, s_cap,
                 max_events):
     """Poincare section {phi = omega r_sec}: the state at tau = j T + r_sec for successive j.

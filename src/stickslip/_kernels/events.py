@@ -26,7 +26,7 @@ from numba import njit
 
 from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
                           slip_state)
-from .layout import BP3, F2SUM, F3SUM, FSUM, KRES, LAM, PER_HI, VP, XFS, XV
+from .layout import BP3, F2SUM, F3SUM, FSUM, KRES, LAM, PER_HI, VP, XFK, XFS, XV
 
 # search outcomes
 FOUND = 0        # a root of the switching function
@@ -54,6 +54,21 @@ def safe_step(g, gp, b):
 
 
 @njit(cache=True, inline="always")
+def pair_step(da, ga, db, gb, b):
+    """min(safe_step(da, ga, b), safe_step(db, gb, b)), one square root when it can.
+
+    The farther function needs no square root when it stays clearly positive over the
+    nearer one's step h: d + g u - b u^2/2 >= d - |g| h - b h^2/2 > 0 on [0, h].
+    """
+    if da > db:
+        da, ga, db, gb = db, gb, da, ga
+    h = safe_step(da, ga, b)
+    if h < math.inf and db - abs(gb) * h - 0.5 * b * h * h > 0.0:
+        return h
+    return min(h, safe_step(db, gb, b))
+
+
+@njit(cache=True, inline="always")
 def leaving_step(gp, gpp, b3):
     """A first step away from a root at s = 0 when the function leaves it (g = 0).
 
@@ -71,7 +86,7 @@ def leaving_step(gp, gpp, b3):
     return 0.5 * (c2 + math.sqrt(disc)) / (2.0 * c3)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def steady_margin(prm, sig):
     """Rigorous lower bound of sigma (v_p(t) - x_v) over one forcing period.
 
@@ -91,7 +106,7 @@ def steady_margin(prm, sig):
     return lo - b * h * h / 8.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     """First time s in (0, s_max] at which x' = x_v during slip in direction sig.
 
@@ -100,8 +115,10 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     needed by the map derivative.
     """
     xv = prm[XV]
-    X, V, c0, s0 = slip_setup(prm, t0, x0, v0, sig)
-    x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, 0.0)
+    X, V, c0, s0, f0, f1 = slip_setup(prm, t0, x0, v0, sig)
+    # the state at s = 0 is the start itself (free transition = identity, resonant part 0)
+    x, v, ec, eS, nh, nr = x0, v0, 1.0, 0.0, math.sqrt(X * X + V * V), 0.0
+    acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
     acc0 = acc
     g = sig * (v - xv)
     gp = sig * acc
@@ -134,7 +151,8 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                     x += v * ds
                     s += ds
                 return FOUND, s, x, xv, acc, ec, eS, acc0, step
-            if prm[KRES] < 0 and margin > 0.0 and nh < margin:
+            # a proof needs a margin above the rounding level of nh (exact tangency: R = margin)
+            if prm[KRES] < 0 and margin > 0.0 and nh < margin - tol:
                 return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step
             if (step == 256 and not undamped and not refined and prm[KRES] < 0):
                 margin = steady_margin(prm, sig)
@@ -157,7 +175,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stick_search(prm, t0, x0, s_max, max_steps):
     """First time s in [0, s_max] at which |G| = x_fs while stuck (eq. 14).
 
@@ -211,7 +229,7 @@ def stick_search(prm, t0, x0, s_max, max_steps):
             if dm > tol:
                 h = min(h, safe_step(dm, G1, b))
         else:
-            h = min(safe_step(dp, -G1, b), safe_step(dm, G1, b))
+            h = pair_step(dp, -G1, dm, G1, b)
         if xv == 0.0:
             h = min(h, per)
         if s + h >= s_max:

@@ -1,0 +1,373 @@
+"""Bifurcation diagrams of the stick-to-slip map (paper Figs. 3, 5, 6, 7, 9).
+
+For each value p of one parameter the map H (eq. 20) is iterated ``transient`` times, then
+``n`` breakaways are kept: their positions x_n (eq. 19, the y-axis of Figs. 3 and 7) and
+phases phi_n (eq. 16).  Per value the Lyapunov exponent (eq. 21, H' analytic), the period and
+the kind of motion are computed (:mod:`stickslip.classify`).
+
+Two ways to sweep:
+    follow=False    every value starts from the same state (x0, v0, t0), all values run in
+                    parallel on all cores: the diagram of the attractor reached from that start.
+    follow=True     values in the given order, each starting from the final state of the
+                    previous one (a slow experimental sweep): shows hysteresis and jumps.
+                    "backward" sweeps the values in reverse order; "both" does both (a
+                    ``sweep`` dimension "forward"/"backward"): where they differ, two
+                    attractors coexist.
+
+The carried state keeps the mass's (x, x') and the forcing phase phi = omega tau; when the
+frequency changes, tau is rescaled so that phi is continuous.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import sys
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _runner as R
+from ._kernels.layout import OMEGA, PER_HI, XV
+from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
+from .maps import map_batch, pack_rows, start_states
+from .model import Oscillator
+
+__all__ = ["bifurcation", "PARAMETERS", "values_of"]
+
+PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
+_HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
+NOT_COMPUTED = "not computed"
+_CHUNK = 64          # values per parallel batch (progress and Ctrl-C granularity)
+
+
+def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient: int = 500,
+                follow=False, lyapunov=True, x0=0.0, v0=None, t0=0.0,
+                progress: bool | None = None):
+    """Bifurcation diagram of the breakaway position x against one parameter.
+
+    Parameters
+    ----------
+    osc : Oscillator
+        The fixed parameters; ``parameter`` is replaced by each of ``values``.
+    parameter : str
+        An Oscillator field: "eta", "u0", "lam", "xfk", "xfs", "xv" (also "M", "N" with
+        integer values), or a harmonic of a general forcing, "amplitudes[k]" / "phases[k]".
+    values : 1-D sequence of parameter values (each validated as the Oscillator would).
+    n : int >= 1
+        Breakaways kept per value (the ``iterate`` dimension).
+    transient : int >= 0
+        Breakaways discarded first (per value, also when following).
+    follow : False, True (= "forward"), "forward", "backward" or "both"
+        See the module docstring.
+    lyapunov : bool or int
+        True: the exponent over the n kept iterates; an int L >= n: over L iterates (the last
+        n are kept); False: no exponent (motion then rests on the period alone).
+    x0, v0, t0 : start state (default: stuck on the belt at x = 0, tau = 0).
+    progress : show a progress bar (default: when stderr is a terminal and the sweep is long).
+
+    Returns
+    -------
+    xarray.Dataset with dims (parameter, iterate) [and ``sweep`` if follow="both"]:
+        x, phi, direction   breakaway position (eq. 19), phase (eq. 16), slip direction +-1
+        lyapunov            exponent A per iterate (eq. 21), nan where not computed
+        lyapunov_error      half the spread of the running mean over the last iterates
+        period              smallest p with |phi_{i+p} - phi_i| <= period_tol over the kept
+                            window (0: none found)
+        forcing_periods     length of a periodic orbit in forcing periods T = 2 pi N / eta
+        motion              classify.classify_motion label, "not computed" after Ctrl-C
+        stop_reason         "" or why fewer than n breakaways were found
+    Attributes hold every fixed parameter and the settings; ``interrupted`` is 1 when
+    Ctrl-C stopped the sweep (the values finished so far are kept).
+    """
+    osc = R.check_oscillator(osc)
+    dim, oscs = _oscillators(osc, parameter, values)
+    n = R.check_count("n", n)
+    transient = R.check_count("transient", transient, lo=0)
+    n_lyap = _lyapunov_count(lyapunov, n)
+    sweeps = _sweeps(follow)
+    plan = _Plan(n, n_lyap, transient, max(R.s_cap(o) for o in oscs))
+    rows = pack_rows(oscs)
+    states = start_states(oscs, x0, v0, t0)
+    res = _Results(len(sweeps) or 1, len(oscs), n)
+    bar = _progress_bar(progress, len(oscs) * max(len(sweeps), 1), max(n, n_lyap) + transient)
+    try:
+        if sweeps:
+            _run_followed(rows, states, sweeps, plan, res, bar)
+        else:
+            _run_independent(rows, states, plan, res, bar)
+    except KeyboardInterrupt:
+        res.interrupted = True
+        warnings.warn("bifurcation sweep interrupted: returning the values finished so far",
+                      RuntimeWarning, stacklevel=2)
+    finally:
+        bar.close()
+    return _dataset(osc, parameter, dim, values_of(oscs, parameter), res, sweeps, n,
+                    transient, n_lyap, follow, (x0, v0, t0), rows[:, PER_HI])
+
+
+# -- argument checks -------------------------------------------------------------------
+def _oscillators(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
+    """(dimension name, one validated Oscillator per value)."""
+    if not isinstance(parameter, str):
+        raise ValueError(f"parameter must be a string, one of {', '.join(PARAMETERS)} or "
+                         f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
+    arr = np.asarray(values)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"values must be a non-empty 1-D sequence of {parameter} values; "
+                         f"got shape {arr.shape}")
+    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
+        raise ValueError(f"values of {parameter} must be finite real numbers")
+    h = _HARMONIC.match(parameter)
+    if h:
+        return _harmonic_oscillators(osc, h.group(1), int(h.group(2)), arr)
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} or "
+                         f"'amplitudes[k]' / 'phases[k]' (general forcing); got {parameter!r}")
+    if osc.is_general and parameter in ("u0", "M"):
+        raise ValueError(f"parameter {parameter!r} is unused by a general forcing; sweep "
+                         "'amplitudes[k]' instead")
+    # .item(): a Python number; M and N are then checked to be whole by the Oscillator
+    return parameter, [osc.replace(**{parameter: v.item()}) for v in arr]
+
+
+def _harmonic_oscillators(osc, field, k, arr):
+    if not osc.is_general:
+        raise ValueError(f"parameter '{field}[{k}]' needs a general forcing "
+                         "(Oscillator.general); for the paper's forcing sweep 'u0'")
+    base = getattr(osc, field)
+    if k >= len(base):
+        raise ValueError(f"parameter '{field}[{k}]': k must be in [0, {len(base) - 1}]")
+    out = []
+    for v in arr:
+        new = list(base)
+        new[k] = float(v)
+        out.append(osc.replace(**{field: tuple(new)}))
+    return f"{field}_{k}", out
+
+
+def values_of(oscs, parameter) -> np.ndarray:
+    """The value of `parameter` in each oscillator (the coordinate of a sweep)."""
+    h = _HARMONIC.match(parameter)
+    if h:
+        return np.array([getattr(o, h.group(1))[int(h.group(2))] for o in oscs])
+    return np.array([getattr(o, parameter) for o in oscs])
+
+
+def _sweeps(follow) -> tuple[str, ...]:
+    if isinstance(follow, (bool, np.bool_)):
+        return ("forward",) if follow else ()
+    if isinstance(follow, str) and follow in ("forward", "backward", "both"):
+        return ("forward", "backward") if follow == "both" else (follow,)
+    raise ValueError(f"follow must be False, True, 'forward', 'backward' or 'both'; "
+                     f"got {follow!r}")
+
+
+def _lyapunov_count(lyapunov, n: int) -> int:
+    """Iterates used for the exponent (0: none)."""
+    if isinstance(lyapunov, (bool, np.bool_)):
+        return n if lyapunov else 0
+    return R.check_count("lyapunov (number of iterates)", lyapunov, lo=n)
+
+
+# -- the runs --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Plan:
+    """Per value: `transient` discarded breakaways, then max(n, n_lyap) iterates of which
+    the last n are kept; s_cap as _runner.s_cap for the longest forcing period."""
+    n: int
+    n_lyap: int
+    transient: int
+    s_cap: float
+
+    def run(self, rows, states):
+        return map_batch(rows, max(self.n, self.n_lyap), self.transient, states, keep=self.n,
+                         s_cap=self.s_cap)
+
+
+class _Results:
+    """Output arrays (sweeps, values, n), filled as values finish."""
+
+    def __init__(self, s, m, n):
+        self.x = np.full((s, m, n), np.nan)
+        self.t = np.full((s, m, n), np.nan)
+        self.phi = np.full((s, m, n), np.nan)
+        self.direction = np.zeros((s, m, n), np.int8)
+        self.exponent = np.full((s, m), np.nan)
+        self.error = np.full((s, m), np.nan)
+        self.count = np.zeros((s, m), np.int64)
+        self.reason = np.full((s, m), NOT_COMPUTED, dtype=object)
+        self.done = np.zeros((s, m), bool)
+        self.interrupted = False
+
+    def store(self, s, idx, orbits, n_lyap):
+        """Store batch ``orbits`` (rows in the order of idx) for sweep s."""
+        self.x[s, idx] = orbits.x
+        self.t[s, idx] = orbits.t
+        self.phi[s, idx] = orbits.phi
+        self.direction[s, idx] = np.nan_to_num(orbits.direction).astype(np.int8)
+        self.count[s, idx] = orbits.count
+        self.reason[s, idx] = [r or "" for r in orbits.reasons()]
+        if n_lyap:
+            A, err = _exponent(orbits, n_lyap)
+            self.exponent[s, idx] = A
+            self.error[s, idx] = err
+        self.done[s, idx] = True
+
+
+def _exponent(orbits, n_lyap):
+    """Exponent over L = n_lyap iterates and its error, as stickslip.lyapunov: half the
+    spread of the running mean R_j = (1/j) sum_{i<j} ln|H'(phi_i)| over j in (L/2, L].
+
+    Only the last `keep` terms are stored; R_j = (S - sum_{i>=j} ln|H'|)/j with S the full sum
+    gives R_j for j >= L - keep (so the window is the last min(keep, L/2) iterates).
+    """
+    A = orbits.exponents(n_lyap)
+    logs = np.log(np.abs(orbits.derivative))[:, ::-1]        # newest first
+    w = max(0, min(logs.shape[1], n_lyap - n_lyap // 2 - 1))
+    suffix = np.cumsum(logs[:, :w], axis=1)                  # sum of the last q+1 terms
+    j = n_lyap - 1 - np.arange(w)
+    running = np.concatenate([(orbits.sum_log / n_lyap)[:, None],
+                              (orbits.sum_log[:, None] - suffix) / j], axis=1)
+    with np.errstate(invalid="ignore"):
+        err = 0.5 * (running.max(axis=1) - running.min(axis=1))
+    return A, np.where(np.isfinite(A), err, np.nan)
+
+
+def _run_independent(rows, states, plan, res, bar):
+    m = len(rows)
+    for lo in range(0, m, _CHUNK):
+        idx = np.arange(lo, min(lo + _CHUNK, m))
+        res.store(0, idx, plan.run(rows[idx], states[idx]), plan.n_lyap)
+        bar.update(len(idx))
+
+
+def _run_followed(rows, states, sweeps, plan, res, bar):
+    """Sweeps side by side (one row each, in parallel), value after value."""
+    m = len(rows)
+    orders = [np.arange(m) if s == "forward" else np.arange(m)[::-1] for s in sweeps]
+    idx = np.array([o[0] for o in orders])
+    cur = states[idx].copy()
+    for step in range(m):
+        if step:
+            prev, idx = idx, np.array([o[step] for o in orders])
+            _carry(cur, rows[prev], rows[idx])
+        orbits = plan.run(rows[idx], cur)
+        for s in range(len(sweeps)):
+            res.store(s, idx[s:s + 1], _select(orbits, s), plan.n_lyap)
+        cur = orbits.final_states.copy()
+        bar.update(len(sweeps))
+
+
+def _select(orbits, s):
+    """Row s of a BatchOrbits as a one-row BatchOrbits."""
+    return dataclasses.replace(orbits, **{f.name: getattr(orbits, f.name)[s:s + 1]
+                                          for f in dataclasses.fields(orbits)})
+
+
+def _carry(states, old_rows, new_rows):
+    """Make final states of old parameters start states for new ones, in place.
+
+    tau = k T + r is rescaled so that the phase phi = omega r is kept; a mass moving at belt
+    speed is put "on the belt" (mode 0) so that the engine decides, for the new parameters,
+    whether it sticks or is released.
+    """
+    r = states[:, 1] * old_rows[:, OMEGA] / new_rows[:, OMEGA]
+    over = r >= new_rows[:, PER_HI]
+    r[over] -= new_rows[over, PER_HI]
+    states[over, 0] += 1.0
+    states[:, 1] = np.maximum(r, 0.0)
+    on_belt = states[:, 3] == new_rows[:, XV]
+    states[on_belt, 4] = 0.0
+    states[~on_belt, 4] = np.sign(states[~on_belt, 3] - new_rows[~on_belt, XV])
+    return states
+
+
+class _NoBar:
+    def update(self, k):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress_bar(progress, total, per_value):
+    if progress is None:
+        progress = sys.stderr.isatty() and total * per_value > 2_000_000
+    if not progress:
+        return _NoBar()
+    from tqdm.auto import tqdm
+    return tqdm(total=total, unit="value", desc="bifurcation", leave=False)
+
+
+# -- the result ------------------------------------------------------------------------
+def _forcing_periods(res, period, T):
+    """Length of the periodic orbit in forcing periods T: (t_last - t_{last-p}) / T."""
+    s, m, n = res.t.shape
+    p = np.where(period > 0, period, 0)
+    last = res.t[:, :, -1]
+    back = np.take_along_axis(res.t, (n - 1 - p)[:, :, None], axis=2)[:, :, 0]
+    with np.errstate(invalid="ignore"):
+        q = np.rint((last - back) / T[None, :])
+    return np.where((period > 0) & np.isfinite(q), q, 0).astype(np.int64)
+
+
+def _dataset(osc, parameter, dim, values, res, sweeps, n, transient, n_lyap, follow, start,
+             T):
+    period = detect_period(res.phi.reshape(-1, n)).reshape(res.done.shape)
+    stop = [None if r == "" else r for r in res.reason.ravel()]
+    motion = classify_motion(period.ravel(), res.exponent.ravel(), res.error.ravel(), stop)
+    motion = np.where(res.done.ravel(), motion, NOT_COMPUTED).reshape(res.done.shape)
+    period = np.where(res.done, period, 0)
+    import xarray as xr      # here: `import stickslip` stays light
+    both = len(sweeps) > 1
+    lead = ("sweep", dim) if both else (dim,)
+    pick = (lambda a: a) if both else (lambda a: a[0])
+    data = {
+        "x": (lead + ("iterate",), pick(res.x), {"long_name": "stick-to-slip displacement x_n"
+                                                  " (eq. 19)"}),
+        "phi": (lead + ("iterate",), pick(res.phi), {"long_name": "phase omega tau_n mod 2 pi"
+                                                      " (eq. 16)", "units": "rad"}),
+        "direction": (lead + ("iterate",), pick(res.direction),
+                      {"long_name": "slip direction after breakaway: +1 x'>x_v, -1 x'<x_v"}),
+        "lyapunov": (lead, pick(res.exponent), {"long_name": "Lyapunov exponent of H per "
+                                                "iterate (eq. 21)"}),
+        "lyapunov_error": (lead, pick(res.error), {"long_name": "convergence error of the "
+                                                   "exponent"}),
+        "period": (lead, pick(period), {"long_name": "period of the map (0: none found)"}),
+        "forcing_periods": (lead, pick(_forcing_periods(res, period, T)),
+                            {"long_name": "length of the periodic orbit in forcing periods "
+                                          "T = 2 pi N / eta (0: not periodic)"}),
+        "motion": (lead, pick(motion).astype(str), {"long_name": "kind of motion"}),
+        "stop_reason": (lead, pick(res.reason).astype(str),
+                        {"long_name": "why fewer than n breakaways were found"}),
+    }
+    coords = {dim: values, "iterate": np.arange(n)}
+    if both:
+        coords["sweep"] = list(sweeps)
+    attrs = _attributes(osc, parameter, n, transient, n_lyap, follow, start)
+    attrs["interrupted"] = int(res.interrupted)
+    ds = xr.Dataset({k: (d, v, a) for k, (d, v, a) in data.items()}, coords=coords,
+                    attrs=attrs)
+    ds[dim].attrs["long_name"] = parameter
+    return ds
+
+
+def _attributes(osc, parameter, n, transient, n_lyap, follow, start):
+    """Every fixed parameter and setting, as NetCDF-safe attributes."""
+    attrs = {"title": f"stickslip bifurcation diagram: x against {parameter}",
+             "parameter": parameter}
+    for k, v in osc.params().items():
+        if k != parameter and not (k == "u0" and osc.is_general):
+            attrs[k] = np.asarray(v, dtype=float) if isinstance(v, tuple) else v
+    x0, v0, t0 = start
+    attrs.update(n=n, transient=transient, lyapunov_iterates=n_lyap,
+                 follow=str(follow if follow is not True else "forward"),
+                 x0=float(x0), v0="belt speed (stuck)" if v0 is None else float(v0),
+                 t0=float(t0), period_tol=PERIOD_TOL, exponent_tol=EXPONENT_TOL,
+                 reference="G. Cheng, J.W. Zu, Dynamics of a dry friction oscillator under "
+                           "two-frequency excitations")
+    from . import __version__
+    attrs["stickslip_version"] = __version__
+    return attrs
