@@ -54,19 +54,29 @@ def machine() -> dict:
             "load average at start": " ".join(f"{x:.2f}" for x in os.getloadavg())}
 
 
-def best_time(fn, repeats: int) -> float:
-    """Smallest wall time of fn() over repeats (after one warm-up call)."""
+def best_times(fn, repeats: int) -> tuple[float, float]:
+    """Smallest (wall, CPU of this thread) time of fn() over repeats, after a warm-up call.
+
+    On a shared machine the CPU time is the steadier of the two (it does not count time the
+    thread waited for a core); single-thread speeds are reported with both.
+    """
     fn()
-    best = np.inf
+    wall = cpu = np.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+        wall = min(wall, time.perf_counter() - t)
+        cpu = min(cpu, time.thread_time() - c)
+    return wall, cpu
+
+
+def best_time(fn, repeats: int) -> float:
+    """Smallest wall time of fn() over repeats."""
+    return best_times(fn, repeats)[0]
 
 
 def engine_rate(osc, n: int = 200_000, repeats: int = 5) -> float:
-    """Cycles/s of the single-oscillator map kernel (one core)."""
+    """Cycles/s (wall clock) of the single-oscillator map kernel (one core)."""
     return n / best_time(lambda: ss.stick_slip_map(osc, n, transient=0), repeats)
 
 

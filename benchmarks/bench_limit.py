@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import math
 import os
 import sys
 import time
@@ -91,14 +90,18 @@ def _spread_slip(prm, n, t0, sig, X, V, c0, s0, span):
 
 
 def evaluation_cost(osc, n=2_000_000, repeats=5) -> dict:
-    """Seconds per closed-form evaluation: slip state, needed friction (stick)."""
+    """Seconds per closed-form evaluation (wall, CPU): slip state, needed friction (stick)."""
     prm = osc._row
     X, V, c0, s0 = slip_setup(prm, 0.3, 0.1, 0.5, -1.0)[:4]
     span = 5.0      # a typical slip/stick duration: realistic arguments of cos/sin/exp
     args = (prm, n, 0.3, -1.0, X, V, c0, s0, span)
-    return {"slip": BE.best_time(lambda: _chain_slip(*args), repeats) / n,
-            "stick": BE.best_time(lambda: _chain_stick(prm, n, 0.3, 0.1, span), repeats) / n,
-            "slip (independent)": BE.best_time(lambda: _spread_slip(*args), repeats) / n}
+    out = {}
+    for name, fn in (("slip", lambda: _chain_slip(*args)),
+                     ("stick", lambda: _chain_stick(prm, n, 0.3, 0.1, span)),
+                     ("slip (independent)", lambda: _spread_slip(*args))):
+        wall, cpu = BE.best_times(fn, repeats)
+        out[name], out[name + " cpu"] = wall / n, cpu / n
+    return out
 
 
 # -- 2. engine at a regime ----------------------------------------------------------------
@@ -111,16 +114,12 @@ def map_stats(osc, n, repeats=5) -> dict:
         st = R.start_state(osc, 0.0, None, 0.0)
         return run_map(row, n, 0, st, *out, R.MAX_STEPS, R.s_cap(osc),
                        R.MAX_EVENTS_PER_ITERATE * (n + 1))
-    once()
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        count, status, sum_log, n_ev, evals = once()
-        best = min(best, time.perf_counter() - t)
+    count, status, sum_log, n_ev, evals = once()
     if count != n or status != 0:
         raise RuntimeError(f"map stopped early: {ss.solution.stop_reason(status)}")
-    return {"cycles/s": n / best, "events/cycle": n_ev / n, "evals/event": evals / n_ev,
-            "exponent": sum_log / n}
+    wall, cpu = BE.best_times(once, repeats)
+    return {"cycles/s": n / wall, "cycles/s (CPU time)": n / cpu, "events/cycle": n_ev / n,
+            "evals/event": evals / n_ev, "exponent": sum_log / n}
 
 
 def segment_mix(osc, n_events=4000) -> tuple[float, float]:
@@ -135,12 +134,17 @@ def regime(name, kw, quick) -> dict:
     osc = ss.Oscillator(**kw)
     cost = evaluation_cost(osc, n=500_000 if quick else 2_000_000)
     slips, sticks = segment_mix(osc)
-    # per slip segment: start (a forced-response evaluation, priced like a stick one) + E_ITER
-    t_cycle = (slips * (E_START * cost["stick"] + E_ITER * cost["slip"])
-               + sticks * (E_START + E_ITER) * cost["stick"])
     st = map_stats(osc, 50_000 if quick else 300_000)
-    return {"name": name, "cost": cost, "segments/cycle": (slips, sticks),
-            "limit cycles/s": 1.0 / t_cycle, **st, "ratio": st["cycles/s"] * t_cycle}
+    out = {"name": name, "cost": cost, "segments/cycle": (slips, sticks), **st}
+    for sfx in ("", " cpu"):
+        # per slip segment: the start (a forced-response evaluation, priced like a stick
+        # one) + E_ITER slip states; per stick segment: E_START + E_ITER needed frictions
+        t_cycle = (slips * (E_START * cost["stick" + sfx] + E_ITER * cost["slip" + sfx])
+                   + sticks * (E_START + E_ITER) * cost["stick" + sfx])
+        rate = st["cycles/s (CPU time)" if sfx else "cycles/s"]
+        out["limit cycles/s" + sfx] = 1.0 / t_cycle
+        out["ratio" + sfx] = rate * t_cycle
+    return out
 
 
 # -- 4. scaling ---------------------------------------------------------------------------
@@ -167,6 +171,27 @@ def vs_batch(sizes, n) -> list:
     return out
 
 
+@njit(parallel=True)
+def _calibration(n, m):
+    """A trivially parallel compute loop: what the cores deliver right now."""
+    out = np.zeros(m)
+    for i in numba.prange(m):
+        x = i * 1e-3
+        for _ in range(n):
+            x += 1e-7 * np.sin(x)
+        out[i] = x
+    return out
+
+
+def machine_efficiency(p, n=200_000, m=64) -> float:
+    """T1 / (p Tp) of the calibration loop (1 on idle cores; less when others use them)."""
+    numba.set_num_threads(1)
+    t1 = BE.best_time(lambda: _calibration(n, m), 3)
+    numba.set_num_threads(p)
+    tp = BE.best_time(lambda: _calibration(n, m), 3)
+    return t1 / (p * tp)
+
+
 def vs_cores(m, n) -> dict:
     """Parallel efficiency T1 / (p T_p) of an uneven sweep (eta in [0.5, 3]), and the
     prange chunk-size lever (0 = Numba's default static split)."""
@@ -182,6 +207,7 @@ def vs_cores(m, n) -> dict:
         numba.set_parallel_chunksize(old)
     best = min(v for k, v in res.items() if k.startswith("Tp"))
     res["efficiency"] = res["T1"] / (p * best)
+    res["machine efficiency"] = machine_efficiency(p)
     return res
 
 
@@ -322,8 +348,9 @@ def markdown(res) -> str:
          paper["cycles/s"] >= 1e6),
         ("issue 4: engine / limit >= 0.45 (paper case)", f"{paper['ratio']:.2f}",
          paper["ratio"] >= 0.45),
-        ("issue 4: parallel efficiency >= 0.9 on 2 cores", f"{cores['efficiency']:.2f}",
-         cores["efficiency"] >= 0.9),
+        ("issue 4: parallel efficiency >= 0.9 on 2 cores",
+         f"{cores['efficiency']:.2f} (a trivially parallel loop: "
+         f"{cores['machine efficiency']:.2f})", cores["efficiency"] >= 0.9),
     ]
     for name, val, ok in rows:
         w(f"| {name} | {val} | {'yes' if ok else '**no**'} |")
@@ -334,7 +361,9 @@ def markdown(res) -> str:
     w("")
     w(f"Event-time error: max |t - t_ref| over the first {i2['reference events']} events from "
       "the default start (stuck at x = 0, tau = 0), t_ref from the mpmath reference of the test "
-      "suite (`tests/reference.py`, 40 digits, written independently of the engine).  Peer (a) "
+      "suite (`tests/reference.py`, 40 digits, written independently of the engine), each "
+      "method following its own trajectory (so an error includes what earlier events passed "
+      "on, amplified by the chaos).  Peer (a) "
       "is `solve_ivp` (DOP853, rtol 1e-10, atol 1e-12, stick steps <= 0.25) restarted at every "
       "event; peer (b) the closed forms in pure Python, scanned with step 0.05 and refined by "
       "`brentq` (xtol 1e-14).  Both are in `benchmarks/peers.py`.")
@@ -352,15 +381,17 @@ def markdown(res) -> str:
       "comparison.")
     w("")
     w("| regime | slip eval ns | stick eval ns | slip eval ns (independent) | segments/cycle "
-      "(slip, stick) | limit cycles/s | engine cycles/s | engine / limit | evaluations/event "
-      "| events/cycle | exponent |")
-    w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+      "(slip, stick) | limit cycles/s | engine cycles/s | engine / limit | same, CPU time "
+      "| evaluations/event | events/cycle | exponent |")
+    w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in regs:
         c = r["cost"]
         sl, st = r["segments/cycle"]
         w(f"| {r['name']} | {c['slip'] * 1e9:.1f} | {c['stick'] * 1e9:.1f} | "
           f"{c['slip (independent)'] * 1e9:.1f} | {sl:.2f}, {st:.2f} | "
           f"{r['limit cycles/s']:,.0f} | {r['cycles/s']:,.0f} | {r['ratio']:.2f} | "
+          f"{r['ratio cpu']:.2f} ({r['cycles/s (CPU time)']:,.0f} / "
+          f"{r['limit cycles/s cpu']:,.0f}) | "
           f"{r['evals/event']:.2f} | {r['events/cycle']:.2f} | {r['exponent']:.4f} |")
     w("")
     w(f"Evaluations per event are counted by the kernels (`next_event` returns them; the "
@@ -390,12 +421,17 @@ def markdown(res) -> str:
       f"{cores['n']}: one thread {cores['T1']:.3f} s; {cores['threads']} threads with prange "
       f"chunk size 0 (Numba default) {cores['Tp chunk 0']:.3f} s, 1: {cores['Tp chunk 1']:.3f} s,"
       f" 4: {cores['Tp chunk 4']:.3f} s; efficiency T1 / (p min Tp) = {cores['efficiency']:.2f}."
-      " On this shared machine the second core is also used by other jobs, which lowers it.")
+      f"  Measured right after, a trivially parallel compute loop (no engine) reached "
+      f"{cores['machine efficiency']:.2f} on the same cores: that is what the shared machine "
+      "delivered (other jobs use the cores), the engine's efficiency relative to it is "
+      f"{cores['efficiency'] / cores['machine efficiency']:.2f}.")
     w("")
-    w(f"Highest forcing frequency (M = 3 ... 81 at N = 5, eta = 2.304): evaluations per unit "
-      f"time grow as Omega_max^{k:.2f}, evaluations per event as Omega_max^{ke:.2f}.  The "
-      "safe step is bounded by the curvature bound sum a Omega^2, so steps per unit time grow "
-      "about linearly with Omega_max.")
+    w(f"Highest forcing frequency (M = 3 ... 81 at N = 5, eta = 2.304, amplitudes fixed): the "
+      f"measured law is evaluations per unit time ~ Omega_max^{k:.2f} and evaluations per event"
+      f" ~ Omega_max^{ke:.2f} (least-squares fits over the rows below).  The curvature bounds "
+      "of the safe step grow like Omega_max^2 (sum a Omega^2), but the step iteration "
+      "converges quadratically near a root, so the count per event grows much more slowly "
+      "than the bound.")
     w("")
     w("| M | Omega_max | cycles/s | evaluations/event | mean cycle duration | evaluations per "
       "unit time |")
@@ -414,8 +450,8 @@ def markdown(res) -> str:
     w("")
     w("Run-time lever measured above: the prange chunk size (dynamic scheduling for uneven "
       "rows).  Code levers, measured one by one during development (A/B in separate processes "
-      "on this machine, best of 9 runs of 100 000 iterates, paper case; "
-      "`benchmarks/levers.json`):")
+      "on this machine, CPU time of the thread, best of 9 runs of 100 000 iterates, two rounds,"
+      " paper case; `benchmarks/levers.json`; each row's 'before' is the code kept so far):")
     w("")
     w("| lever | cycles/s before | cycles/s after | evaluations/event before -> after | "
       "kept | result change |")

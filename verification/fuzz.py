@@ -274,19 +274,19 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.n < 1:
         ap.error(f"--n must be >= 1; got {a.n}")
-    s = campaign(a.n, a.seed, a.events, a.horizon, a.case_timeout)
-    text = report(s)
-    print(text)
-    if not a.no_write:
-        write_section(text)
-    if not a.no_write:
-        write_section(bad_inputs_table(), "<!-- bad-inputs:begin -->", "<!-- bad-inputs:end -->")
     if a.heavy:
+        # first, while the kernels this process compiles match the sources it imported
         from .heavy import run_heavy
         htext = run_heavy()
         print(htext)
         if not a.no_write:
             write_section(htext, "<!-- heavy:begin -->", "<!-- heavy:end -->")
+    s = campaign(a.n, a.seed, a.events, a.horizon, a.case_timeout)
+    text = report(s)
+    print(text)
+    if not a.no_write:
+        write_section(text)
+        write_section(bad_inputs_table(), "<!-- bad-inputs:begin -->", "<!-- bad-inputs:end -->")
     bad = s["n_failing"] + len(s["errors"]) + len(s["hangs"])
     return 1 if bad else 0
 

@@ -13,6 +13,7 @@ from .model import Oscillator, _real
 # Bounds that keep every loop finite; each is reported when hit, never hidden.
 MAX_STEPS = 200_000          # closed-form evaluations in one search
 MAX_EVENTS_PER_ITERATE = 10_000  # switching events between two breakaways
+MAX_POINTS = 10_000_000      # points one call returns (each costs ~40 bytes of memory)
 
 
 def s_cap(osc: Oscillator) -> float:

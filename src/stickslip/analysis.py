@@ -53,7 +53,7 @@ def poincare_section(osc: Oscillator, n: int, phase: float = 0.0, transient: int
     :func:`simulate` and :func:`stick_slip_map`: sampling never perturbs them.
     """
     osc = R.check_oscillator(osc)
-    n = R.check_count("n", n)
+    n = R.check_count("n", n, hi=R.MAX_POINTS)
     transient = R.check_count("transient", transient, lo=0)
     phase = _real("phase", phase, 0.0, 2 * math.pi, rng="in [0, 2*pi)")
     if phase >= 2 * math.pi:

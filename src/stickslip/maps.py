@@ -25,7 +25,7 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     the linear flow's transition matrix between events times the saltation of each switch.
     """
     osc = R.check_oscillator(osc)
-    n = R.check_count("n", n)
+    n = R.check_count("n", n, hi=R.MAX_POINTS)
     transient = R.check_count("transient", transient, lo=0)
     state = R.start_state(osc, x0, v0, t0)
     out = [np.full(n, np.nan) for _ in range(5)]

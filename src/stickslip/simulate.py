@@ -8,7 +8,7 @@ from . import _runner as R
 from ._kernels import engine as _eng
 from ._kernels.engine import run_trajectory
 from .model import Oscillator, _real
-from .solution import EVENT_KINDS, Events, Trajectory, stop_reason
+from .solution import EVENT_KINDS, MAX_EVENTS, Events, Trajectory, stop_reason
 
 __all__ = ["simulate"]
 
@@ -67,7 +67,7 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
         if n < cap:
             break
     else:
-        status = _eng.STEP_LIMIT
+        status = MAX_EVENTS
 
     ev = [np.concatenate([c[i] for c in chunks]) for i in range(5)]
     kinds = np.array([EVENT_KINDS[int(c)] for c in ev[3]], dtype="<U10")

@@ -12,6 +12,8 @@ from ._kernels import events as _evt
 __all__ = ["Events", "Trajectory", "MapOrbit", "LyapunovResult", "PoincareSection",
            "EVENT_KINDS", "stop_reason"]
 
+MAX_EVENTS = 100   # Python-side status: simulate stopped at its max_events bound
+
 EVENT_KINDS = {_eng.SLIP_STICK: "slip-stick", _eng.STICK_SLIP: "stick-slip",
                _eng.REVERSAL: "reversal"}
 
@@ -23,11 +25,21 @@ _REASONS = {
     _evt.STEP_LIMIT: "step limit",
     _evt.NONFINITE: "non-finite state",
     _eng.NO_EVENT: "no switching event",
+    _eng.NO_BREAKAWAY: "no breakaway",
+    MAX_EVENTS: "max_events reached",
 }
 
 
 def stop_reason(status: int) -> str | None:
-    """Why a run stopped early (None: it did what was asked)."""
+    """Why a run stopped early (None: it did what was asked).
+
+    "permanent slip" / "permanent stick": proved that no switch (breakaway) happens again;
+    "no switching event": none within the search horizon ``_runner.s_cap`` (undamped motion
+    that may never return to belt speed); "no breakaway": 10 000 switches (reversals) in a
+    row without a stick, the mass keeps slipping; "max_events reached": simulate's bound;
+    "step limit" / "non-finite state": a search gave up or the state overflowed (should not
+    happen: please report it).
+    """
     return _REASONS[int(status)]
 
 

@@ -36,8 +36,8 @@ import math
 
 from numba import njit
 
-from .layout import (AMP, BP3, BP4, CA2, CA3, COSTH, HEAD, HLAM, KAPPA, KRES, LAM, NH, OM,
-                     PFREQ, PSI, SINTH, STRIDE, XFK, XV, BETA)
+from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, KAPPA, KRES,
+                     LAM, MULT, NH, OM, OMEGA, PFREQ, PSI, SINPSI, SINTH, STRIDE, XFK, XV)
 
 
 @njit(cache=True, _nrt=False)
@@ -47,16 +47,36 @@ def forced_response(prm, t):
     Returns (xp, vp, F, F', F'') where xp, vp exclude the resonant harmonic and the constant
     -sigma x_fk, and F, F', F'' include every harmonic.  One sin/cos pair per harmonic serves
     all five: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
+
+    The pairs come from one: e^{i alpha_k} = e^{i psi_k} z^{n_k}, z = e^{i omega t}, the
+    powers by repeated squaring from the previous harmonic's (multiples ascending).  Its
+    phase error, n_k times that of omega t plus a few roundings, is the size of the direct
+    cos(Omega_k t + psi_k)'s, whose argument Omega_k t carries the same n_k-fold error.
     """
     kres = int(prm[KRES])
     xp = vp = f0 = f1 = f2 = 0.0
+    wt = prm[OMEGA] * t
+    zc = math.cos(wt)
+    zs = math.sin(wt)
+    pc, ps, n_prev = 1.0, 0.0, 0         # z^n_prev
     for k in range(int(prm[NH])):
         o = HEAD + STRIDE * k
         a = prm[o + AMP]
         om = prm[o + OM]
-        alpha = om * t + prm[o + PSI]
-        c = math.cos(alpha)
-        sn = math.sin(alpha)
+        n = int(prm[o + MULT])
+        d = n - n_prev
+        if d < 0:                        # multiples out of order: start again from z^0
+            pc, ps, d = 1.0, 0.0, n
+        n_prev = n
+        bc, bs = zc, zs
+        while d > 0:                     # z^n = z^n_prev * z^d
+            if d & 1:
+                pc, ps = pc * bc - ps * bs, pc * bs + ps * bc
+            d >>= 1
+            if d > 0:
+                bc, bs = bc * bc - bs * bs, 2.0 * bc * bs
+        c = pc * prm[o + COSPSI] - ps * prm[o + SINPSI]
+        sn = pc * prm[o + SINPSI] + ps * prm[o + COSPSI]
         f0 += a * c
         f1 -= a * om * sn
         f2 -= a * om * om * c

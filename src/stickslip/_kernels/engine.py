@@ -37,6 +37,8 @@ NO_KIND, SLIP_STICK, STICK_SLIP, REVERSAL = 0, 1, 2, 3
 EVENT = 0
 END = 1
 NO_EVENT = 6     # no switching within s_cap of the last event
+NO_BREAKAWAY = 7  # MAX_BETWEEN switches (reversals) without a breakaway: the mass never sticks
+MAX_BETWEEN = 10_000
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
 REBASE = 64.0    # restart a long segment from its current state every REBASE periods
@@ -208,6 +210,7 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     status = EVENT
     evals = 0
     n_ev = 0
+    since = 0                 # switches since the last breakaway
     for n_ev in range(max_events):
         st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
             prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap)
@@ -216,7 +219,12 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             status = st
             break
         if kind != STICK_SLIP:
+            since += 1
+            if since > MAX_BETWEEN:
+                status = NO_BREAKAWAY
+                break
             continue
+        since = 0
         i = found - transient     # index of this breakaway among the kept ones
         if i - 1 >= 0 and i - 1 < n:
             out_der[(i - 1) % L] = dtau

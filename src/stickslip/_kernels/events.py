@@ -16,6 +16,10 @@ Stepping by h_safe can never jump over a root, two close roots included, and a t
 side, like Newton's method, so no separate root polishing is needed; the last residual is
 removed by one first-order correction without a further evaluation.  B comes from the closed
 form (``closed_form.slip_bounds``; F'' bound during stick), never from a sampling step.
+The search stops one evaluation early once the first root is certified to rounding: the
+same bound also gives g <= g + g' h + B h^2/2, so the root lies between h_safe and the root
+of that upper bound, an interval narrower than rounding when B (g/g')^2 <= eps |g'|
+(``certified``).
 
 Every search is bounded by a step count and reports why it stopped.
 """
@@ -26,7 +30,8 @@ from numba import njit
 
 from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
                           slip_state)
-from .layout import BP3, F2SUM, F3SUM, FSUM, KRES, LAM, PER_HI, VP, XFK, XFS, XV
+from .layout import (BP3, F2SUM, F3SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK, XFS,
+                     XV)
 
 # search outcomes
 FOUND = 0        # a root of the switching function
@@ -66,6 +71,21 @@ def pair_step(da, ga, db, gb, b):
     if h < math.inf and db - abs(gb) * h - 0.5 * b * h * h > 0.0:
         return h
     return min(h, safe_step(db, gb, b))
+
+
+@njit(cache=True, inline="always")
+def certified(g, gp, b):
+    """Newton step ds = g/|g'| if it lands on the first root to rounding, else -1.
+
+    With |g''| <= b the first root lies in [h_safe, h_up], between the roots of
+    g + g' u -+ b u^2/2, an interval of width ~ b ds^2/|g'| that holds ds.  When b ds^2 <=
+    eps |g'| it is below rounding, and so are the second-order terms of the state carried
+    from s to s + ds to first order: no further evaluation is needed to confirm the root.
+    """
+    if gp >= 0.0:
+        return -1.0
+    ds = g / -gp
+    return ds if b * ds * ds <= EPS * -gp else -1.0
 
 
 @njit(cache=True, inline="always")
@@ -159,6 +179,15 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 refined = True
             b3, b4 = slip_bounds(prm, nh, nr, cap)
             h = min(safe_step(g, gp, b3), cap)
+            ds = certified(g, gp, max(b3, b4))
+            if ds >= 0.0 and s + ds <= s_max:
+                # the state at the root, to first order from here (x to second order)
+                x3 = -prm[LAM] * acc - v + f1
+                x += (v + 0.5 * acc * ds) * ds
+                acc += x3 * ds
+                hl = prm[HLAM]
+                ec, eS = ec - ds * (hl * ec + prm[KAPPA] * eS), eS + ds * (ec - hl * eS)
+                return FOUND, s + ds, x, xv, acc, ec, eS, acc0, step
         if s + h >= s_max:
             h = s_max - s
             s = s_max
@@ -230,6 +259,12 @@ def stick_search(prm, t0, x0, s_max, max_steps):
                 h = min(h, safe_step(dm, G1, b))
         else:
             h = pair_step(dp, -G1, dm, G1, b)
+            near, slope, dirn = (dp, -G1, 1) if dp < dm else (dm, G1, -1)
+            ds = certified(near, slope, max(b, prm[F3SUM]))
+            if ds >= 0.0 and s + ds <= s_max:
+                # breakaway at s + ds; G' and F' carried there to first order
+                return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + f2 * ds, f1 + f2 * ds,
+                        step)
         if xv == 0.0:
             h = min(h, per)
         if s + h >= s_max:

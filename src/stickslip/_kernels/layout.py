@@ -15,7 +15,8 @@ Base entries (written by :mod:`stickslip.model`)
     PER_HI, PER_LO  forcing period T = 2 pi / omega as a double-double (hi + lo)
     NH    number of harmonics H
     per harmonic k (offset ``HEAD + STRIDE*k``): AMP a_k, MULT n_k, PSI psi_k, so that
-          F(tau) = sum_k a_k cos(n_k omega tau + psi_k).
+          F(tau) = sum_k a_k cos(n_k omega tau + psi_k);  derived: OM = n_k omega, BETA,
+          COSTH, SINTH (steady response), COSPSI, SINPSI = e^{i psi_k}.
 """
 
 import math
@@ -40,8 +41,8 @@ F3SUM = 19    # sum |a| Omega^3
 KRES = 20     # index of the harmonic treated in resonant form, or -1
 HEAD = 24
 
-AMP, MULT, PSI, OM, BETA, COSTH, SINTH = 0, 1, 2, 3, 4, 5, 6
-STRIDE = 8
+AMP, MULT, PSI, OM, BETA, COSTH, SINTH, COSPSI, SINPSI = 0, 1, 2, 3, 4, 5, 6, 7, 8
+STRIDE = 10
 
 # A harmonic whose response amplitude beta exceeds this is evaluated in the secular
 # (resonance-safe) form: the standard particular + homogeneous split would cancel two
@@ -105,6 +106,8 @@ def derive(prm):
         th = math.atan2(im, re)
         prm[o + COSTH] = math.cos(th)
         prm[o + SINTH] = math.sin(th)
+        prm[o + COSPSI] = math.cos(prm[o + PSI])
+        prm[o + SINPSI] = math.sin(prm[o + PSI])
         if beta > best and prm[o + AMP] != 0.0 and kappa > 0.0:
             best = beta
             kres = k
