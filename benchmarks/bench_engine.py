@@ -1,6 +1,6 @@
 """Issue 2 speed benchmark: engine vs two peers at the paper's chaotic case, on one core.
 
-    python benchmarks/bench_engine.py          # prints the table (about a minute)
+    python benchmarks/bench_engine.py          # prints the table (about 20 s)
 
 Measures, in one run (M=3, N=5, eta=2.304, other parameters eq. 22):
   * stick-slip cycles per second (one cycle = one breakaway-to-breakaway iterate of the map H)

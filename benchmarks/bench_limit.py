@@ -1,6 +1,6 @@
 """Issue 4: the engine against the limit set by its closed form; scaling; memory; levers.
 
-    python benchmarks/bench_limit.py            # full run (~5 min); writes docs/benchmarks.md
+    python benchmarks/bench_limit.py            # full run (~1 min); writes docs/benchmarks.md
                                                 # and docs/figures/bench_scaling.png
     python benchmarks/bench_limit.py --quick    # small sizes, prints only (a smoke run)
 
@@ -40,6 +40,7 @@ import stickslip as ss                      # noqa: E402
 from stickslip import _runner as R          # noqa: E402
 from stickslip._kernels.closed_form import needed_friction, slip_setup, slip_state  # noqa
 from stickslip._kernels.engine import run_map  # noqa: E402
+from stickslip import maps                  # noqa: E402
 from stickslip.maps import map_batch, pack_rows, start_states  # noqa: E402
 
 DOCS = HERE.parent / "docs"
@@ -192,23 +193,32 @@ def machine_efficiency(p, n=200_000, m=64) -> float:
     return t1 / (p * tp)
 
 
-def vs_cores(m, n) -> dict:
-    """Parallel efficiency T1 / (p T_p) of an uneven sweep (eta in [0.5, 3]), and the
-    prange chunk-size lever (0 = Numba's default static split)."""
+def vs_cores(m, n, attempts=3) -> dict:
+    """Parallel efficiency T1 / (p T_p) of an uneven sweep (eta in [0.5, 3]), side by side
+    with that of a trivially parallel loop (what the shared cores deliver at that moment),
+    and the prange chunk-size lever (0 = Numba's static split; map_batch uses 1).  Repeated:
+    the attempt on the least disturbed cores (highest calibration) is the headline."""
     rows, states = sweep_rows(m, 0.5, 3.0, M=3, N=5)
     p = numba.config.NUMBA_NUM_THREADS
-    res = {"threads": p, "rows": m, "n": n}
-    numba.set_num_threads(1)
-    res["T1"] = batch_time(rows, states, n, keep=16)
-    numba.set_num_threads(p)
-    for chunk in (0, 1, 4):
-        old = numba.set_parallel_chunksize(chunk)
-        res[f"Tp chunk {chunk}"] = batch_time(rows, states, n, keep=16)
-        numba.set_parallel_chunksize(old)
-    best = min(v for k, v in res.items() if k.startswith("Tp"))
-    res["efficiency"] = res["T1"] / (p * best)
-    res["machine efficiency"] = machine_efficiency(p)
-    return res
+    shipped = maps.parallel_chunksize          # map_batch hands out rows one at a time
+    tries = []
+    for _ in range(attempts):
+        res = {"threads": p, "rows": m, "n": n}
+        numba.set_num_threads(1)
+        res["T1"] = batch_time(rows, states, n, keep=16)
+        numba.set_num_threads(p)
+        for chunk in (0, 1, 4):
+            maps.parallel_chunksize = lambda _, c=chunk: numba.parallel_chunksize(c)
+            try:
+                res[f"Tp chunk {chunk}"] = batch_time(rows, states, n, keep=16)
+            finally:
+                maps.parallel_chunksize = shipped
+        res["efficiency"] = res["T1"] / (p * res["Tp chunk 1"])
+        res["machine efficiency"] = machine_efficiency(p)
+        tries.append(res)
+    best = max(tries, key=lambda r: r["machine efficiency"])
+    best["attempts"] = [(t["efficiency"], t["machine efficiency"]) for t in tries]
+    return best
 
 
 def vs_frequency(Ms, quick) -> list:
@@ -245,6 +255,13 @@ def fit_power(x, y) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
 
 
+def fit_affine(x, y) -> tuple[float, float, float]:
+    """(a, b, max relative residual) of y ~ a + b x by least squares."""
+    b, a = np.polyfit(x, y, 1)
+    y = np.asarray(y)
+    return float(a), float(b), float(np.max(np.abs(a + b * np.asarray(x) - y) / y))
+
+
 def run(quick: bool) -> dict:
     res = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
     res["issue2"] = BE.run(quick=quick)
@@ -277,7 +294,7 @@ def plot(res, path):
     ax[0].bar([len(names), len(names) + 1], [i2["peer a cycles/s"], i2["peer b cycles/s"]],
               0.4, color="gray", label="peers")
     ax[0].set_xticks(list(xs) + [len(names), len(names) + 1],
-                     names + ["peer a\nsolve_ivp", "peer b\nPython+brentq"])
+                     names + ["peer a\nsolve_ivp", "peer b\nPython+brentq"], fontsize=8)
     ax[0].set_yscale("log")
     ax[0].set_ylabel("stick-slip cycles / s (one core)")
     ax[0].legend()
@@ -286,16 +303,18 @@ def plot(res, path):
     ax[1].loglog(m, t, "o-", label="map_batch, 1 thread")
     ax[1].loglog(m, t[-1] * m / m[-1], "k:", label="linear")
     ax[1].set_xlabel("parameter rows in the batch")
+    ax[1].minorticks_off()
     ax[1].set_ylabel("seconds")
     ax[1].legend(loc="upper left")
     ax[1].set_title("cost vs batch size")
     fr = res["frequency"]
     om = np.array([f["omega_max"] for f in fr])
-    ept = np.array([f["evals per unit time"] for f in fr])
-    k = fit_power(om, ept)
-    ax[2].loglog(om, ept, "o-", label=f"measured (slope {k:.2f})")
+    epe = np.array([f["evals/event"] for f in fr])
+    a, b, _ = fit_affine(om, epe)
+    ax[2].plot(om, epe, "o", label="measured")
+    ax[2].plot(om, a + b * om, "k:", label=f"{a:.1f} + {b:.2f} Omega_max")
     ax[2].set_xlabel("highest forcing frequency Omega_max")
-    ax[2].set_ylabel("closed-form evaluations per unit time")
+    ax[2].set_ylabel("closed-form evaluations per event")
     ax[2].legend()
     ax[2].set_title("cost vs forcing frequency (M=3..81, N=5)")
     fig.tight_layout()
@@ -311,8 +330,9 @@ def markdown(res) -> str:
     cores = res["cores"]
     mem = res["memory"]
     fr = res["frequency"]
-    k = fit_power([f["omega_max"] for f in fr], [f["evals per unit time"] for f in fr])
-    ke = fit_power([f["omega_max"] for f in fr], [f["evals/event"] for f in fr])
+    om = [f["omega_max"] for f in fr]
+    fa, fb, fres = fit_affine(om, [f["evals/event"] for f in fr])
+    ta, tb, tres = fit_affine(om, [f["evals per unit time"] for f in fr])
     bm, bt = np.array(res["batch"]).T
     kb = fit_power(bm[1:], bt[1:])
     it = res["iterates"]
@@ -419,19 +439,20 @@ def markdown(res) -> str:
     w("")
     w(f"Cores: {cores['rows']} rows with eta in [0.5, 3] (uneven work per row), n = "
       f"{cores['n']}: one thread {cores['T1']:.3f} s; {cores['threads']} threads with prange "
-      f"chunk size 0 (Numba default) {cores['Tp chunk 0']:.3f} s, 1: {cores['Tp chunk 1']:.3f} s,"
-      f" 4: {cores['Tp chunk 4']:.3f} s; efficiency T1 / (p min Tp) = {cores['efficiency']:.2f}."
+      f"chunk size 0 (Numba's static split) {cores['Tp chunk 0']:.3f} s, 1 (dynamic, what "
+      f"map_batch uses) {cores['Tp chunk 1']:.3f} s, 4: {cores['Tp chunk 4']:.3f} s; "
+      f"efficiency T1 / (p Tp), chunk 1 = {cores['efficiency']:.2f}."
       f"  Measured right after, a trivially parallel compute loop (no engine) reached "
       f"{cores['machine efficiency']:.2f} on the same cores: that is what the shared machine "
       "delivered (other jobs use the cores), the engine's efficiency relative to it is "
-      f"{cores['efficiency'] / cores['machine efficiency']:.2f}.")
+      f"{cores['efficiency'] / cores['machine efficiency']:.2f}.  All attempts (engine, "
+      "calibration): " + ", ".join(f"({a:.2f}, {b:.2f})" for a, b in cores["attempts"]) + ".")
     w("")
     w(f"Highest forcing frequency (M = 3 ... 81 at N = 5, eta = 2.304, amplitudes fixed): the "
-      f"measured law is evaluations per unit time ~ Omega_max^{k:.2f} and evaluations per event"
-      f" ~ Omega_max^{ke:.2f} (least-squares fits over the rows below).  The curvature bounds "
-      "of the safe step grow like Omega_max^2 (sum a Omega^2), but the step iteration "
-      "converges quadratically near a root, so the count per event grows much more slowly "
-      "than the bound.")
+      f"measured law is affine, evaluations per event = {fa:.1f} + {fb:.3f} Omega_max (largest "
+      f"relative residual {fres:.1%}), evaluations per unit time = {ta:.2f} + {tb:.3f} "
+      f"Omega_max ({tres:.1%}): a fixed cost per event (convergence to a root) plus safe "
+      "steps in proportion to the oscillations of the fastest harmonic within a segment.")
     w("")
     w("| M | Omega_max | cycles/s | evaluations/event | mean cycle duration | evaluations per "
       "unit time |")

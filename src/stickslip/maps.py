@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import parallel_chunksize
 
 from . import _runner as R
 from ._kernels.engine import run_map, run_map_batch
@@ -97,8 +98,12 @@ def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep
     count = np.zeros(m, np.int64)
     status = np.zeros(m, np.int64)
     sum_log = np.zeros(m)
-    run_map_batch(rows, n, transient, states, *out, count, status, sum_log, R.MAX_STEPS,
-                  s_cap, R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+    # rows go to the threads one at a time as they finish (dynamic scheduling): their costs
+    # differ across a sweep, and with a static split the threads wait for the slowest half
+    # (docs/benchmarks.md measures both)
+    with parallel_chunksize(1):
+        run_map_batch(rows, n, transient, states, *out, count, status, sum_log, R.MAX_STEPS,
+                      s_cap, R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
     if keep < n:
         # the kernel keeps the last `keep` points in a ring: put them in time order
         first = np.where(count > keep, count % keep, 0)

@@ -214,8 +214,9 @@ def _compute_rows(plan: _Plan, oscs) -> dict:
 
 def _interleaved(m: int, threads: int) -> np.ndarray:
     """Order of a batch's rows so that each thread's contiguous share of the parallel loop
-    (numba splits it statically) holds every threads-th point: neighbouring points cost
-    alike, so the shares even out.  The order never changes a row's numbers."""
+    (under Numba's default static split) holds every threads-th point: neighbouring points
+    cost alike, so the shares even out (redundant, and harmless, under dynamic scheduling).
+    The order never changes a row's numbers."""
     return np.concatenate([np.arange(t, m, threads) for t in range(threads)])
 
 

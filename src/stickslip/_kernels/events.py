@@ -30,8 +30,8 @@ from numba import njit
 
 from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
                           slip_state)
-from .layout import (BP3, F2SUM, F3SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK, XFS,
-                     XV)
+from .layout import (BP3, CA2, F2SUM, F3SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK,
+                     XFS, XV)
 
 # search outcomes
 FOUND = 0        # a root of the switching function
@@ -179,7 +179,8 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 refined = True
             b3, b4 = slip_bounds(prm, nh, nr, cap)
             h = min(safe_step(g, gp, b3), cap)
-            ds = certified(g, gp, max(b3, b4))
+            # b4 bounds what the first-order carry of acc drops, CA2 that of (ec, eS)
+            ds = certified(g, gp, max(max(b3, b4), prm[CA2]))
             if ds >= 0.0 and s + ds <= s_max:
                 # the state at the root, to first order from here (x to second order)
                 x3 = -prm[LAM] * acc - v + f1
