@@ -21,7 +21,6 @@ frequency changes, tau is rescaled so that phi is continuous.
 from __future__ import annotations
 
 import dataclasses
-import re
 import sys
 import warnings
 from dataclasses import dataclass
@@ -33,11 +32,10 @@ from ._kernels.layout import OMEGA, PER_HI, XV
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
 from .maps import map_batch, pack_rows, start_states
 from .model import Oscillator
+from .parameters import oscillators_along, values_of
 
-__all__ = ["bifurcation", "PARAMETERS", "values_of"]
+__all__ = ["bifurcation"]
 
-PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
-_HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
 NOT_COMPUTED = "not computed"
 _CHUNK = 64          # values per parallel batch (progress and Ctrl-C granularity)
 
@@ -82,7 +80,7 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
     Ctrl-C stopped the sweep (the values finished so far are kept).
     """
     osc = R.check_oscillator(osc)
-    dim, oscs = _oscillators(osc, parameter, values)
+    dim, oscs = oscillators_along(osc, parameter, values)
     n = R.check_count("n", n)
     transient = R.check_count("transient", transient, lo=0)
     n_lyap = _lyapunov_count(lyapunov, n)
@@ -105,54 +103,6 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
         bar.close()
     return _dataset(osc, parameter, dim, values_of(oscs, parameter), res, sweeps, n,
                     transient, n_lyap, follow, (x0, v0, t0), rows[:, PER_HI])
-
-
-# -- argument checks -------------------------------------------------------------------
-def _oscillators(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
-    """(dimension name, one validated Oscillator per value)."""
-    if not isinstance(parameter, str):
-        raise ValueError(f"parameter must be a string, one of {', '.join(PARAMETERS)} or "
-                         f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
-    arr = np.asarray(values)
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"values must be a non-empty 1-D sequence of {parameter} values; "
-                         f"got shape {arr.shape}")
-    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
-        raise ValueError(f"values of {parameter} must be finite real numbers")
-    h = _HARMONIC.match(parameter)
-    if h:
-        return _harmonic_oscillators(osc, h.group(1), int(h.group(2)), arr)
-    if parameter not in PARAMETERS:
-        raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} or "
-                         f"'amplitudes[k]' / 'phases[k]' (general forcing); got {parameter!r}")
-    if osc.is_general and parameter in ("u0", "M"):
-        raise ValueError(f"parameter {parameter!r} is unused by a general forcing; sweep "
-                         "'amplitudes[k]' instead")
-    # .item(): a Python number; M and N are then checked to be whole by the Oscillator
-    return parameter, [osc.replace(**{parameter: v.item()}) for v in arr]
-
-
-def _harmonic_oscillators(osc, field, k, arr):
-    if not osc.is_general:
-        raise ValueError(f"parameter '{field}[{k}]' needs a general forcing "
-                         "(Oscillator.general); for the paper's forcing sweep 'u0'")
-    base = getattr(osc, field)
-    if k >= len(base):
-        raise ValueError(f"parameter '{field}[{k}]': k must be in [0, {len(base) - 1}]")
-    out = []
-    for v in arr:
-        new = list(base)
-        new[k] = float(v)
-        out.append(osc.replace(**{field: tuple(new)}))
-    return f"{field}_{k}", out
-
-
-def values_of(oscs, parameter) -> np.ndarray:
-    """The value of `parameter` in each oscillator (the coordinate of a sweep)."""
-    h = _HARMONIC.match(parameter)
-    if h:
-        return np.array([getattr(o, h.group(1))[int(h.group(2))] for o in oscs])
-    return np.array([getattr(o, parameter) for o in oscs])
 
 
 def _sweeps(follow) -> tuple[str, ...]:
@@ -210,29 +160,10 @@ class _Results:
         self.count[s, idx] = orbits.count
         self.reason[s, idx] = [r or "" for r in orbits.reasons()]
         if n_lyap:
-            A, err = _exponent(orbits, n_lyap)
+            A, err = orbits.exponents_with_error(n_lyap)
             self.exponent[s, idx] = A
             self.error[s, idx] = err
         self.done[s, idx] = True
-
-
-def _exponent(orbits, n_lyap):
-    """Exponent over L = n_lyap iterates and its error, as stickslip.lyapunov: half the
-    spread of the running mean R_j = (1/j) sum_{i<j} ln|H'(phi_i)| over j in (L/2, L].
-
-    Only the last `keep` terms are stored; R_j = (S - sum_{i>=j} ln|H'|)/j with S the full sum
-    gives R_j for j >= L - keep (so the window is the last min(keep, L/2) iterates).
-    """
-    A = orbits.exponents(n_lyap)
-    logs = np.log(np.abs(orbits.derivative))[:, ::-1]        # newest first
-    w = max(0, min(logs.shape[1], n_lyap - n_lyap // 2 - 1))
-    suffix = np.cumsum(logs[:, :w], axis=1)                  # sum of the last q+1 terms
-    j = n_lyap - 1 - np.arange(w)
-    running = np.concatenate([(orbits.sum_log / n_lyap)[:, None],
-                              (orbits.sum_log[:, None] - suffix) / j], axis=1)
-    with np.errstate(invalid="ignore"):
-        err = 0.5 * (running.max(axis=1) - running.min(axis=1))
-    return A, np.where(np.isfinite(A), err, np.nan)
 
 
 def _run_independent(rows, states, plan, res, bar):

@@ -77,6 +77,24 @@ class BatchOrbits:
         ok = (self.count == n) & (self.status == 0)
         return np.where(ok, self.sum_log / n, np.nan)
 
+    def exponents_with_error(self, n_lyap: int):
+        """Exponent over L = n_lyap iterates and its error, as stickslip.lyapunov: half the
+        spread of the running mean R_j = (1/j) sum_{i<j} ln|H'(phi_i)| over j in (L/2, L].
+
+        Only the last `keep` terms are stored; R_j = (S - sum_{i>=j} ln|H'|)/j with S the full sum
+        gives R_j for j >= L - keep (so the window is the last min(keep, L/2) iterates).
+        """
+        A = self.exponents(n_lyap)
+        logs = np.log(np.abs(self.derivative))[:, ::-1]        # newest first
+        w = max(0, min(logs.shape[1], n_lyap - n_lyap // 2 - 1))
+        suffix = np.cumsum(logs[:, :w], axis=1)                  # sum of the last q+1 terms
+        j = n_lyap - 1 - np.arange(w)
+        running = np.concatenate([(self.sum_log / n_lyap)[:, None],
+                                  (self.sum_log[:, None] - suffix) / j], axis=1)
+        with np.errstate(invalid="ignore"):
+            err = 0.5 * (running.max(axis=1) - running.min(axis=1))
+        return A, np.where(np.isfinite(A), err, np.nan)
+
     def reasons(self) -> list:
         return [stop_reason(s) for s in self.status]
 

@@ -39,9 +39,7 @@ import numba
 import numpy as np
 
 from . import _runner as R
-from .bifurcation import PARAMETERS, values_of
-from .bifurcation import _exponent as exponent_and_error
-from .bifurcation import _oscillators as one_value
+from .parameters import PARAMETERS, oscillators_along, values_of
 from .classify import EXPONENT_TOL, MOTIONS, PERIOD_TOL, classify_motion, detect_period
 from .maps import map_batch, pack_rows, start_states
 from .model import Oscillator
@@ -108,7 +106,7 @@ class _Plan:
         osc = self.base.replace(**plain)
         for k, x in zip(self.names, point):
             if k not in AXES:                 # a harmonic of a general forcing
-                osc = one_value(osc, k, [x])[1][0]
+                osc = oscillators_along(osc, k, [x])[1][0]
         return osc
 
     @property
@@ -141,7 +139,7 @@ def _check_grid(osc: Oscillator, grid) -> tuple[tuple, tuple, tuple]:
     names, dims, values = [], [], []
     for name, vals in grid.items():
         try:                       # the parameter checks of bifurcation(), one axis at a time
-            dim, oscs = one_value(osc, name, vals)
+            dim, oscs = oscillators_along(osc, name, vals)
         except ValueError as e:
             raise ValueError(f"grid axis {name!r}: {e}") from None
         arr = values_of(oscs, name)
@@ -203,7 +201,7 @@ def _last_finite(x: np.ndarray) -> np.ndarray:
 def _compute_rows(plan: _Plan, oscs) -> dict:
     rows, states = pack_rows(oscs), start_states(oscs, plan.x0, plan.v0, plan.t0)
     orb = map_batch(rows, plan.n, plan.transient, states, keep=plan.keep, s_cap=plan.s_cap)
-    exponent, error = exponent_and_error(orb, plan.n)
+    exponent, error = orb.exponents_with_error(plan.n)
     window = min(plan.keep, 2 * plan.max_period + 1)
     period = detect_period(orb.phi[:, -window:], plan.max_period)
     motion = classify_motion(period, exponent, error, orb.reasons())

@@ -1,0 +1,66 @@
+"""Sweepable parameters: names, and the oscillators along one parameter axis.
+
+One piece of logic for the bifurcation diagrams and the parameter-plane sweeps.  A parameter
+is an Oscillator field (PARAMETERS) or one harmonic of a general forcing, written
+``amplitudes[k]`` / ``phases[k]`` (its coordinate is then named ``amplitudes_k``).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from .model import Oscillator
+
+__all__ = ["PARAMETERS", "oscillators_along", "values_of"]
+
+PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
+_HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
+
+
+def oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
+    """(dimension name, one validated Oscillator per value)."""
+    if not isinstance(parameter, str):
+        raise ValueError(f"parameter must be a string, one of {', '.join(PARAMETERS)} or "
+                         f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
+    arr = np.asarray(values)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"values must be a non-empty 1-D sequence of {parameter} values; "
+                         f"got shape {arr.shape}")
+    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
+        raise ValueError(f"values of {parameter} must be finite real numbers")
+    h = _HARMONIC.match(parameter)
+    if h:
+        return _harmonic_oscillators(osc, h.group(1), int(h.group(2)), arr)
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} or "
+                         f"'amplitudes[k]' / 'phases[k]' (general forcing); got {parameter!r}")
+    if osc.is_general and parameter in ("u0", "M"):
+        raise ValueError(f"parameter {parameter!r} is unused by a general forcing; sweep "
+                         "'amplitudes[k]' instead")
+    # .item(): a Python number; M and N are then checked to be whole by the Oscillator
+    return parameter, [osc.replace(**{parameter: v.item()}) for v in arr]
+
+
+def _harmonic_oscillators(osc, field, k, arr):
+    if not osc.is_general:
+        raise ValueError(f"parameter '{field}[{k}]' needs a general forcing "
+                         "(Oscillator.general); for the paper's forcing sweep 'u0'")
+    base = getattr(osc, field)
+    if k >= len(base):
+        raise ValueError(f"parameter '{field}[{k}]': k must be in [0, {len(base) - 1}]")
+    out = []
+    for v in arr:
+        new = list(base)
+        new[k] = float(v)
+        out.append(osc.replace(**{field: tuple(new)}))
+    return f"{field}_{k}", out
+
+
+def values_of(oscs, parameter) -> np.ndarray:
+    """The value of `parameter` in each oscillator (the coordinate of a sweep)."""
+    h = _HARMONIC.match(parameter)
+    if h:
+        return np.array([getattr(o, h.group(1))[int(h.group(2))] for o in oscs])
+    return np.array([getattr(o, parameter) for o in oscs])
