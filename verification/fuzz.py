@@ -93,11 +93,9 @@ def run_case(c: Case, events: int = EVENTS, horizon: float = HORIZON) -> dict:
     traj = ss.simulate(c.osc, c.t0 + horizon, x0=c.x0, v0=c.v0, t0=c.t0, max_events=events)
     t_sim = time.perf_counter() - t
     chk = check_run(c.osc, traj, c.x0, c.v0, c.t0)
-    # simulate reports "step limit" when it stops at max_events; only fewer events than
-    # asked for means that a search gave up
-    gave_up = traj.stop_reason == "step limit" and len(traj.events) < events
-    stop = "max_events reached" if traj.stop_reason == "step limit" and not gave_up \
-        else traj.stop_reason
+    # "max_events reached" is the bound of the campaign; "step limit" means a search gave up
+    gave_up = traj.stop_reason == "step limit"
+    stop = traj.stop_reason
     return dict(index=c.index, flags=chk.flags | (GAVE_UP if gave_up else 0), events=chk.events,
                 kinds=Counter(traj.events.kind.tolist()), stop=stop,
                 time_error=chk.max_time_error, state_error=chk.max_state_error,
