@@ -16,5 +16,5 @@ from .sweeps import sweep
 __version__ = "0.1.0"
 
 __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_section",
-           "map_batch", "Events", "Trajectory", "MapOrbit", "LyapunovResult",
-           "PoincareSection"]
+           "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
+           "LyapunovResult", "PoincareSection"]
