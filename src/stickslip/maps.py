@@ -125,7 +125,11 @@ def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep
     if keep < n:
         # the kernel keeps the last `keep` points in a ring: put them in time order
         first = np.where(count > keep, count % keep, 0)
-        idx = (np.arange(keep)[None, :] + first[:, None]) % keep
-        out = [np.take_along_axis(o, idx, axis=1) for o in out]
+        if np.all(first == first[0]):
+            # the common case (every row complete): one rotation for the whole block
+            out = [np.roll(o, -int(first[0]), axis=1) for o in out]
+        else:
+            idx = (np.arange(keep)[None, :] + first[:, None]) % keep
+            out = [np.take_along_axis(o, idx, axis=1) for o in out]
     return BatchOrbits(t=out[0], phi=out[1], x=out[2], direction=out[3], derivative=out[4],
                        count=count, status=status, sum_log=sum_log, final_states=states)
