@@ -113,8 +113,7 @@ def map_stats(osc, n, repeats=5) -> dict:
 
     def once():
         st = R.start_state(osc, 0.0, None, 0.0)
-        return run_map(row, n, 0, st, *out, R.MAX_STEPS, R.s_cap(osc),
-                       R.MAX_EVENTS_PER_ITERATE * (n + 1))
+        return run_map(row, n, 0, st, *out, R.MAX_STEPS, R.s_cap(osc), R.event_budget(n, 0))
     count, status, sum_log, n_ev, evals = once()
     if count != n or status != 0:
         raise RuntimeError(f"map stopped early: {ss.solution.stop_reason(status)}")

@@ -7,18 +7,24 @@ from numbers import Integral
 
 import numpy as np
 
+from ._kernels.engine import MAX_BETWEEN
 from ._kernels.layout import PER_HI, PER_LO, XV, two_prod
 from .model import Oscillator, _real
 
 # Bounds that keep every loop finite; each is reported when hit, never hidden.
 MAX_STEPS = 200_000          # closed-form evaluations in one search
-MAX_EVENTS_PER_ITERATE = 10_000  # switching events between two breakaways
+MAX_EVENTS_PER_ITERATE = MAX_BETWEEN  # switching events between two breakaways (the kernel's)
 MAX_POINTS = 10_000_000      # points one call returns (each costs ~40 bytes of memory)
 
 
 def s_cap(osc: Oscillator) -> float:
     """Longest time searched for the next switching event before reporting none."""
     return max(1e4, 200.0 * osc.period)
+
+
+def event_budget(n: int, transient: int) -> int:
+    """Bound on the switching events of a run of n + transient breakaways."""
+    return MAX_EVENTS_PER_ITERATE * (n + transient + 1)
 
 
 def check_oscillator(osc) -> Oscillator:
@@ -78,5 +84,5 @@ def finite_or_raise(name: str, arr: np.ndarray) -> None:
         raise FloatingPointError(f"{name} has non-finite values: report this as a bug")
 
 
-__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "s_cap", "check_oscillator", "check_count",
-           "split_time", "split_times", "start_state", "finite_or_raise"]
+__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "event_budget", "s_cap", "check_oscillator",
+           "check_count", "split_time", "split_times", "start_state", "finite_or_raise"]

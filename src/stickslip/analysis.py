@@ -64,7 +64,7 @@ def poincare_section(osc: Oscillator, n: int, phase: float = 0.0, transient: int
     xs, vs, ms = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, np.int64)
     k_first = state[0] if r_sec >= state[1] else state[0] + 1
     count, status = run_section(row, n, transient, r_sec, state, xs, vs, ms, R.MAX_STEPS,
-                                R.s_cap(osc), R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+                                R.s_cap(osc), R.event_budget(n, transient))
     j = np.arange(count) + transient + k_first
     t = j * osc.period + r_sec
     return PoincareSection(x=xs[:count], v=vs[:count], t=t, mode=ms[:count], phase=phase,

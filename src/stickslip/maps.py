@@ -31,7 +31,7 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     state = R.start_state(osc, x0, v0, t0)
     out = [np.full(n, np.nan) for _ in range(5)]
     count, status, _, _, _ = run_map(osc._row, n, transient, state, *out, R.MAX_STEPS,
-                                     R.s_cap(osc), R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+                                     R.s_cap(osc), R.event_budget(n, transient))
     t, phi, x, direction, der = (o[:count] for o in out)
     return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
                     stop_reason=stop_reason(status), final_state=state)
@@ -121,7 +121,7 @@ def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep
     # (docs/benchmarks.md measures both)
     with parallel_chunksize(1):
         run_map_batch(rows, n, transient, states, *out, count, status, sum_log, R.MAX_STEPS,
-                      s_cap, R.MAX_EVENTS_PER_ITERATE * (n + transient + 1))
+                      s_cap, R.event_budget(n, transient))
     if keep < n:
         # the kernel keeps the last `keep` points in a ring: put them in time order
         first = np.where(count > keep, count % keep, 0)

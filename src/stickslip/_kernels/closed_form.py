@@ -16,7 +16,8 @@ Its solution from a segment start (t0, x0, v0) is written as
   written with c(s) = cos ps | 1 | cosh ps and S(s) = sin(ps)/p | s | sinh(ps)/p for
   lam < 2 | = 2 | > 2, which is continuous through critical damping:
 
-      x_h(s) = e^{-lam s/2} [X c + (V + lam X/2) S],   v_h(s) = e^{-lam s/2} [V c - (X + lam V/2) S];
+      x_h(s) = e^{-lam s/2} [X c + (V + lam X/2) S],
+      v_h(s) = e^{-lam s/2} [V c - (X + lam V/2) S];
 
 * at most one harmonic close to resonance (beta_k > BETA_RESONANT) in secular form: its response
   from zero initial values, Re[A0 g(s)] with g = int_0^s h(s-u) e^{i Omega u} du and

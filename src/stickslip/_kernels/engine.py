@@ -22,11 +22,10 @@ H'(phi_n) = dtau_{n+1}/dtau_n at the next breakaway (the scale eta/N of phi canc
 
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from .closed_form import needed_friction, slip_setup, slip_state
-from .events import (FOUND, NONFINITE, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
+from .events import (FOUND, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
                      slip_search, stick_search, ROUND)
 from .layout import (FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFK, XFS, XV,
                      two_prod)
@@ -272,9 +271,10 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
 
     state = [k, r, x, v, mode].  On the first call (first=True) a start that is released at
     once is recorded as a stick-slip event at t0.  The event arrays have a capacity; when
-    full the call returns and can be continued (first=False) from the updated state.  Samples are times (smp_k, smp_r),
-    sorted, filled from index smp_start; each is evaluated from the segment that holds it,
-    so sampling never changes the events.  Returns (n_events, status, next_sample).
+    full the call returns and can be continued (first=False) from the updated state.
+    Samples are times (smp_k, smp_r), sorted, filled from index smp_start; each is evaluated
+    from the segment that holds it, so sampling never changes the events.
+    Returns (n_events, status, next_sample).
     """
     released = resolve_start(prm, state) if first else False
     k, r, x, v = state[0], state[1], state[2], state[3]
