@@ -251,7 +251,7 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     return count, status, sum_log, n_ev + 1, evals
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                   out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
     """run_map for every row of prms on all cores (dynamic chunks: uneven work)."""

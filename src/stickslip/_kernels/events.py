@@ -45,6 +45,11 @@ EPS = 2.220446049250313e-16
 # rounding level of a switching function relative to its scale; small enough that a
 # graze missed or touched by 1e-14 is still told apart at unit scale
 ROUND = 4.0 * EPS
+# window of the curvature-based step: this many times the last step
+GROW = 2.0
+# look-ahead point: AIM times the Taylor model's root, at most LOOK safe steps away
+AIM = 1.0
+LOOK = 1.5
 
 
 @njit(cache=True, inline="always")
@@ -59,18 +64,77 @@ def safe_step(g, gp, b):
 
 
 @njit(cache=True, inline="always")
-def pair_step(da, ga, db, gb, b):
-    """min(safe_step(da, ga, b), safe_step(db, gb, b)), one square root when it can.
+def window_step(g, gp, gpp, b2, b3, wnd):
+    """A safe step that uses the curvature at the point itself, within a window wnd.
+
+    With |g'''| <= b3, g''(s + u) >= gpp - b3 u >= gpp - b3 wnd on [0, wnd], so the
+    quadratic lower bound holds on the window with b = b3 wnd - gpp when that is below the
+    global bound b2 of |g''|.  Near a root b -> max(-g'', 0): the step converges like
+    Newton's method with the true curvature, not its global bound.  gpp must already carry
+    its rounding allowance (lowered by it).
+    """
+    b = b3 * wnd - gpp
+    if b < b2:
+        return min(safe_step(g, gp, max(b, 0.0)), wnd)
+    return safe_step(g, gp, b2)
+
+
+@njit(cache=True, inline="always")
+def model_root(g, gp, gpp):
+    """Smallest positive root of the Taylor model g + gp u + gpp u^2/2 (g > 0), else inf.
+
+    Only a guess of where to look (it is never trusted without ``covered``).
+    """
+    disc = gp * gp - 2.0 * gpp * g
+    if disc < 0.0:
+        return math.inf
+    if gp < 0.0:
+        return 2.0 * g / (-gp + math.sqrt(disc))
+    if gpp < 0.0:
+        return (gp + math.sqrt(disc)) / -gpp
+    return math.inf
+
+
+@njit(cache=True, inline="always")
+def back_reach(g, gp, gpp, b2, b3, w, tol):
+    """What g, g', g'' at a look-ahead point p prove about [p - w, p] (bounds as in window_step).
+
+    Looking back from p, g(p - u) >= g - gp u - b u^2/2 with b = min(b3 w - gpp, b2): g > 0
+    between the roots u1 < u2 of that parabola.  Returns -1 if u2 <= w (nothing proved),
+    else u1 clipped to 0: 0 means g > 0 on [p - w, p) (a g within rounding of 0 with g' < 0
+    is a root at p), u1 > 0 that g > 0 on [p - w, p - u1] and the first root of g after
+    p - w lies in [p - u1, p] (p overshot it).
+    """
+    b = max(min(b3 * w - gpp, b2), 0.0)
+    a = -gp
+    if g > 0.0:
+        return 0.0 if safe_step(g, a, b) > w else -1.0
+    if a <= 0.0:
+        return -1.0
+    disc = a * a + 2.0 * b * g
+    if disc < 0.0:
+        return -1.0
+    r = math.sqrt(disc)
+    if b > 0.0 and (a + r) / b <= w:
+        return -1.0
+    if g >= -tol:
+        return 0.0
+    return -2.0 * g / (a + r)          # u1 = (a - r) / b without cancellation
+
+
+@njit(cache=True, inline="always")
+def pair_step(da, ga, ba, db, gb, bb):
+    """min(safe_step(da, ga, ba), safe_step(db, gb, bb)), one square root when it can.
 
     The farther function needs no square root when it stays clearly positive over the
     nearer one's step h: d + g u - b u^2/2 >= d - |g| h - b h^2/2 > 0 on [0, h].
     """
     if da > db:
-        da, ga, db, gb = db, gb, da, ga
-    h = safe_step(da, ga, b)
-    if h < math.inf and db - abs(gb) * h - 0.5 * b * h * h > 0.0:
+        da, ga, ba, db, gb, bb = db, gb, bb, da, ga, ba
+    h = safe_step(da, ga, ba)
+    if h < math.inf and db - abs(gb) * h - 0.5 * bb * h * h > 0.0:
         return h
-    return min(h, safe_step(db, gb, b))
+    return min(h, safe_step(db, gb, bb))
 
 
 @njit(cache=True, inline="always")
@@ -151,6 +215,8 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     undamped = prm[LAM] == 0.0
     s = 0.0
     h = 0.0
+    wnd = math.inf
+    extra = 0                           # look-ahead evaluations
     if g <= tol:
         # leaving the belt speed (after a breakaway or a reversal)
         b3, b4 = slip_bounds(prm, nh, nr, cap)
@@ -164,21 +230,26 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if h < 0.0:
             # test the current point, then choose the next step
             if not (math.isfinite(g) and math.isfinite(gp)):
-                return NONFINITE, s, x, v, acc, ec, eS, acc0, step
+                return NONFINITE, s, x, v, acc, ec, eS, acc0, step + extra
             if g < 0.0 or (g <= tol and gp <= 0.0):
                 if gp < 0.0:
                     ds = g / -gp  # first-order polish: the residual g/|g'| is a few ulps
                     x += v * ds
                     s += ds
-                return FOUND, s, x, xv, acc, ec, eS, acc0, step
+                return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra
             # a proof needs a margin above the rounding level of nh (exact tangency: R = margin)
             if prm[KRES] < 0 and margin > 0.0 and nh < margin - tol:
-                return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step
+                return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step + extra
             if (step == 256 and not undamped and not refined and prm[KRES] < 0):
                 margin = steady_margin(prm, sig)
                 refined = True
             b3, b4 = slip_bounds(prm, nh, nr, cap)
-            h = min(safe_step(g, gp, b3), cap)
+            lam_acc = prm[LAM] * acc
+            gpp = sig * (-lam_acc - v + f1) - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
+            if gp < 0.0:
+                # approaching a root: the window need not reach far beyond it
+                wnd = min(wnd, GROW * g / -gp)
+            h = min(window_step(g, gp, gpp, b3, b4, wnd), cap)
             # b4 bounds what the first-order carry of acc drops, CA2 that of (ec, eS)
             ds = certified(g, gp, max(max(b3, b4), prm[CA2]))
             if ds >= 0.0 and s + ds <= s_max:
@@ -188,21 +259,46 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 acc += x3 * ds
                 hl = prm[HLAM]
                 ec, eS = ec - ds * (hl * ec + prm[KAPPA] * eS), eS + ds * (ec - hl * eS)
-                return FOUND, s + ds, x, xv, acc, ec, eS, acc0, step
+                return FOUND, s + ds, x, xv, acc, ec, eS, acc0, step + extra
+            # look ahead: a point p beyond the safe step, kept if g > 0 up to it is proved
+            # from both ends (the bounds at s hold on [s, s + cap])
+            u = min(AIM * model_root(g, gp, gpp), LOOK * h)
+            if u > h and u <= cap and s + u < s_max:
+                q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+                gq = sig * (q[1] - xv)
+                gpq = sig * q[2]
+                la = prm[LAM] * q[2]
+                gppq = sig * (-la - q[1] + q[7]) - ROUND * (abs(la) + abs(q[1]) + abs(q[7]))
+                lo = back_reach(gq, gpq, gppq, b3, b4, u - h, tol)
+                if lo >= 0.0:
+                    if lo > 0.0:
+                        # overshot: restart just before the root, proved positive up to it
+                        extra += 1
+                        u -= lo
+                        q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+                    s += u
+                    wnd = GROW * u
+                    x, v, acc, ec, eS, nh, nr, f1 = q
+                    g = sig * (v - xv)
+                    gp = sig * acc
+                    h = -1.0
+                    continue
+                extra += 1
         if s + h >= s_max:
             h = s_max - s
             s = s_max
             x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
-            return REACHED, s, x, v, acc, ec, eS, acc0, step
+            return REACHED, s, x, v, acc, ec, eS, acc0, step + extra
         if t0 + (s + h) == t0 + s and step > 0:
             # the safe step is below the resolution of time: the root is here
-            return FOUND, s, x, xv, acc, ec, eS, acc0, step
+            return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra
         s += h
+        wnd = GROW * h
         x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
         g = sig * (v - xv)
         gp = sig * acc
         h = -1.0
-    return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps
+    return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps + extra
 
 
 @njit(cache=True, _nrt=False)
@@ -224,27 +320,29 @@ def stick_search(prm, t0, x0, s_max, max_steps):
     tol = ROUND * scale
     s = 0.0
     x = x0
+    wnd = math.inf
+    extra = 0
     # distances to the two breakaway thresholds, both kept >= 0
     for step in range(max_steps):
         if not (math.isfinite(G) and math.isfinite(G1)):
-            return NONFINITE, s, x, 0, G1, f1, step
+            return NONFINITE, s, x, 0, G1, f1, step + extra
         dp = xfs - G
         dm = xfs + G
         if step == 0:
             # at the start a root counts only if the mass is pushed out of the stick band
             if dp <= tol and (-G1 < 0.0 or (G1 == 0.0 and -f2 < 0.0)):
-                return FOUND, s, x, 1, G1, f1, step
+                return FOUND, s, x, 1, G1, f1, step + extra
             if dm <= tol and (G1 < 0.0 or (G1 == 0.0 and f2 < 0.0)):
-                return FOUND, s, x, -1, G1, f1, step
+                return FOUND, s, x, -1, G1, f1, step + extra
         else:
             if dp < 0.0 or (dp <= tol and G1 >= 0.0):
                 ds = dp / G1 if G1 > 0.0 else 0.0
-                return FOUND, s + ds, x + xv * ds, 1, G1, f1, step
+                return FOUND, s + ds, x + xv * ds, 1, G1, f1, step + extra
             if dm < 0.0 or (dm <= tol and G1 <= 0.0):
                 ds = dm / -G1 if G1 < 0.0 else 0.0
-                return FOUND, s + ds, x + xv * ds, -1, G1, f1, step
+                return FOUND, s + ds, x + xv * ds, -1, G1, f1, step + extra
         if xv == 0.0 and s > per:
-            return PERM_STICK, s, x, 0, G1, f1, step
+            return PERM_STICK, s, x, 0, G1, f1, step + extra
         if dp <= tol or dm <= tol:
             # starting on a threshold and moving inwards
             c = prm[F3SUM]
@@ -259,23 +357,52 @@ def stick_search(prm, t0, x0, s_max, max_steps):
             if dm > tol:
                 h = min(h, safe_step(dm, G1, b))
         else:
-            h = pair_step(dp, -G1, dm, G1, b)
+            # curvatures -F'' of dp and +F'' of dm bounded on the window as in window_step
+            # (|F'''| <= F3SUM), the global bound b where that is smaller
+            bw = prm[F3SUM] * wnd + ROUND * b
+            if bw - abs(f2) < b:
+                h = min(pair_step(dp, -G1, max(min(bw + f2, b), 0.0),
+                                  dm, G1, max(min(bw - f2, b), 0.0)), wnd)
+            else:
+                h = pair_step(dp, -G1, b, dm, G1, b)
             near, slope, dirn = (dp, -G1, 1) if dp < dm else (dm, G1, -1)
             ds = certified(near, slope, max(b, prm[F3SUM]))
             if ds >= 0.0 and s + ds <= s_max:
                 # breakaway at s + ds; G' and F' carried there to first order
                 return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + f2 * ds, f1 + f2 * ds,
-                        step)
+                        step + extra)
+            # look ahead as in slip_search, both thresholds proved from both ends
+            u = min(AIM * min(model_root(dp, -G1, -f2), model_root(dm, G1, f2)), LOOK * h)
+            if u > h and s + u < s_max and (xv != 0.0 or u <= per):
+                xq = x0 + xv * (s + u)
+                Gq, G1q, f1q, f2q = needed_friction(prm, t0 + s + u, xq)
+                tq = ROUND * b
+                lp = back_reach(xfs - Gq, -G1q, -f2q - tq, b, prm[F3SUM], u - h, tol)
+                lm = back_reach(xfs + Gq, G1q, f2q - tq, b, prm[F3SUM], u - h, tol)
+                if lp >= 0.0 and lm >= 0.0:
+                    lo = max(lp, lm)
+                    if lo > 0.0:
+                        # overshot a threshold: restart just before it
+                        extra += 1
+                        u -= lo
+                        xq = x0 + xv * (s + u)
+                        Gq, G1q, f1q, f2q = needed_friction(prm, t0 + s + u, xq)
+                    s += u
+                    wnd = GROW * u
+                    x, G, G1, f1, f2 = xq, Gq, G1q, f1q, f2q
+                    continue
+                extra += 1
         if xv == 0.0:
             h = min(h, per)
         if s + h >= s_max:
             s = s_max
             x = x0 + xv * s
-            return REACHED, s, x, 0, G1, f1, step
+            return REACHED, s, x, 0, G1, f1, step + extra
         if t0 + (s + h) == t0 + s and step > 0:
             # below the resolution of time: the threshold is reached here
-            return FOUND, s, x, (1 if dp < dm else -1), G1, f1, step
+            return FOUND, s, x, (1 if dp < dm else -1), G1, f1, step + extra
         s += h
+        wnd = GROW * h
         x = x0 + xv * s
         G, G1, f1, f2 = needed_friction(prm, t0 + s, x)
-    return STEP_LIMIT, s, x, 0, G1, f1, max_steps
+    return STEP_LIMIT, s, x, 0, G1, f1, max_steps + extra
