@@ -47,8 +47,7 @@ EPS = 2.220446049250313e-16
 ROUND = 4.0 * EPS
 # window of the curvature-based step: this many times the last step
 GROW = 2.0
-# look-ahead point: AIM times the Taylor model's root, at most LOOK safe steps away
-AIM = 1.0
+# look-ahead point: at most LOOK safe steps away
 LOOK = 1.5
 
 
@@ -80,46 +79,43 @@ def window_step(g, gp, gpp, b2, b3, wnd):
 
 
 @njit(cache=True, inline="always")
-def model_root(g, gp, gpp):
-    """Smallest positive root of the Taylor model g + gp u + gpp u^2/2 (g > 0), else inf.
-
-    Only a guess of where to look (it is never trusted without ``covered``).
+def look_ahead(g, gp, gpp, h):
+    """Where to look beyond the safe step h: LOOK h, or the root of the Taylor model
+    g + gp u + gpp u^2/2 where it comes first; 0 where that root is within h (the safe step
+    lands close to it anyway).  Only a guess: nothing is trusted before ``back_reach``.
     """
-    disc = gp * gp - 2.0 * gpp * g
-    if disc < 0.0:
-        return math.inf
+    u = LOOK * h
+    if g + u * (gp + 0.5 * gpp * u) > 0.0:
+        return u
+    if g + h * (gp + 0.5 * gpp * h) <= 0.0:
+        return 0.0
+    disc = max(gp * gp - 2.0 * gpp * g, 0.0)
     if gp < 0.0:
         return 2.0 * g / (-gp + math.sqrt(disc))
-    if gpp < 0.0:
-        return (gp + math.sqrt(disc)) / -gpp
-    return math.inf
+    return (gp + math.sqrt(disc)) / -gpp     # gp >= 0: the model turns down, gpp < 0
 
 
 @njit(cache=True, inline="always")
 def back_reach(g, gp, gpp, b2, b3, w, tol):
     """What g, g', g'' at a look-ahead point p prove about [p - w, p] (bounds as in window_step).
 
-    Looking back from p, g(p - u) >= g - gp u - b u^2/2 with b = min(b3 w - gpp, b2): g > 0
-    between the roots u1 < u2 of that parabola.  Returns -1 if u2 <= w (nothing proved),
-    else u1 clipped to 0: 0 means g > 0 on [p - w, p) (a g within rounding of 0 with g' < 0
-    is a root at p), u1 > 0 that g > 0 on [p - w, p - u1] and the first root of g after
-    p - w lies in [p - u1, p] (p overshot it).
+    Looking back from p, g(p - u) >= L(u) = g - gp u - b u^2/2, b = min(b3 w - gpp, b2).
+    L is concave, so L(w) > tol (above the rounding level) proves L > 0 on [0, w] when
+    g > 0.  Returns -1 when nothing is proved, else the smaller root u1 of L clipped to 0:
+    0 means g > 0 on [p - w, p) (a g within rounding of 0 is a root at p), u1 > 0 that
+    g > 0 on [p - w, p - u1) and the first root after p - w lies in [p - u1, p] (p overshot).
     """
     b = max(min(b3 * w - gpp, b2), 0.0)
     a = -gp
-    if g > 0.0:
-        return 0.0 if safe_step(g, a, b) > w else -1.0
-    if a <= 0.0:
-        return -1.0
-    disc = a * a + 2.0 * b * g
-    if disc < 0.0:
-        return -1.0
-    r = math.sqrt(disc)
-    if b > 0.0 and (a + r) / b <= w:
-        return -1.0
+    if g + w * (a - 0.5 * b * w) <= tol:
+        # a root at p to rounding, with a stretch before it too short for g to change
+        # beyond rounding, is that root (the case of a look-ahead just past a safe step
+        # that had already converged)
+        return 0.0 if abs(g) <= tol and a > 0.0 and a * w <= tol else -1.0
     if g >= -tol:
         return 0.0
-    return -2.0 * g / (a + r)          # u1 = (a - r) / b without cancellation
+    # L(0) < 0 < L(w): one root in between (a > 0)
+    return -2.0 * g / (a + math.sqrt(a * a + 2.0 * b * g))
 
 
 @njit(cache=True, inline="always")
@@ -146,10 +142,10 @@ def certified(g, gp, b):
     eps |g'| it is below rounding, and so are the second-order terms of the state carried
     from s to s + ds to first order: no further evaluation is needed to confirm the root.
     """
-    if gp >= 0.0:
-        return -1.0
-    ds = g / -gp
-    return ds if b * ds * ds <= EPS * -gp else -1.0
+    a = -gp
+    if a > 0.0 and b * g * g <= EPS * a * a * a:     # b ds^2 <= eps |g'| without a division
+        return g / a
+    return -1.0
 
 
 @njit(cache=True, inline="always")
@@ -262,7 +258,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 return FOUND, s + ds, x, xv, acc, ec, eS, acc0, step + extra
             # look ahead: a point p beyond the safe step, kept if g > 0 up to it is proved
             # from both ends (the bounds at s hold on [s, s + cap])
-            u = min(AIM * model_root(g, gp, gpp), LOOK * h)
+            u = look_ahead(g, gp, gpp, h)
             if u > h and u <= cap and s + u < s_max:
                 q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
                 gq = sig * (q[1] - xv)
@@ -372,7 +368,7 @@ def stick_search(prm, t0, x0, s_max, max_steps):
                 return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + f2 * ds, f1 + f2 * ds,
                         step + extra)
             # look ahead as in slip_search, both thresholds proved from both ends
-            u = min(AIM * min(model_root(dp, -G1, -f2), model_root(dm, G1, f2)), LOOK * h)
+            u = min(look_ahead(dp, -G1, -f2, h), look_ahead(dm, G1, f2, h))
             if u > h and s + u < s_max and (xv != 0.0 or u <= per):
                 xq = x0 + xv * (s + u)
                 Gq, G1q, f1q, f2q = needed_friction(prm, t0 + s + u, xq)
