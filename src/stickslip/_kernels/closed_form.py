@@ -45,8 +45,8 @@ from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, K
 def forced_response(prm, t):
     """Steady response of the standard harmonics and the full forcing at t.
 
-    Returns (xp, vp, F, F', F'') where xp, vp exclude the resonant harmonic and the constant
-    -sigma x_fk, and F, F', F'' include every harmonic.  One sin/cos pair per harmonic serves
+    Returns (xp, vp, F, F', F'', F''') where xp, vp exclude the resonant harmonic and the
+    constant -sigma x_fk, and F ... F''' include every harmonic.  One sin/cos pair per harmonic serves
     all five: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
 
     The pairs come from one: e^{i alpha_k} = e^{i psi_k} z^{n_k}, z = e^{i omega t}, the
@@ -55,7 +55,7 @@ def forced_response(prm, t):
     cos(Omega_k t + psi_k)'s, whose argument Omega_k t carries the same n_k-fold error.
     """
     kres = int(prm[KRES])
-    xp = vp = f0 = f1 = f2 = 0.0
+    xp = vp = f0 = f1 = f2 = f3 = 0.0
     wt = prm[OMEGA] * t
     zc = math.cos(wt)
     zs = math.sin(wt)
@@ -81,13 +81,14 @@ def forced_response(prm, t):
         f0 += a * c
         f1 -= a * om * sn
         f2 -= a * om * om * c
+        f3 += a * om * om * om * sn
         if k != kres:
             ab = a * prm[o + BETA]
             ct = prm[o + COSTH]
             st = prm[o + SINTH]
             xp += ab * (c * ct + sn * st)
             vp -= ab * om * (sn * ct - c * st)
-    return xp, vp, f0, f1, f2
+    return xp, vp, f0, f1, f2, f3
 
 
 @njit(cache=True, _nrt=False)
@@ -160,8 +161,8 @@ def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
 @njit(cache=True, _nrt=False)
 def slip_setup(prm, t0, x0, v0, sig):
     """Initial values (X, V) of the free part, e^{i(Omega t0 + psi)} of the resonant one, and
-    F(t0), F'(t0) (the start's acceleration follows from them: no second evaluation)."""
-    xp, vp, f0, f1, f2 = forced_response(prm, t0)
+    F(t0), F'(t0), F''(t0) (the start's acceleration follows from them: no second evaluation)."""
+    xp, vp, f0, f1, f2, f3 = forced_response(prm, t0)
     X = x0 + sig * prm[XFK] - xp
     V = v0 - vp
     kres = int(prm[KRES])
@@ -171,14 +172,14 @@ def slip_setup(prm, t0, x0, v0, sig):
         alpha = prm[o + OM] * t0 + prm[o + PSI]
         c0 = math.cos(alpha)
         s0 = math.sin(alpha)
-    return X, V, c0, s0, f0, f1
+    return X, V, c0, s0, f0, f1, f2
 
 
 @njit(cache=True, _nrt=False)
 def slip_state(prm, t0, sig, X, V, c0, s0, s):
     """Slip state at t0 + s.
 
-    Returns (x, v, acc, ec, eS, nh, nr, F') with acc = x'' from the equation of motion,
+    Returns (x, v, acc, ec, eS, nh, nr, F', F'') with acc = x'' from the equation of motion,
     (ec, eS) the free transition at s, nh = |(x_h, v_h)| and nr = |(x_r, v_r)| the sizes of
     the free and resonant parts (they bound the higher derivatives, see ``events``).
     """
@@ -187,7 +188,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
     hl = prm[HLAM]
     xh = ec * X + (V + hl * X) * eS
     vh = ec * V - (X + hl * V) * eS
-    xp, vp, f0, f1, f2 = forced_response(prm, t)
+    xp, vp, f0, f1, f2, f3 = forced_response(prm, t)
     x = -sig * prm[XFK] + xh + xp
     v = vh + vp
     nr = 0.0
@@ -201,7 +202,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
         nr = math.hypot(xr, vr)
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
     # sqrt, not hypot (3x slower): nh only scales bounds, |xh|, |vh| are far from overflow
-    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1
+    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1, f2
 
 
 @njit(cache=True, _nrt=False)
@@ -228,7 +229,7 @@ def slip_bounds(prm, nh, nr, h):
 
 @njit(cache=True, _nrt=False)
 def needed_friction(prm, t, x):
-    """(G, G', F', F''): G = -lam x_v - x + F(t) is the friction force that holds the mass on
-    the belt (eq. 14); G' = -x_v + F'(t) while stuck."""
-    xp, vp, f0, f1, f2 = forced_response(prm, t)
-    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f1, f2
+    """(G, G', F', F'', F'''): G = -lam x_v - x + F(t) is the friction force that holds the
+    mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck."""
+    xp, vp, f0, f1, f2, f3 = forced_response(prm, t)
+    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f1, f2, f3

@@ -82,7 +82,7 @@ def start_mode(prm, r, x, v):
     xv = prm[XV]
     if v != xv:
         return (1 if v > xv else -1), False
-    G, G1, f1, f2 = needed_friction(prm, r, x)
+    G, G1, f1, f2, f3 = needed_friction(prm, r, x)
     xfs = prm[XFS]
     tol = ROUND * (xfs + abs(x) + prm[FSUM] + abs(prm[LAM] * xv))
     if G > xfs or (G >= xfs - tol and G1 > 0.0):
@@ -182,8 +182,8 @@ def segment_state(prm, mode, r0, x0, v0, s):
     if mode == 0:
         return x0 + prm[XV] * s, prm[XV]
     sig = float(mode)
-    X, V, c0, s0, f0, f1 = slip_setup(prm, r0, x0, v0, sig)
-    x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, r0, sig, X, V, c0, s0, s)
+    X, V, c0, s0, f0, f1, f2 = slip_setup(prm, r0, x0, v0, sig)
+    x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, r0, sig, X, V, c0, s0, s)
     return x, v
 
 

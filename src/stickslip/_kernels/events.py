@@ -30,7 +30,7 @@ from numba import njit
 
 from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
                           slip_state)
-from .layout import (BP3, CA2, F2SUM, F3SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK,
+from .layout import (BP3, CA2, CA3, F2SUM, F3SUM, F4SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK,
                      XFS, XV)
 
 # search outcomes
@@ -134,17 +134,27 @@ def pair_step(da, ga, ba, db, gb, bb):
 
 
 @njit(cache=True, inline="always")
-def certified(g, gp, b):
-    """Newton step ds = g/|g'| if it lands on the first root to rounding, else -1.
+def certified(g, gp, gpp, bc):
+    """Root r of the Taylor model g + gp u + gpp u^2/2 if it is the first root of g to
+    rounding, else -1.
 
-    With |g''| <= b the first root lies in [h_safe, h_up], between the roots of
-    g + g' u -+ b u^2/2, an interval of width ~ b ds^2/|g'| that holds ds.  When b ds^2 <=
-    eps |g'| it is below rounding, and so are the second-order terms of the state carried
-    from s to s + ds to first order: no further evaluation is needed to confirm the root.
+    With |g'''| <= bc the model is off by at most bc u^3/6, and where |gpp| r <= |g'|/2 the
+    slope stays above |g'|/2, so the first root lies within bc r^3/(3 |g'|) of r: accepted
+    when that is below eps.  bc also bounds the third-order terms dropped when the state is
+    carried from s to s + r to second order, so no further evaluation is needed.
     """
     a = -gp
-    if a > 0.0 and b * g * g <= EPS * a * a * a:     # b ds^2 <= eps |g'| without a division
-        return g / a
+    if not a > 0.0:
+        return -1.0
+    # an accepted r is >= 0.8 g/a: reject cheaply, without the square root
+    if bc * g * g * g > 6.0 * EPS * a * a * a * a:
+        return -1.0
+    disc = a * a - 2.0 * gpp * g
+    if disc < 0.0:
+        return -1.0
+    r = 2.0 * g / (a + math.sqrt(disc))
+    if abs(gpp) * r <= 0.5 * a and bc * r * r * r <= 3.0 * EPS * a:
+        return r
     return -1.0
 
 
@@ -181,9 +191,31 @@ def steady_margin(prm, sig):
     h = per / n
     lo = math.inf
     for i in range(n):
-        xp, vp, f0, f1, f2 = forced_response(prm, i * h)
+        xp, vp, f0, f1, f2, f3 = forced_response(prm, i * h)
         lo = min(lo, sig * (vp - prm[XV]))
     return lo - b * h * h / 8.0
+
+
+@njit(cache=True, inline="always")
+def carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2):
+    """(x, v, acc, ec, eS) carried from a slip point to the root ds ahead (v = x_v there).
+
+    x to third order; acc from the equation of motion at the root with F to second order,
+    acc(s + ds) = acc + lam (v - x_v) - dx + F' ds + F'' ds^2/2; the free transition
+    (ec, eS) to second order along its own linear equation.
+    """
+    lam = prm[LAM]
+    hl = prm[HLAM]
+    kappa = prm[KAPPA]
+    x3 = -lam * acc - v + f1
+    dx = ds * (v + ds * (0.5 * acc + ds * x3 / 6.0))
+    acc_r = acc + lam * (v - prm[XV]) - dx + ds * (f1 + 0.5 * ds * f2)
+    c1 = -(hl * ec + kappa * eS)
+    s1 = ec - hl * eS
+    c2 = -(hl * c1 + kappa * s1)
+    s2 = c1 - hl * s1
+    return (x + dx, prm[XV], acc_r, ec + ds * (c1 + 0.5 * ds * c2),
+            eS + ds * (s1 + 0.5 * ds * s2))
 
 
 @njit(cache=True, _nrt=False)
@@ -195,7 +227,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     needed by the map derivative.
     """
     xv = prm[XV]
-    X, V, c0, s0, f0, f1 = slip_setup(prm, t0, x0, v0, sig)
+    X, V, c0, s0, f0, f1, f2 = slip_setup(prm, t0, x0, v0, sig)
     # the state at s = 0 is the start itself (free transition = identity, resonant part 0)
     x, v, ec, eS, nh, nr = x0, v0, 1.0, 0.0, math.sqrt(X * X + V * V), 0.0
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
@@ -241,21 +273,18 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 refined = True
             b3, b4 = slip_bounds(prm, nh, nr, cap)
             lam_acc = prm[LAM] * acc
-            gpp = sig * (-lam_acc - v + f1) - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
+            gpp0 = sig * (-lam_acc - v + f1)
+            gpp = gpp0 - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
             if gp < 0.0:
                 # approaching a root: the window need not reach far beyond it
                 wnd = min(wnd, GROW * g / -gp)
             h = min(window_step(g, gp, gpp, b3, b4, wnd), cap)
-            # b4 bounds what the first-order carry of acc drops, CA2 that of (ec, eS)
-            ds = certified(g, gp, max(max(b3, b4), prm[CA2]))
+            # b4 bounds g''', F3SUM the third-order terms of the carried acc, CA3 those of
+            # the carried (ec, eS)
+            ds = certified(g, gp, gpp0, max(max(b4, prm[F3SUM]), prm[CA3]))
             if ds >= 0.0 and s + ds <= s_max:
-                # the state at the root, to first order from here (x to second order)
-                x3 = -prm[LAM] * acc - v + f1
-                x += (v + 0.5 * acc * ds) * ds
-                acc += x3 * ds
-                hl = prm[HLAM]
-                ec, eS = ec - ds * (hl * ec + prm[KAPPA] * eS), eS + ds * (ec - hl * eS)
-                return FOUND, s + ds, x, xv, acc, ec, eS, acc0, step + extra
+                x, v, acc, ec, eS = carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2)
+                return FOUND, s + ds, x, v, acc, ec, eS, acc0, step + extra
             # look ahead: a point p beyond the safe step, kept if g > 0 up to it is proved
             # from both ends (the bounds at s hold on [s, s + cap])
             u = look_ahead(g, gp, gpp, h)
@@ -274,7 +303,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                         q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
                     s += u
                     wnd = GROW * u
-                    x, v, acc, ec, eS, nh, nr, f1 = q
+                    x, v, acc, ec, eS, nh, nr, f1, f2 = q
                     g = sig * (v - xv)
                     gp = sig * acc
                     h = -1.0
@@ -283,14 +312,14 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if s + h >= s_max:
             h = s_max - s
             s = s_max
-            x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+            x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, s)
             return REACHED, s, x, v, acc, ec, eS, acc0, step + extra
         if t0 + (s + h) == t0 + s and step > 0:
             # the safe step is below the resolution of time: the root is here
             return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra
         s += h
         wnd = GROW * h
-        x, v, acc, ec, eS, nh, nr, f1 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, s)
         g = sig * (v - xv)
         gp = sig * acc
         h = -1.0
@@ -309,7 +338,7 @@ def stick_search(prm, t0, x0, s_max, max_steps):
     xfs = prm[XFS]
     per = prm[PER_HI]
     b = prm[F2SUM]
-    G, G1, f1, f2 = needed_friction(prm, t0, x0)
+    G, G1, f1, f2, f3 = needed_friction(prm, t0, x0)
     if xv == 0.0 and abs(x0) + prm[FSUM] < xfs:
         return PERM_STICK, 0.0, x0, 0, G1, f1, 0
     scale = xfs + abs(prm[LAM] * xv) + abs(x0) + prm[FSUM]
@@ -362,16 +391,18 @@ def stick_search(prm, t0, x0, s_max, max_steps):
             else:
                 h = pair_step(dp, -G1, b, dm, G1, b)
             near, slope, dirn = (dp, -G1, 1) if dp < dm else (dm, G1, -1)
-            ds = certified(near, slope, max(b, prm[F3SUM]))
+            # F3SUM bounds the threshold's third derivative, F4SUM the terms G', F' drop
+            ds = certified(near, slope, -dirn * f2, max(prm[F3SUM], prm[F4SUM]))
             if ds >= 0.0 and s + ds <= s_max:
-                # breakaway at s + ds; G' and F' carried there to first order
-                return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + f2 * ds, f1 + f2 * ds,
+                # breakaway at s + ds; G' and F' carried there to second order
+                dG = ds * (f2 + 0.5 * ds * f3)
+                return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + dG, f1 + dG,
                         step + extra)
             # look ahead as in slip_search, both thresholds proved from both ends
             u = min(look_ahead(dp, -G1, -f2, h), look_ahead(dm, G1, f2, h))
             if u > h and s + u < s_max and (xv != 0.0 or u <= per):
                 xq = x0 + xv * (s + u)
-                Gq, G1q, f1q, f2q = needed_friction(prm, t0 + s + u, xq)
+                Gq, G1q, f1q, f2q, f3q = needed_friction(prm, t0 + s + u, xq)
                 tq = ROUND * b
                 lp = back_reach(xfs - Gq, -G1q, -f2q - tq, b, prm[F3SUM], u - h, tol)
                 lm = back_reach(xfs + Gq, G1q, f2q - tq, b, prm[F3SUM], u - h, tol)
@@ -382,10 +413,10 @@ def stick_search(prm, t0, x0, s_max, max_steps):
                         extra += 1
                         u -= lo
                         xq = x0 + xv * (s + u)
-                        Gq, G1q, f1q, f2q = needed_friction(prm, t0 + s + u, xq)
+                        Gq, G1q, f1q, f2q, f3q = needed_friction(prm, t0 + s + u, xq)
                     s += u
                     wnd = GROW * u
-                    x, G, G1, f1, f2 = xq, Gq, G1q, f1q, f2q
+                    x, G, G1, f1, f2, f3 = xq, Gq, G1q, f1q, f2q, f3q
                     continue
                 extra += 1
         if xv == 0.0:
@@ -400,5 +431,5 @@ def stick_search(prm, t0, x0, s_max, max_steps):
         s += h
         wnd = GROW * h
         x = x0 + xv * s
-        G, G1, f1, f2 = needed_friction(prm, t0 + s, x)
+        G, G1, f1, f2, f3 = needed_friction(prm, t0 + s, x)
     return STEP_LIMIT, s, x, 0, G1, f1, max_steps + extra

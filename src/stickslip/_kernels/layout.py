@@ -38,6 +38,7 @@ FSUM = 16     # sum |a|: bound of |F|
 F1SUM = 17    # sum |a| Omega: bound of |F'|
 F2SUM = 18    # sum |a| Omega^2: bound of |F''| (curvature of the stick switching function)
 F3SUM = 19    # sum |a| Omega^3
+F4SUM = 21    # sum |a| Omega^4
 KRES = 20     # index of the harmonic treated in resonant form, or -1
 HEAD = 24
 
@@ -113,7 +114,7 @@ def derive(prm):
             kres = k
     prm[KRES] = kres
 
-    vp = bp3 = bp4 = fs = f1 = f2 = f3 = 0.0
+    vp = bp3 = bp4 = fs = f1 = f2 = f3 = f4 = 0.0
     for k in range(nh):
         o = HEAD + STRIDE * k
         a = abs(prm[o + AMP])
@@ -122,6 +123,7 @@ def derive(prm):
         f1 += a * om
         f2 += a * om * om
         f3 += a * om ** 3
+        f4 += a * om ** 4
         if k != kres:
             ab = a * prm[o + BETA]
             vp += ab * om
@@ -134,6 +136,7 @@ def derive(prm):
     prm[F1SUM] = f1
     prm[F2SUM] = f2
     prm[F3SUM] = f3
+    prm[F4SUM] = f4
 
 
 def new_row(lam, xfk, xfs, xv, omega, amps, mults, phases, nh_max=None):
