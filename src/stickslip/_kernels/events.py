@@ -49,6 +49,8 @@ ROUND = 4.0 * EPS
 GROW = 2.0
 # look-ahead point: at most LOOK safe steps away
 LOOK = 1.5
+# look-ahead from a slip start: this many times the (half-bound) leaving step
+LEAVE = 3.0
 
 
 @njit(cache=True, inline="always")
@@ -219,6 +221,24 @@ def carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2):
 
 
 @njit(cache=True, _nrt=False)
+def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
+    """Evaluate the slip at the look-ahead point s + u and try to prove g > 0 up to it.
+
+    [s, s + cov) is already proved; the bounds b3, b4 hold on [s, s + cap].  Returns
+    (u_kept, evaluations, state): u_kept = u, or less when u overshot the root (the state
+    is then re-evaluated at the proved point just before it), or -1 when nothing is proved.
+    """
+    q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+    la = prm[LAM] * q[2]
+    gppq = sig * (-la - q[1] + q[7]) - ROUND * (abs(la) + abs(q[1]) + abs(q[7]))
+    lo = back_reach(sig * (q[1] - prm[XV]), sig * q[2], gppq, b3, b4, u - cov, tol)
+    if lo > 0.0:
+        u -= lo
+        return u, 2, slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+    return (u if lo == 0.0 else -1.0), 1, q
+
+
+@njit(cache=True, _nrt=False)
 def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     """First time s in (0, s_max] at which x' = x_v during slip in direction sig.
 
@@ -252,6 +272,18 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         h = min(leaving_step(gp, gpp, b4), cap)
         if not h > 0.0:
             h = 1e-9 * (1.0 + abs(t0))
+        # the cubic bound behind that step stays positive up to twice it: look beyond
+        u = LEAVE * h
+        if u <= cap and s + u < s_max:
+            u, n, q = slip_look(prm, t0, sig, X, V, c0, s0, s, u, 1.9 * h, b3, b4, tol)
+            extra += n
+            if u >= 0.0:
+                s = u
+                wnd = GROW * u
+                x, v, acc, ec, eS, nh, nr, f1, f2 = q
+                g = sig * (v - xv)
+                gp = sig * acc
+                h = -1.0
     else:
         h = -1.0
     for step in range(max_steps):
@@ -289,18 +321,9 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             # from both ends (the bounds at s hold on [s, s + cap])
             u = look_ahead(g, gp, gpp, h)
             if u > h and u <= cap and s + u < s_max:
-                q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
-                gq = sig * (q[1] - xv)
-                gpq = sig * q[2]
-                la = prm[LAM] * q[2]
-                gppq = sig * (-la - q[1] + q[7]) - ROUND * (abs(la) + abs(q[1]) + abs(q[7]))
-                lo = back_reach(gq, gpq, gppq, b3, b4, u - h, tol)
-                if lo >= 0.0:
-                    if lo > 0.0:
-                        # overshot: restart just before the root, proved positive up to it
-                        extra += 1
-                        u -= lo
-                        q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+                u, n, q = slip_look(prm, t0, sig, X, V, c0, s0, s, u, h, b3, b4, tol)
+                if u >= 0.0:
+                    extra += n - 1
                     s += u
                     wnd = GROW * u
                     x, v, acc, ec, eS, nh, nr, f1, f2 = q
@@ -308,7 +331,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                     gp = sig * acc
                     h = -1.0
                     continue
-                extra += 1
+                extra += n
         if s + h >= s_max:
             h = s_max - s
             s = s_max
