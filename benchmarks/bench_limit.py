@@ -63,8 +63,8 @@ def _chain_slip(prm, n, t0, sig, X, V, c0, s0, span):
     s = 0.0
     h = span / n
     for _ in range(n):
-        x, v, a, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, s)
-        s += h + 1e-300 * (x + v + a + ec + eS + nh + nr + f1 + f2)
+        x, v, a, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        s += h + 1e-300 * (x + v + a + ec + eS + nh + nr + f1 + f2 + f3)
     return s
 
 
@@ -85,7 +85,7 @@ def _spread_slip(prm, n, t0, sig, X, V, c0, s0, span):
     acc = 0.0
     h = span / n
     for i in range(n):
-        x, v, a, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, i * h)
+        x, v, a, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, i * h)
         acc += x + v + a + ec + eS + nh + nr + f1
     return acc
 

@@ -17,7 +17,7 @@ from reference import Reference  # tests/ is on sys.path (pytest prepend import 
 
 import stickslip as ss
 from stickslip import _runner as R
-from stickslip._kernels.engine import EVENT, abs_time, next_event, resolve_start
+from stickslip._kernels.engine import EVENT, NO_FWD, abs_time, next_event, resolve_start
 from stickslip._kernels.layout import PER_HI
 
 KINDS = {1: "slip-stick", 2: "stick-slip", 3: "reversal"}
@@ -40,10 +40,12 @@ def engine_events(osc, t_end, x0=0.0, v0=None, t0=0.0, cap=200):
     if released:
         record("stick-slip")
     k_end, r_end = R.split_time(row, t_end)
+    fwd = NO_FWD
     while len(out["t"]) < cap:
         s_end = (k_end - k) * row[PER_HI] + (r_end - r)
-        st, kind, k, r, x, v, mode, *_ = next_event(row, k, r, x, v, mode, s_end, 0.0, 0.0,
-                                                    0.0, R.MAX_STEPS, R.s_cap(osc))
+        st, kind, k, r, x, v, mode, *_, fwd = next_event(row, k, r, x, v, mode, s_end, 0.0,
+                                                         0.0, 0.0, R.MAX_STEPS, R.s_cap(osc),
+                                                         fwd)
         if st != EVENT:
             break
         record(KINDS[int(kind)])

@@ -161,7 +161,7 @@ def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
 @njit(cache=True, _nrt=False)
 def slip_setup(prm, t0, x0, v0, sig):
     """Initial values (X, V) of the free part, e^{i(Omega t0 + psi)} of the resonant one, and
-    F(t0), F'(t0), F''(t0) (the start's acceleration follows from them: no second evaluation)."""
+    F(t0) ... F'''(t0) (the start's acceleration follows from them: no second evaluation)."""
     xp, vp, f0, f1, f2, f3 = forced_response(prm, t0)
     X = x0 + sig * prm[XFK] - xp
     V = v0 - vp
@@ -172,14 +172,14 @@ def slip_setup(prm, t0, x0, v0, sig):
         alpha = prm[o + OM] * t0 + prm[o + PSI]
         c0 = math.cos(alpha)
         s0 = math.sin(alpha)
-    return X, V, c0, s0, f0, f1, f2
+    return X, V, c0, s0, f0, f1, f2, f3
 
 
 @njit(cache=True, _nrt=False)
 def slip_state(prm, t0, sig, X, V, c0, s0, s):
     """Slip state at t0 + s.
 
-    Returns (x, v, acc, ec, eS, nh, nr, F', F'') with acc = x'' from the equation of motion,
+    Returns (x, v, acc, ec, eS, nh, nr, F', F'', F''') with acc = x'' from the equation of motion,
     (ec, eS) the free transition at s, nh = |(x_h, v_h)| and nr = |(x_r, v_r)| the sizes of
     the free and resonant parts (they bound the higher derivatives, see ``events``).
     """
@@ -202,7 +202,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
         nr = math.hypot(xr, vr)
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
     # sqrt, not hypot (3x slower): nh only scales bounds, |xh|, |vh| are far from overflow
-    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1, f2
+    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1, f2, f3
 
 
 @njit(cache=True, _nrt=False)

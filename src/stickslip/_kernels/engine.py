@@ -38,6 +38,8 @@ END = 1
 NO_EVENT = 6     # no switching within s_cap of the last event
 NO_BREAKAWAY = 7  # MAX_BETWEEN switches (reversals) without a breakaway: the mass never sticks
 MAX_BETWEEN = 10_000
+# forcing at a segment start not known: the stick search evaluates it
+NO_FWD = (math.nan, 0.0, 0.0, 0.0)
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
 REBASE = 64.0    # restart a long segment from its current state every REBASE periods
@@ -106,12 +108,15 @@ def resolve_start(prm, state):
 
 
 @njit(cache=True, _nrt=False)
-def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
+def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
-    Returns (status, kind, k, r, x, v, mode, s, dtau, dx, dv, fprime, steps) where s is the
-    time advanced, fprime = F'(t) at a breakaway (for the next derivative's start, else 0) and
-    steps the number of closed-form evaluations in the searches.
+    fwd = (F, F', F'', F''') at the start if the last call returned them (a stick that
+    begins where a slip ended), else (nan, 0, 0, 0).  Returns (status, kind, k, r, x, v,
+    mode, s, dtau, dx, dv, fprime, steps, fwd) where s is the time advanced, fprime = F'(t)
+    at a breakaway (for the next derivative's start, else 0), steps the number of
+    closed-form evaluations in the searches and fwd the forcing at a slip-to-stick event
+    (else F = nan) for the next call.
     """
     xv = prm[XV]
     xfs = prm[XFS]
@@ -123,23 +128,24 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
     for piece in range(n_pieces):
         s_lim = min(min(s_end, s_cap) - s_total, rebase)
         if mode == 0:
-            out, s, x1, dirn, G1, f1, n = stick_search(prm, r, x, s_lim, max_steps)
-            steps += n + 1
+            out, s, x1, dirn, G1, f1, n = stick_search(prm, r, x, s_lim, max_steps, fwd)
+            fwd = NO_FWD
+            steps += n
             s_total += s
             k, r = wrap(k, r + s, prm)
             if out == FOUND:
                 dt2 = (dx - xv * dtau) / G1 if G1 != 0.0 else math.inf
                 return (EVENT, STICK_SLIP, k, r, x1, xv, dirn, s_total, dt2, f1 * dt2, 0.0,
-                        f1, steps)
+                        f1, steps, NO_FWD)
             if out != REACHED:
-                return out, NO_KIND, k, r, x1, xv, 0, s_total, dtau, dx, dv, 0.0, steps
+                return out, NO_KIND, k, r, x1, xv, 0, s_total, dtau, dx, dv, 0.0, steps, NO_FWD
             dx = dx - xv * dtau           # continue from a fixed time: no time shift
             dtau = 0.0
             x = x1
         else:
             sig = float(mode)
-            out, s, x1, v1, acc, ec, eS, acc0, n = slip_search(prm, r, x, v, sig, s_lim,
-                                                               max_steps)
+            out, s, x1, v1, acc, ec, eS, acc0, n, F1, F2, F3 = slip_search(prm, r, x, v, sig,
+                                                                           s_lim, max_steps)
             steps += n + 1
             s_total += s
             k, r = wrap(k, r + s, prm)
@@ -160,20 +166,22 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap):
                 G = acc + sig * prm[XFK]
                 f1 = 0.0
                 if abs(G) <= xfs:
+                    # F there from G = -lam x_v - x + F: the stick starts without an evaluation
                     return (EVENT, SLIP_STICK, k, r, x, v, 0, s_total, dtau, dx, dv, f1,
-                            steps)
+                            steps, (G + prm[LAM] * xv + x, F1, F2, F3))
                 new = 1 if G > 0.0 else -1
                 if new != mode:
                     return (EVENT, REVERSAL, k, r, x, v, new, s_total, dtau, dx, dv, f1,
-                            steps)
+                            steps, NO_FWD)
                 # touched belt speed and was pushed back: no switch, slip goes on
             else:
-                return out, NO_KIND, k, r, x1, v1, mode, s_total, dtau, dx, dv, 0.0, steps
+                return (out, NO_KIND, k, r, x1, v1, mode, s_total, dtau, dx, dv, 0.0, steps,
+                        NO_FWD)
         if s_total >= s_end:
-            return END, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps
+            return END, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps, NO_FWD
         if s_total >= s_cap:
             break
-    return NO_EVENT, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps
+    return NO_EVENT, NO_KIND, k, r, x, v, mode, s_total, dtau, dx, dv, 0.0, steps, NO_FWD
 
 
 @njit(cache=True, _nrt=False)
@@ -182,8 +190,8 @@ def segment_state(prm, mode, r0, x0, v0, s):
     if mode == 0:
         return x0 + prm[XV] * s, prm[XV]
     sig = float(mode)
-    X, V, c0, s0, f0, f1, f2 = slip_setup(prm, r0, x0, v0, sig)
-    x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, r0, sig, X, V, c0, s0, s)
+    X, V, c0, s0, f0, f1, f2, f3 = slip_setup(prm, r0, x0, v0, sig)
+    x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, r0, sig, X, V, c0, s0, s)
     return x, v
 
 
@@ -210,9 +218,10 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     evals = 0
     n_ev = 0
     since = 0                 # switches since the last breakaway
+    fwd = NO_FWD
     for n_ev in range(max_events):
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
-            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap)
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap, fwd)
         evals += nst
         if st != EVENT:
             status = st
@@ -289,11 +298,12 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
         ev_t[0] = abs_time(k, r, prm)
         ev_x[0], ev_v[0], ev_kind[0], ev_mode[0] = x, v, STICK_SLIP, mode
         n = 1
+    fwd = NO_FWD
     while n < cap:
         s_end = (k_end - k) * per_hi + (r_end - r)
         k0, r0, x0, v0, m0 = k, r, x, v, mode
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
-            prm, k, r, x, v, mode, s_end, 0.0, 0.0, 0.0, max_steps, s_cap)
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, s_end, 0.0, 0.0, 0.0, max_steps, s_cap, fwd)
         final = st == PERM_SLIP or st == PERM_STICK
         if final:
             # no switch ever again: the segment's closed form holds up to the end
@@ -332,11 +342,12 @@ def run_section(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_ste
     per_hi = prm[PER_HI]
     kj = k if r_sec >= r else k + 1.0   # first section time at or after the start
     count = -transient
+    fwd = NO_FWD
     status = EVENT
     for it in range(max_events):
         k0, r0, x0, v0, mm = k, r, x, v, mode
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst = next_event(
-            prm, k, r, x, v, mode, math.inf, 0.0, 0.0, 0.0, max_steps, s_cap)
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, math.inf, 0.0, 0.0, 0.0, max_steps, s_cap, fwd)
         final = st == PERM_SLIP or st == PERM_STICK   # closed form holds for ever
         while count < n:
             sj = (kj - k0) * per_hi + (r_sec - r0)

@@ -199,6 +199,12 @@ def steady_margin(prm, sig):
 
 
 @njit(cache=True, inline="always")
+def carry_forcing(ds, f1, f2, f3):
+    """(F', F'', F''') carried ds ahead to second order in ds (the next stick starts there)."""
+    return f1 + ds * (f2 + 0.5 * ds * f3), f2 + ds * f3, f3
+
+
+@njit(cache=True, inline="always")
 def carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2):
     """(x, v, acc, ec, eS) carried from a slip point to the root ds ahead (v = x_v there).
 
@@ -242,12 +248,13 @@ def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
 def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     """First time s in (0, s_max] at which x' = x_v during slip in direction sig.
 
-    Returns (outcome, s, x, v, acc, ec, eS, acc0, steps): the state at s (at the root v = x_v
-    exactly), the free transition (ec, eS) at s and the acceleration acc0 at the start, both
-    needed by the map derivative.
+    Returns (outcome, s, x, v, acc, ec, eS, acc0, steps, F', F'', F'''): the state at s (at the
+    root v = x_v exactly), the free transition (ec, eS) at s and the acceleration acc0 at the
+    start, both needed by the map derivative, and the forcing's derivatives at s (a stick
+    that starts there needs no evaluation of its own).
     """
     xv = prm[XV]
-    X, V, c0, s0, f0, f1, f2 = slip_setup(prm, t0, x0, v0, sig)
+    X, V, c0, s0, f0, f1, f2, f3 = slip_setup(prm, t0, x0, v0, sig)
     # the state at s = 0 is the start itself (free transition = identity, resonant part 0)
     x, v, ec, eS, nh, nr = x0, v0, 1.0, 0.0, math.sqrt(X * X + V * V), 0.0
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
@@ -280,7 +287,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             if u >= 0.0:
                 s = u
                 wnd = GROW * u
-                x, v, acc, ec, eS, nh, nr, f1, f2 = q
+                x, v, acc, ec, eS, nh, nr, f1, f2, f3 = q
                 g = sig * (v - xv)
                 gp = sig * acc
                 h = -1.0
@@ -290,16 +297,17 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if h < 0.0:
             # test the current point, then choose the next step
             if not (math.isfinite(g) and math.isfinite(gp)):
-                return NONFINITE, s, x, v, acc, ec, eS, acc0, step + extra
+                return NONFINITE, s, x, v, acc, ec, eS, acc0, step + extra, f1, f2, f3
             if g < 0.0 or (g <= tol and gp <= 0.0):
-                if gp < 0.0:
-                    ds = g / -gp  # first-order polish: the residual g/|g'| is a few ulps
-                    x += v * ds
-                    s += ds
-                return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra
+                # polish: the residual g/|g'| is a few ulps, or more at a shallow crossing,
+                # so the state is carried there consistently (the next stick starts from it)
+                ds = g / -gp if gp < 0.0 else 0.0
+                x, v, acc, ec, eS = carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2)
+                F1, F2, F3 = carry_forcing(ds, f1, f2, f3)
+                return FOUND, s + ds, x, v, acc, ec, eS, acc0, step + extra, F1, F2, F3
             # a proof needs a margin above the rounding level of nh (exact tangency: R = margin)
             if prm[KRES] < 0 and margin > 0.0 and nh < margin - tol:
-                return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step + extra
+                return PERM_SLIP, s, x, v, acc, ec, eS, acc0, step + extra, f1, f2, f3
             if (step == 256 and not undamped and not refined and prm[KRES] < 0):
                 margin = steady_margin(prm, sig)
                 refined = True
@@ -316,7 +324,8 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             ds = certified(g, gp, gpp0, max(max(b4, prm[F3SUM]), prm[CA3]))
             if ds >= 0.0 and s + ds <= s_max:
                 x, v, acc, ec, eS = carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2)
-                return FOUND, s + ds, x, v, acc, ec, eS, acc0, step + extra
+                F1, F2, F3 = carry_forcing(ds, f1, f2, f3)
+                return FOUND, s + ds, x, v, acc, ec, eS, acc0, step + extra, F1, F2, F3
             # look ahead: a point p beyond the safe step, kept if g > 0 up to it is proved
             # from both ends (the bounds at s hold on [s, s + cap])
             u = look_ahead(g, gp, gpp, h)
@@ -326,7 +335,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                     extra += n - 1
                     s += u
                     wnd = GROW * u
-                    x, v, acc, ec, eS, nh, nr, f1, f2 = q
+                    x, v, acc, ec, eS, nh, nr, f1, f2, f3 = q
                     g = sig * (v - xv)
                     gp = sig * acc
                     h = -1.0
@@ -335,41 +344,48 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if s + h >= s_max:
             h = s_max - s
             s = s_max
-            x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, s)
-            return REACHED, s, x, v, acc, ec, eS, acc0, step + extra
+            x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+            return REACHED, s, x, v, acc, ec, eS, acc0, step + extra, f1, f2, f3
         if t0 + (s + h) == t0 + s and step > 0:
             # the safe step is below the resolution of time: the root is here
-            return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra
+            return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra, f1, f2, f3
         s += h
         wnd = GROW * h
-        x, v, acc, ec, eS, nh, nr, f1, f2 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, s)
         g = sig * (v - xv)
         gp = sig * acc
         h = -1.0
-    return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps + extra
+    return STEP_LIMIT, s, x, v, acc, ec, eS, acc0, max_steps + extra, f1, f2, f3
 
 
 @njit(cache=True, _nrt=False)
-def stick_search(prm, t0, x0, s_max, max_steps):
+def stick_search(prm, t0, x0, s_max, max_steps, fwd):
     """First time s in [0, s_max] at which |G| = x_fs while stuck (eq. 14).
 
-    Returns (outcome, s, x, direction, G', F', steps): direction = sgn G is the slip
-    direction entered; G' and F' at the breakaway feed the map derivative.  With x_v = 0
+    fwd = (F, F', F'', F''') at the start when known (carried from the slip that ended
+    there), else F = nan.  Returns (outcome, s, x, direction, G', F', steps): direction =
+    sgn G is the slip direction entered; G' and F' at the breakaway feed the map derivative;
+    steps counts the evaluations, the start's included.  With x_v = 0
     the needed friction is periodic, so one period without a breakaway proves permanent stick.
     """
     xv = prm[XV]
     xfs = prm[XFS]
     per = prm[PER_HI]
     b = prm[F2SUM]
-    G, G1, f1, f2, f3 = needed_friction(prm, t0, x0)
+    extra = 0
+    if math.isnan(fwd[0]):
+        G, G1, f1, f2, f3 = needed_friction(prm, t0, x0)
+        extra = 1
+    else:
+        f0, f1, f2, f3 = fwd
+        G, G1 = -prm[LAM] * xv - x0 + f0, -xv + f1
     if xv == 0.0 and abs(x0) + prm[FSUM] < xfs:
-        return PERM_STICK, 0.0, x0, 0, G1, f1, 0
+        return PERM_STICK, 0.0, x0, 0, G1, f1, extra
     scale = xfs + abs(prm[LAM] * xv) + abs(x0) + prm[FSUM]
     tol = ROUND * scale
     s = 0.0
     x = x0
     wnd = math.inf
-    extra = 0
     # distances to the two breakaway thresholds, both kept >= 0
     for step in range(max_steps):
         if not (math.isfinite(G) and math.isfinite(G1)):
