@@ -38,7 +38,7 @@ sys.path.insert(0, str(HERE))
 import bench_engine as BE                   # noqa: E402
 import stickslip as ss                      # noqa: E402
 from stickslip import _runner as R          # noqa: E402
-from stickslip._kernels.closed_form import needed_friction, slip_setup, slip_state  # noqa
+from stickslip._kernels.closed_form import NO_FWD, needed_friction, slip_setup, slip_state  # noqa
 from stickslip._kernels.engine import run_map  # noqa: E402
 from stickslip import maps                  # noqa: E402
 from stickslip.maps import map_batch, pack_rows, start_states  # noqa: E402
@@ -74,8 +74,8 @@ def _chain_stick(prm, n, t0, x0, span):
     s = 0.0
     h = span / n
     for _ in range(n):
-        G, G1, f1, f2, f3 = needed_friction(prm, t0 + s, x0 + s)
-        s += h + 1e-300 * (G + G1 + f1 + f2 + f3)
+        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0 + s, x0 + s)
+        s += h + 1e-300 * (G + G1 + f0 + f1 + f2 + f3 + xp + vp)
     return s
 
 
@@ -93,7 +93,7 @@ def _spread_slip(prm, n, t0, sig, X, V, c0, s0, span):
 def evaluation_cost(osc, n=2_000_000, repeats=5) -> dict:
     """Seconds per closed-form evaluation (wall, CPU): slip state, needed friction (stick)."""
     prm = osc._row
-    X, V, c0, s0 = slip_setup(prm, 0.3, 0.1, 0.5, -1.0)[:4]
+    X, V, c0, s0 = slip_setup(prm, 0.3, 0.1, 0.5, -1.0, NO_FWD)[:4]
     span = 5.0      # a typical slip/stick duration: realistic arguments of cos/sin/exp
     args = (prm, n, 0.3, -1.0, X, V, c0, s0, span)
     out = {}

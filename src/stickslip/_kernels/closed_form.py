@@ -40,6 +40,11 @@ from numba import njit
 from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, KAPPA, KRES,
                      LAM, MULT, NH, OM, OMEGA, PFREQ, PSI, SINPSI, SINTH, STRIDE, XFK, XV)
 
+NaN = math.nan
+# values at a segment start carried from the previous segment's end, in the order
+# (xp, vp, F, F', F'', F'''); nan where not known (then they are evaluated)
+NO_FWD = (NaN, NaN, NaN, NaN, NaN, NaN)
+
 
 @njit(cache=True, _nrt=False)
 def forced_response(prm, t):
@@ -159,10 +164,18 @@ def resonant_response(prm, s, c0, s0, ca, sa, ec, eS):
 
 
 @njit(cache=True, _nrt=False)
-def slip_setup(prm, t0, x0, v0, sig):
+def slip_setup(prm, t0, x0, v0, sig, fwd):
     """Initial values (X, V) of the free part, e^{i(Omega t0 + psi)} of the resonant one, and
-    F(t0) ... F'''(t0) (the start's acceleration follows from them: no second evaluation)."""
-    xp, vp, f0, f1, f2, f3 = forced_response(prm, t0)
+    F(t0) ... F'''(t0) (the start's acceleration follows from them: no second evaluation).
+
+    The steady part and F come from fwd where known (see ``NO_FWD``), else from one
+    evaluation; returns the number of evaluations last."""
+    n = 0
+    if math.isnan(fwd[0]):
+        xp, vp, f0, f1, f2, f3 = forced_response(prm, t0)
+        n = 1
+    else:
+        xp, vp, f0, f1, f2, f3 = fwd
     X = x0 + sig * prm[XFK] - xp
     V = v0 - vp
     kres = int(prm[KRES])
@@ -172,7 +185,7 @@ def slip_setup(prm, t0, x0, v0, sig):
         alpha = prm[o + OM] * t0 + prm[o + PSI]
         c0 = math.cos(alpha)
         s0 = math.sin(alpha)
-    return X, V, c0, s0, f0, f1, f2, f3
+    return X, V, c0, s0, f0, f1, f2, f3, n
 
 
 @njit(cache=True, _nrt=False)
@@ -229,7 +242,8 @@ def slip_bounds(prm, nh, nr, h):
 
 @njit(cache=True, _nrt=False)
 def needed_friction(prm, t, x):
-    """(G, G', F', F'', F'''): G = -lam x_v - x + F(t) is the friction force that holds the
-    mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck."""
+    """(G, G', F, F', F'', F''', xp, vp): G = -lam x_v - x + F(t) is the friction force that
+    holds the mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck; the steady response
+    (xp, vp) for the slip that follows a breakaway."""
     xp, vp, f0, f1, f2, f3 = forced_response(prm, t)
-    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f1, f2, f3
+    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f0, f1, f2, f3, xp, vp

@@ -24,7 +24,7 @@ import math
 
 from numba import njit, prange
 
-from .closed_form import needed_friction, slip_setup, slip_state
+from .closed_form import NO_FWD, needed_friction, slip_setup, slip_state
 from .events import (FOUND, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
                      slip_search, stick_search, ROUND)
 from .layout import (FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFK, XFS, XV,
@@ -38,8 +38,6 @@ END = 1
 NO_EVENT = 6     # no switching within s_cap of the last event
 NO_BREAKAWAY = 7  # MAX_BETWEEN switches (reversals) without a breakaway: the mass never sticks
 MAX_BETWEEN = 10_000
-# forcing at a segment start not known: the stick search evaluates it
-NO_FWD = (math.nan, 0.0, 0.0, 0.0)
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
 REBASE = 64.0    # restart a long segment from its current state every REBASE periods
@@ -84,7 +82,7 @@ def start_mode(prm, r, x, v):
     xv = prm[XV]
     if v != xv:
         return (1 if v > xv else -1), False
-    G, G1, f1, f2, f3 = needed_friction(prm, r, x)
+    G, G1 = needed_friction(prm, r, x)[:2]
     xfs = prm[XFS]
     tol = ROUND * (xfs + abs(x) + prm[FSUM] + abs(prm[LAM] * xv))
     if G > xfs or (G >= xfs - tol and G1 > 0.0):
@@ -111,12 +109,10 @@ def resolve_start(prm, state):
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
-    fwd = (F, F', F'', F''') at the start if the last call returned them (a stick that
-    begins where a slip ended), else (nan, 0, 0, 0).  Returns (status, kind, k, r, x, v,
+    fwd: values at the start carried from the last call's event (``closed_form.NO_FWD``).  Returns (status, kind, k, r, x, v,
     mode, s, dtau, dx, dv, fprime, steps, fwd) where s is the time advanced, fprime = F'(t)
     at a breakaway (for the next derivative's start, else 0), steps the number of
-    closed-form evaluations in the searches and fwd the forcing at a slip-to-stick event
-    (else F = nan) for the next call.
+    closed-form evaluations in the searches and fwd what the next call can take over.
     """
     xv = prm[XV]
     xfs = prm[XFS]
@@ -128,7 +124,8 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
     for piece in range(n_pieces):
         s_lim = min(min(s_end, s_cap) - s_total, rebase)
         if mode == 0:
-            out, s, x1, dirn, G1, f1, n = stick_search(prm, r, x, s_lim, max_steps, fwd)
+            out, s, x1, dirn, G1, f1, n, fwd_next = stick_search(prm, r, x, s_lim, max_steps,
+                                                                  fwd)
             fwd = NO_FWD
             steps += n
             s_total += s
@@ -136,7 +133,7 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
             if out == FOUND:
                 dt2 = (dx - xv * dtau) / G1 if G1 != 0.0 else math.inf
                 return (EVENT, STICK_SLIP, k, r, x1, xv, dirn, s_total, dt2, f1 * dt2, 0.0,
-                        f1, steps, NO_FWD)
+                        f1, steps, fwd_next)
             if out != REACHED:
                 return out, NO_KIND, k, r, x1, xv, 0, s_total, dtau, dx, dv, 0.0, steps, NO_FWD
             dx = dx - xv * dtau           # continue from a fixed time: no time shift
@@ -145,8 +142,9 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
         else:
             sig = float(mode)
             out, s, x1, v1, acc, ec, eS, acc0, n, F1, F2, F3 = slip_search(prm, r, x, v, sig,
-                                                                           s_lim, max_steps)
-            steps += n + 1
+                                                                           s_lim, max_steps, fwd)
+            fwd = NO_FWD
+            steps += n
             s_total += s
             k, r = wrap(k, r + s, prm)
             # dy_fixed = Psi(s) (dy0 - f+ dtau0)
@@ -168,7 +166,7 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
                 if abs(G) <= xfs:
                     # F there from G = -lam x_v - x + F: the stick starts without an evaluation
                     return (EVENT, SLIP_STICK, k, r, x, v, 0, s_total, dtau, dx, dv, f1,
-                            steps, (G + prm[LAM] * xv + x, F1, F2, F3))
+                            steps, (math.nan, math.nan, G + prm[LAM] * xv + x, F1, F2, F3))
                 new = 1 if G > 0.0 else -1
                 if new != mode:
                     return (EVENT, REVERSAL, k, r, x, v, new, s_total, dtau, dx, dv, f1,
@@ -190,7 +188,7 @@ def segment_state(prm, mode, r0, x0, v0, s):
     if mode == 0:
         return x0 + prm[XV] * s, prm[XV]
     sig = float(mode)
-    X, V, c0, s0, f0, f1, f2, f3 = slip_setup(prm, r0, x0, v0, sig)
+    X, V, c0, s0, f0, f1, f2, f3, n = slip_setup(prm, r0, x0, v0, sig, NO_FWD)
     x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, r0, sig, X, V, c0, s0, s)
     return x, v
 

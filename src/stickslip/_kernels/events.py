@@ -28,8 +28,8 @@ import math
 
 from numba import njit
 
-from .closed_form import (forced_response, needed_friction, slip_bounds, slip_setup,
-                          slip_state)
+from .closed_form import (NO_FWD, forced_response, needed_friction, slip_bounds,
+                          slip_setup, slip_state)
 from .layout import (BP3, CA2, CA3, F2SUM, F3SUM, F4SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK,
                      XFS, XV)
 
@@ -205,6 +205,27 @@ def carry_forcing(ds, f1, f2, f3):
 
 
 @njit(cache=True, inline="always")
+def carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3):
+    """fwd = (xp, vp, F, F', F'', F''') carried ds ahead: the slip that starts at a breakaway
+    there needs no evaluation of its own.
+
+    The steady response obeys xp'' + lam xp' + xp = F (every harmonic standard), which gives
+    its higher derivatives; xp to fourth order, vp to third, F to third.  Not carried (xp =
+    nan) where xp is not known or one harmonic is kept in resonant form.
+    """
+    if prm[KRES] >= 0 or math.isnan(xp):
+        return NO_FWD
+    lam = prm[LAM]
+    ap = f0 - xp - lam * vp
+    jp = f1 - vp - lam * ap
+    sp = f2 - ap - lam * jp
+    return (xp + ds * (vp + ds * (0.5 * ap + ds * (jp / 6.0 + ds * sp / 24.0))),
+            vp + ds * (ap + ds * (0.5 * jp + ds * sp / 6.0)),
+            f0 + ds * (f1 + ds * (0.5 * f2 + ds * f3 / 6.0)),
+            f1 + ds * (f2 + 0.5 * ds * f3), f2 + ds * f3, f3)
+
+
+@njit(cache=True, inline="always")
 def carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2):
     """(x, v, acc, ec, eS) carried from a slip point to the root ds ahead (v = x_v there).
 
@@ -245,16 +266,17 @@ def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
 
 
 @njit(cache=True, _nrt=False)
-def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
+def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
     """First time s in (0, s_max] at which x' = x_v during slip in direction sig.
 
     Returns (outcome, s, x, v, acc, ec, eS, acc0, steps, F', F'', F'''): the state at s (at the
     root v = x_v exactly), the free transition (ec, eS) at s and the acceleration acc0 at the
     start, both needed by the map derivative, and the forcing's derivatives at s (a stick
-    that starts there needs no evaluation of its own).
+    that starts there needs no evaluation of its own).  fwd: the start's steady response
+    and forcing if known (``closed_form.NO_FWD``); steps counts every evaluation.
     """
     xv = prm[XV]
-    X, V, c0, s0, f0, f1, f2, f3 = slip_setup(prm, t0, x0, v0, sig)
+    X, V, c0, s0, f0, f1, f2, f3, extra = slip_setup(prm, t0, x0, v0, sig, fwd)
     # the state at s = 0 is the start itself (free transition = identity, resonant part 0)
     x, v, ec, eS, nh, nr = x0, v0, 1.0, 0.0, math.sqrt(X * X + V * V), 0.0
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
@@ -271,7 +293,6 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     s = 0.0
     h = 0.0
     wnd = math.inf
-    extra = 0                           # look-ahead evaluations
     if g <= tol:
         # leaving the belt speed (after a breakaway or a reversal)
         b3, b4 = slip_bounds(prm, nh, nr, cap)
@@ -362,25 +383,26 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
 def stick_search(prm, t0, x0, s_max, max_steps, fwd):
     """First time s in [0, s_max] at which |G| = x_fs while stuck (eq. 14).
 
-    fwd = (F, F', F'', F''') at the start when known (carried from the slip that ended
-    there), else F = nan.  Returns (outcome, s, x, direction, G', F', steps): direction =
-    sgn G is the slip direction entered; G' and F' at the breakaway feed the map derivative;
-    steps counts the evaluations, the start's included.  With x_v = 0
-    the needed friction is periodic, so one period without a breakaway proves permanent stick.
+    fwd: F ... F''' at the start when known (carried from the slip that ended there,
+    ``closed_form.NO_FWD``).  Returns (outcome, s, x, direction, G', F', steps, fwd):
+    direction = sgn G is the slip direction entered; G' and F' at the breakaway feed the map
+    derivative; steps counts the evaluations, the start's included; fwd carries the values
+    at the breakaway on to the slip.  With x_v = 0 the needed friction is periodic, so one
+    period without a breakaway proves permanent stick.
     """
     xv = prm[XV]
     xfs = prm[XFS]
     per = prm[PER_HI]
     b = prm[F2SUM]
     extra = 0
-    if math.isnan(fwd[0]):
-        G, G1, f1, f2, f3 = needed_friction(prm, t0, x0)
+    if math.isnan(fwd[2]):
+        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0, x0)
         extra = 1
     else:
-        f0, f1, f2, f3 = fwd
+        xp, vp, f0, f1, f2, f3 = fwd
         G, G1 = -prm[LAM] * xv - x0 + f0, -xv + f1
     if xv == 0.0 and abs(x0) + prm[FSUM] < xfs:
-        return PERM_STICK, 0.0, x0, 0, G1, f1, extra
+        return PERM_STICK, 0.0, x0, 0, G1, f1, extra, NO_FWD
     scale = xfs + abs(prm[LAM] * xv) + abs(x0) + prm[FSUM]
     tol = ROUND * scale
     s = 0.0
@@ -389,24 +411,28 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
     # distances to the two breakaway thresholds, both kept >= 0
     for step in range(max_steps):
         if not (math.isfinite(G) and math.isfinite(G1)):
-            return NONFINITE, s, x, 0, G1, f1, step + extra
+            return NONFINITE, s, x, 0, G1, f1, step + extra, NO_FWD
         dp = xfs - G
         dm = xfs + G
         if step == 0:
             # at the start a root counts only if the mass is pushed out of the stick band
             if dp <= tol and (-G1 < 0.0 or (G1 == 0.0 and -f2 < 0.0)):
-                return FOUND, s, x, 1, G1, f1, step + extra
+                return (FOUND, s, x, 1, G1, f1, step + extra,
+                        carry_breakaway(prm, 0.0, xp, vp, f0, f1, f2, f3))
             if dm <= tol and (G1 < 0.0 or (G1 == 0.0 and f2 < 0.0)):
-                return FOUND, s, x, -1, G1, f1, step + extra
+                return (FOUND, s, x, -1, G1, f1, step + extra,
+                        carry_breakaway(prm, 0.0, xp, vp, f0, f1, f2, f3))
         else:
             if dp < 0.0 or (dp <= tol and G1 >= 0.0):
                 ds = dp / G1 if G1 > 0.0 else 0.0
-                return FOUND, s + ds, x + xv * ds, 1, G1, f1, step + extra
+                return (FOUND, s + ds, x + xv * ds, 1, G1, f1, step + extra,
+                        carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3))
             if dm < 0.0 or (dm <= tol and G1 <= 0.0):
                 ds = dm / -G1 if G1 < 0.0 else 0.0
-                return FOUND, s + ds, x + xv * ds, -1, G1, f1, step + extra
+                return (FOUND, s + ds, x + xv * ds, -1, G1, f1, step + extra,
+                        carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3))
         if xv == 0.0 and s > per:
-            return PERM_STICK, s, x, 0, G1, f1, step + extra
+            return PERM_STICK, s, x, 0, G1, f1, step + extra, NO_FWD
         if dp <= tol or dm <= tol:
             # starting on a threshold and moving inwards
             c = prm[F3SUM]
@@ -436,12 +462,13 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
                 # breakaway at s + ds; G' and F' carried there to second order
                 dG = ds * (f2 + 0.5 * ds * f3)
                 return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + dG, f1 + dG,
-                        step + extra)
+                        step + extra, carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3))
             # look ahead as in slip_search, both thresholds proved from both ends
             u = min(look_ahead(dp, -G1, -f2, h), look_ahead(dm, G1, f2, h))
             if u > h and s + u < s_max and (xv != 0.0 or u <= per):
                 xq = x0 + xv * (s + u)
-                Gq, G1q, f1q, f2q, f3q = needed_friction(prm, t0 + s + u, xq)
+                q = needed_friction(prm, t0 + s + u, xq)
+                Gq, G1q, f2q = q[0], q[1], q[4]
                 tq = ROUND * b
                 lp = back_reach(xfs - Gq, -G1q, -f2q - tq, b, prm[F3SUM], u - h, tol)
                 lm = back_reach(xfs + Gq, G1q, f2q - tq, b, prm[F3SUM], u - h, tol)
@@ -452,10 +479,11 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
                         extra += 1
                         u -= lo
                         xq = x0 + xv * (s + u)
-                        Gq, G1q, f1q, f2q, f3q = needed_friction(prm, t0 + s + u, xq)
+                        q = needed_friction(prm, t0 + s + u, xq)
                     s += u
                     wnd = GROW * u
-                    x, G, G1, f1, f2, f3 = xq, Gq, G1q, f1q, f2q, f3q
+                    x = xq
+                    G, G1, f0, f1, f2, f3, xp, vp = q
                     continue
                 extra += 1
         if xv == 0.0:
@@ -463,12 +491,13 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
         if s + h >= s_max:
             s = s_max
             x = x0 + xv * s
-            return REACHED, s, x, 0, G1, f1, step + extra
+            return REACHED, s, x, 0, G1, f1, step + extra, NO_FWD
         if t0 + (s + h) == t0 + s and step > 0:
             # below the resolution of time: the threshold is reached here
-            return FOUND, s, x, (1 if dp < dm else -1), G1, f1, step + extra
+            return (FOUND, s, x, (1 if dp < dm else -1), G1, f1, step + extra,
+                    carry_breakaway(prm, 0.0, xp, vp, f0, f1, f2, f3))
         s += h
         wnd = GROW * h
         x = x0 + xv * s
-        G, G1, f1, f2, f3 = needed_friction(prm, t0 + s, x)
-    return STEP_LIMIT, s, x, 0, G1, f1, max_steps + extra
+        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0 + s, x)
+    return STEP_LIMIT, s, x, 0, G1, f1, max_steps + extra, NO_FWD
