@@ -413,10 +413,15 @@ def markdown(res) -> str:
           f"{r['limit cycles/s cpu']:,.0f}) | "
           f"{r['evals/event']:.2f} | {r['events/cycle']:.2f} | {r['exponent']:.4f} |")
     w("")
-    w(f"Evaluations per event are counted by the kernels (`next_event` returns them; the "
-      f"segment-start evaluation included): the gap to the limit is the number of safe steps "
-      f"(about {paper['evals/event']:.1f} per event against {E_START + E_ITER}) plus the "
-      "step arithmetic between evaluations.")
+    w(f"Evaluations per event are counted by the kernels (`next_event` returns them; a "
+      f"segment-start evaluation counted where one is made): about "
+      f"{paper['evals/event']:.2f} per event at the paper case against the limit's "
+      f"{E_START + E_ITER}.  A segment that starts at the end of the last one (stick after "
+      "slip, slip after a breakaway) takes its start values carried from that root and makes "
+      "no start evaluation, so the engine can spend fewer evaluations than the limit assumes; "
+      "what it spends beyond them are the safe steps and look-ahead points of the search, "
+      "and the gap in time is also the step arithmetic between evaluations (square roots, "
+      "divisions, bounds).")
     w("")
     w("## Scaling")
     w("")

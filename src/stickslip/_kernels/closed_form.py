@@ -51,8 +51,8 @@ def forced_response(prm, t):
     """Steady response of the standard harmonics and the full forcing at t.
 
     Returns (xp, vp, F, F', F'', F''') where xp, vp exclude the resonant harmonic and the
-    constant -sigma x_fk, and F ... F''' include every harmonic.  One sin/cos pair per harmonic serves
-    all five: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
+    constant -sigma x_fk, and F ... F''' include every harmonic.  One sin/cos pair per
+    harmonic serves all six: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
 
     The pairs come from one: e^{i alpha_k} = e^{i psi_k} z^{n_k}, z = e^{i omega t}, the
     powers by repeated squaring from the previous harmonic's (multiples ascending).  Its

@@ -109,10 +109,11 @@ def resolve_start(prm, state):
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
-    fwd: values at the start carried from the last call's event (``closed_form.NO_FWD``).  Returns (status, kind, k, r, x, v,
-    mode, s, dtau, dx, dv, fprime, steps, fwd) where s is the time advanced, fprime = F'(t)
-    at a breakaway (for the next derivative's start, else 0), steps the number of
-    closed-form evaluations in the searches and fwd what the next call can take over.
+    fwd: values at the start carried from the last call's event (``closed_form.NO_FWD``).
+    Returns (status, kind, k, r, x, v, mode, s, dtau, dx, dv, fprime, steps, fwd) where s is
+    the time advanced, fprime = F'(t) at a breakaway (for the next derivative's start, else
+    0), steps the number of closed-form evaluations in the searches and fwd what the next
+    call can take over.
     """
     xv = prm[XV]
     xfs = prm[XFS]
@@ -124,8 +125,8 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
     for piece in range(n_pieces):
         s_lim = min(min(s_end, s_cap) - s_total, rebase)
         if mode == 0:
-            out, s, x1, dirn, G1, f1, n, fwd_next = stick_search(prm, r, x, s_lim, max_steps,
-                                                                  fwd)
+            out, s, x1, dirn, G1, f1, n, fwd_next = stick_search(prm, r, x, s_lim,
+                                                                 max_steps, fwd)
             fwd = NO_FWD
             steps += n
             s_total += s

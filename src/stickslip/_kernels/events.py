@@ -2,24 +2,35 @@
 
 Every switching function g (relative velocity during slip, distance of the needed friction
 from +-x_fs during stick) is kept non-negative on the current segment.  At a point where g,
-g' are known and |g''| <= B on the step, Taylor's theorem gives
+g' are known and g'' >= -b on the step, Taylor's theorem gives
 
-    g(s + h) >= g + g' h - B h^2 / 2,
+    g(s + h) >= g + g' h - b h^2 / 2,
 
 so g has no zero before the smallest positive root of the right-hand side:
 
-    h_safe = 2 g / (-g' + sqrt(g'^2 + 2 B g))      (written without cancellation).
+    h_safe = 2 g / (-g' + sqrt(g'^2 + 2 b g))      (written without cancellation).
 
 Stepping by h_safe can never jump over a root, two close roots included, and a tangency
 (grazing) is either reached (g falls below the rounding level with g' <= 0) or passed
-(g' turns positive).  Near a simple root h_safe converges to it quadratically from the safe
-side, like Newton's method, so no separate root polishing is needed; the last residual is
-removed by one first-order correction without a further evaluation.  B comes from the closed
-form (``closed_form.slip_bounds``; F'' bound during stick), never from a sampling step.
-The search stops one evaluation early once the first root is certified to rounding: the
-same bound also gives g <= g + g' h + B h^2/2, so the root lies between h_safe and the root
-of that upper bound, an interval narrower than rounding when B (g/g')^2 <= eps |g'|
-(``certified``).
+(g' turns positive).  b comes from the closed form, never from a sampling step: the global
+bound B of |g''| (``closed_form.slip_bounds``; F'' bound during stick) or, on a window of
+length w, b = B3 w - g''(s) with B3 a bound of |g'''| (``window_step``): near a root the
+step then converges like Newton's method with the true curvature.
+
+Fewer evaluations per event come from three proofs that need no extra evaluation:
+
+* look-ahead (``look_ahead``, ``back_reach``): the next evaluation is placed beyond the safe
+  step, at the root of the Taylor model g + g' u + g'' u^2/2 or LOOK safe steps away.  The
+  same bound taken backwards from that point p proves g > 0 on [p - w, p]; with the forward
+  step that covers the whole stretch, and the point is kept.  If p overshot the root, the
+  backward bound still places the first root in [p - u1, p] and the search restarts at
+  p - u1, proved root-free up to it;
+* the certificate (``certified``): once |g'''| r^3 <= 3 eps |g'| at the root r of the
+  Taylor model, the first root is within rounding of r and the state is carried there to
+  second order, without a further evaluation;
+* carried starts: a stick starts where a slip ended, with F ... F''' carried from the slip's
+  root; a slip starts at a breakaway with the steady response and F carried from the stick's
+  root (``carry_forcing``, ``carry_breakaway``).  Neither segment start is evaluated again.
 
 Every search is bounded by a step count and reports why it stopped.
 """
@@ -30,8 +41,8 @@ from numba import njit
 
 from .closed_form import (NO_FWD, forced_response, needed_friction, slip_bounds,
                           slip_setup, slip_state)
-from .layout import (BP3, CA2, CA3, F2SUM, F3SUM, F4SUM, FSUM, HLAM, KAPPA, KRES, LAM, PER_HI, VP, XFK,
-                     XFS, XV)
+from .layout import (BP3, CA3, F2SUM, F3SUM, F4SUM, FSUM, HLAM, KAPPA, KRES, LAM,
+                     PER_HI, VP, XFK, XFS, XV)
 
 # search outcomes
 FOUND = 0        # a root of the switching function
