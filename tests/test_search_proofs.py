@@ -6,7 +6,6 @@ be made exact (|q'''| = 6 |c3|, |q''| at the window's ends), which is the tighte
 lemmas allow: any statement that is too strong shows up as a sampled point where it fails.
 """
 
-import math
 
 import numpy as np
 import pytest
