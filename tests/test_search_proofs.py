@@ -4,8 +4,9 @@ Each helper of ``stickslip._kernels.events`` turns g, g', g'' at one point and b
 |g''| and |g'''| into a statement about g on a stretch of time.  For a cubic q the bounds can
 be made exact (|q'''| = 6 |c3|, |q''| at the window's ends), which is the tightest case the
 lemmas allow: any statement that is too strong shows up as a sampled point where it fails.
+(The window step keeps a factor 3 in hand on a cubic, u^2 w/2 against u^3/6: a window term
+cut to a quarter fails here, one cut in half still holds.)
 """
-
 
 import numpy as np
 import pytest
