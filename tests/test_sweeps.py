@@ -173,6 +173,28 @@ def test_fsspec_url_store(ref, tmp_path, scheme):
 
 
 # -- resume and refusal ------------------------------------------------------------------------
+def test_error_in_the_background_thread_is_raised_and_resumed(ref, tmp_path, monkeypatch):
+    """A local sweep finishes batches (exponents, periods, the write) in a background thread:
+    an error there reaches the caller, the chunks written before it are kept, and running
+    the same call again completes the store bit-identical."""
+    store = str(tmp_path / "m.zarr")
+    real, calls = sweeps._variables, []
+
+    def failing(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            raise RuntimeError("disk full")
+        return real(*args)
+
+    monkeypatch.setattr(sweeps, "_variables", failing)
+    kw = dict(n=N_IT, transient=TRANSIENT, store=store, chunks=(1, 1), progress=False)
+    with pytest.raises(RuntimeError, match="disk full"):
+        sweeps.sweep(OSC, GRID, **kw)
+    assert zarr.open_group(store, mode="r")["done"][...].sum() == 2
+    monkeypatch.setattr(sweeps, "_variables", real)
+    same(sweeps.sweep(OSC, GRID, **kw), ref[0])
+
+
 def test_half_written_chunk_is_recomputed(ref, tmp_path):
     """Data written without its done marker (a kill between the two) is not trusted."""
     store = tmp_path / "m.zarr"

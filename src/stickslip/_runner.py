@@ -59,24 +59,31 @@ def split_time(row: np.ndarray, t) -> tuple[float, float]:
 
 
 def split_times(row: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """split_time elementwise: row is one row, or rows.T (one period per entry of t)."""
     k = np.floor(t / row[PER_HI])
     r = _remainder(row, t, k)
     neg = r < 0
-    k[neg] -= 1
-    r[neg] = _remainder(row, t[neg], k[neg])
+    if neg.any():
+        k = np.where(neg, k - 1, k)
+        r = np.where(neg, _remainder(row, t, k), r)
     return k, r
 
 
 def start_state(osc: Oscillator, x0, v0, t0) -> np.ndarray:
     """Engine state [k, r, x, v, mode] of a start; v0=None: stuck on the belt (v0 = xv)."""
+    return start_states(osc._row[None], x0, v0, t0)[0]
+
+
+def start_states(rows: np.ndarray, x0, v0, t0) -> np.ndarray:
+    """(m, 5) start_state of one start for each parameter row, at once (a row enters
+    through its period and belt speed only)."""
     x0 = _real("x0", x0)
     t0 = _real("t0", t0)
-    row = osc._row
-    xv = row[XV]
-    v0 = xv if v0 is None else _real("v0", v0)
-    k, r = split_time(row, t0)
-    mode = 0 if v0 == xv else (1 if v0 > xv else -1)
-    return np.array([k, r, x0, v0, mode], dtype=float)
+    xv = rows[:, XV]
+    v0 = xv if v0 is None else np.full(len(rows), _real("v0", v0))
+    k, r = split_times(rows.T, np.full(len(rows), t0))
+    mode = np.where(v0 == xv, 0.0, np.where(v0 > xv, 1.0, -1.0))
+    return np.stack([k, r, np.full(len(rows), x0), v0, mode], axis=1)
 
 
 def finite_or_raise(name: str, arr: np.ndarray) -> None:
@@ -85,4 +92,5 @@ def finite_or_raise(name: str, arr: np.ndarray) -> None:
 
 
 __all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "event_budget", "s_cap", "check_oscillator",
-           "check_count", "split_time", "split_times", "start_state", "finite_or_raise"]
+           "check_count", "split_time", "split_times", "start_state", "start_states",
+           "finite_or_raise"]

@@ -12,7 +12,8 @@ from ._kernels.engine import run_map, run_map_batch
 from .model import Oscillator
 from .solution import MapOrbit, stop_reason
 
-__all__ = ["stick_slip_map", "map_batch", "BatchOrbits", "pack_rows", "start_states"]
+__all__ = ["stick_slip_map", "map_batch", "BatchRun", "BatchOrbits", "pack_rows",
+           "start_states"]
 
 
 def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=None,
@@ -51,7 +52,7 @@ def pack_rows(oscs) -> np.ndarray:
 
 def start_states(oscs, x0=0.0, v0=None, t0=0.0) -> np.ndarray:
     """(m, 5) engine start states, one per oscillator (same start for all)."""
-    return np.stack([R.start_state(o, x0, v0, t0) for o in oscs])
+    return R.start_states(pack_rows(oscs), x0, v0, t0)
 
 
 @dataclass(frozen=True)
@@ -77,23 +78,30 @@ class BatchOrbits:
         ok = (self.count == n) & (self.status == 0)
         return np.where(ok, self.sum_log / n, np.nan)
 
-    def exponents_with_error(self, n_lyap: int):
+    def exponents_with_error(self, n_lyap: int, block: int = 64):
         """Exponent over L = n_lyap iterates and its error, as stickslip.lyapunov: half the
         spread of the running mean R_j = (1/j) sum_{i<j} ln|H'(phi_i)| over j in (L/2, L].
 
         Only the last `keep` terms are stored; R_j = (S - sum_{i>=j} ln|H'|)/j with S the full sum
         gives R_j for j >= L - keep (so the window is the last min(keep, L/2) iterates).
+        Computed `block` rows at a time: temporaries of the whole batch would be page-faulted
+        in at every call (the rows never mix, so the numbers are the same).
         """
         A = self.exponents(n_lyap)
-        logs = np.log(np.abs(self.derivative))[:, ::-1]        # newest first
+        err = np.concatenate([self._spread(n_lyap, slice(i, i + block))
+                              for i in range(0, max(len(A), 1), block)])
+        return A, np.where(np.isfinite(A), err, np.nan)
+
+    def _spread(self, n_lyap: int, rows: slice) -> np.ndarray:
+        logs = np.log(np.abs(self.derivative[rows]))[:, ::-1]   # newest first
         w = max(0, min(logs.shape[1], n_lyap - n_lyap // 2 - 1))
         suffix = np.cumsum(logs[:, :w], axis=1)                  # sum of the last q+1 terms
         j = n_lyap - 1 - np.arange(w)
-        running = np.concatenate([(self.sum_log / n_lyap)[:, None],
-                                  (self.sum_log[:, None] - suffix) / j], axis=1)
+        sum_log = self.sum_log[rows]
+        running = np.concatenate([(sum_log / n_lyap)[:, None],
+                                  (sum_log[:, None] - suffix) / j], axis=1)
         with np.errstate(invalid="ignore"):
-            err = 0.5 * (running.max(axis=1) - running.min(axis=1))
-        return A, np.where(np.isfinite(A), err, np.nan)
+            return 0.5 * (running.max(axis=1) - running.min(axis=1))
 
     def reasons(self) -> list:
         return [stop_reason(s) for s in self.status]
@@ -108,28 +116,65 @@ def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep
     in place to the final states; keep : how many of the last points to return per row
     (default n; less keeps memory flat for long runs, the exponent still uses all n).
     """
-    rows = np.ascontiguousarray(rows, dtype=float)
-    states = np.ascontiguousarray(states, dtype=float)
-    m = rows.shape[0]
-    keep = n if keep is None else max(1, min(keep, n))
-    out = [np.full((m, keep), np.nan) for _ in range(5)]
-    count = np.zeros(m, np.int64)
-    status = np.zeros(m, np.int64)
-    sum_log = np.zeros(m)
-    # rows go to the threads one at a time as they finish (dynamic scheduling): their costs
-    # differ across a sweep, and with a static split the threads wait for the slowest half
-    # (docs/benchmarks.md measures both)
-    with parallel_chunksize(1):
-        run_map_batch(rows, n, transient, states, *out, count, status, sum_log, R.MAX_STEPS,
-                      s_cap, R.event_budget(n, transient))
-    if keep < n:
-        # the kernel keeps the last `keep` points in a ring: put them in time order
-        first = np.where(count > keep, count % keep, 0)
-        if np.all(first == first[0]):
-            # the common case (every row complete): one rotation for the whole block
-            out = [np.roll(o, -int(first[0]), axis=1) for o in out]
+    return BatchRun(rows, n, transient, states, keep, s_cap).compute().orbits()
+
+
+class BatchRun:
+    """One map_batch call in its three steps, for a caller that overlaps its own Python work
+    with the kernel (a sweep): construction allocates, compute() is the kernel alone (it
+    releases the GIL, so another thread can run meanwhile), orbits() puts the rings in time
+    order.  ``out``: five float64 arrays of shape (>= m, keep) to fill instead of allocating
+    (fresh arrays are page-faulted in at every batch, which costs as much as a sweep's
+    other Python work on them)."""
+
+    def __init__(self, rows, n, transient, states, keep=None, s_cap=1e4, out=None):
+        self.rows = np.ascontiguousarray(rows, dtype=float)
+        self.states = np.ascontiguousarray(states, dtype=float)
+        m = self.rows.shape[0]
+        self.n, self.transient, self.s_cap = n, transient, s_cap
+        self.keep = n if keep is None else max(1, min(keep, n))
+        if out is None:
+            out = [np.empty((m, self.keep)) for _ in range(5)]
+        self.out = [o[:m] for o in out]
+        for o in self.out:
+            o.fill(np.nan)
+        self.count = np.zeros(m, np.int64)
+        self.status = np.zeros(m, np.int64)
+        self.sum_log = np.zeros(m)
+
+    def compute(self) -> BatchRun:
+        # rows go to the threads one at a time as they finish (dynamic scheduling): their
+        # costs differ across a sweep, and with a static split the threads wait for the
+        # slowest half (docs/benchmarks.md measures both)
+        with parallel_chunksize(1):
+            run_map_batch(self.rows, self.n, self.transient, self.states, *self.out, self.count,
+                          self.status, self.sum_log, R.MAX_STEPS, self.s_cap,
+                          R.event_budget(self.n, self.transient))
+        return self
+
+    def orbits(self) -> BatchOrbits:
+        """The orbits, their arrays in time order (rotated in place: views of ``out``)."""
+        if self.keep < self.n:
+            _in_time_order(self.out, self.count, self.keep)
+        t, phi, x, direction, der = self.out
+        return BatchOrbits(t=t, phi=phi, x=x, direction=direction, derivative=der,
+                           count=self.count, status=self.status, sum_log=self.sum_log,
+                           final_states=self.states)
+
+
+def _in_time_order(arrays, count, keep, block=64):
+    """The kernel keeps the last `keep` points of row i in a ring that starts at count % keep
+    (once it wrapped): rotate every row to time order, in place, `block` rows at a time (a
+    rotation of whole arrays would allocate, and page-fault, a copy of each)."""
+    first = np.where(count > keep, count % keep, 0)
+    for i in range(0, len(first), block):
+        f = first[i:i + block]
+        if np.all(f == f[0]):
+            # the common case (every row complete): one rotation for the block
+            if f[0]:
+                for o in arrays:
+                    o[i:i + block] = np.roll(o[i:i + block], -int(f[0]), axis=1)
         else:
-            idx = (np.arange(keep)[None, :] + first[:, None]) % keep
-            out = [np.take_along_axis(o, idx, axis=1) for o in out]
-    return BatchOrbits(t=out[0], phi=out[1], x=out[2], direction=out[3], derivative=out[4],
-                       count=count, status=status, sum_log=sum_log, final_states=states)
+            idx = (np.arange(keep)[None, :] + f[:, None]) % keep
+            for o in arrays:
+                o[i:i + block] = np.take_along_axis(o[i:i + block], idx, axis=1)

@@ -60,6 +60,12 @@ def _positive_int(name: str, value) -> int:
     return int(value)
 
 
+# Fields that __post_init__ checks against each other (all others are checked one by one):
+# a sweep that checked every axis value alone still needs the full checks at each grid
+# point where its axes hold both fields of such a pair.
+CHECKED_TOGETHER = (frozenset({"M", "N"}), frozenset({"xfk", "xfs"}))
+
+
 @dataclass(frozen=True)
 class Oscillator:
     """A dry-friction oscillator on a moving belt under two-frequency forcing.
@@ -165,6 +171,15 @@ class Oscillator:
         if bad:
             raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: {sorted(names)}")
         return dataclasses.replace(self, **changes)
+
+    def _prechecked(self, **changes) -> Oscillator:
+        """replace() with values that passed its checks already, as Python floats and ints
+        (a sweep checks each axis value once, not at every grid point): the same oscillator,
+        row included, several times faster."""
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__, **changes)
+        object.__setattr__(new, "_row", new._pack())
+        return new
 
     # -- derived quantities ------------------------------------------------------------
     @property

@@ -21,18 +21,20 @@ chunks run.  A chunk is written data first and then its cell of the ``done`` arr
 object per chunk, written last): a chunk interrupted while being written is not marked
 and is computed again, so re-running the same call after a kill resumes.  A store made with
 other parameters is refused.  Memory stays flat: a chunk is computed in row batches of
-at most BATCH_BYTES of orbit tails and written before the next one.
+at most BATCH_BYTES of orbit tails, and written before the next one (a local sweep holds
+two batches' arrays: it prepares the next batch and finishes the last while the kernel
+runs).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
 import math
 import os
 import sys
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba
@@ -41,8 +43,8 @@ import numpy as np
 from . import _runner as R
 from .parameters import PARAMETERS, oscillators_along, values_of
 from .classify import EXPONENT_TOL, MOTIONS, PERIOD_TOL, classify_motion, detect_period
-from .maps import map_batch, pack_rows, start_states
-from .model import Oscillator
+from .maps import BatchRun, pack_rows
+from .model import CHECKED_TOGETHER, Oscillator
 
 __all__ = ["sweep", "open_sweep", "AXES", "VARIABLES", "MAX_PERIOD"]
 
@@ -51,7 +53,7 @@ _INT_AXES = ("M", "N")
 VARIABLES = ("lyapunov", "lyapunov_error", "period", "motion", "last_x")
 MAX_PERIOD = 64                  # longest period looked for (window of 2*64+1 points)
 DEFAULT_CHUNK = 64               # points per axis in a chunk
-BATCH_BYTES = 64 * 2**20         # orbit tails held at once while computing a chunk
+BATCH_BYTES = 64 * 2**20         # orbit tails of one batch of a chunk's rows
 _DTYPES = {"lyapunov": "f8", "lyapunov_error": "f8", "period": "i4", "motion": "i1",
            "last_x": "f8"}
 _FILL = {"lyapunov": math.nan, "lyapunov_error": math.nan, "period": -1, "motion": -1,
@@ -96,14 +98,18 @@ class _Plan:
         return tuple(slice(b * c, min((b + 1) * c, s))
                      for b, c, s in zip(block, self.chunks, self.shape))
 
-    def oscillators(self, block) -> list:
-        """The oscillator of every point of a chunk, in C order of the chunk."""
+    def rows(self, block, points) -> np.ndarray:
+        """Kernel parameter rows of the points of a chunk at these flat (C order) indices."""
         axes = [v[s] for v, s in zip(self.values, self.slices(block))]
-        return [self._at(point) for point in itertools.product(*axes)]
+        where = np.unravel_index(points, [len(a) for a in axes])
+        return pack_rows([self._at([a[i] for a, i in zip(axes, ix)]) for ix in zip(*where)])
 
     def _at(self, point) -> Oscillator:
         plain = {k: _py(k, x) for k, x in zip(self.names, point) if k in AXES}
-        osc = self.base.replace(**plain)
+        if any(pair <= set(self.names) for pair in CHECKED_TOGETHER):
+            osc = self.base.replace(**plain)        # these axes are checked at each point
+        else:                                       # each value passed _check_grid alone
+            osc = self.base._prechecked(**plain)
         for k, x in zip(self.names, point):
             if k not in AXES:                 # a harmonic of a general forcing
                 osc = oscillators_along(osc, k, [x])[1][0]
@@ -114,6 +120,13 @@ class _Plan:
         """Points kept per orbit: the period window and the derivatives of the last half
         (counts n//2 + 1 .. n of the running mean, the window of stickslip.lyapunov)."""
         return max(1, min(self.n, 2 * self.max_period + 1), self.n - self.n // 2 - 1)
+
+    @property
+    def per_batch(self) -> int:
+        """Rows in one kernel call: BATCH_BYTES of orbit tails (5 float64 arrays a row).
+        Large batches pay off: cores idle at the end of each while its last rows finish
+        (about 0.1 core-second a batch on the map of benchmarks/bench_sweep.py)."""
+        return max(64, BATCH_BYTES // (5 * 8 * self.keep))
 
     def spec(self) -> dict:
         """What makes the store's numbers what they are (the grid values are checked apart)."""
@@ -198,9 +211,7 @@ def _last_finite(x: np.ndarray) -> np.ndarray:
     return np.where(ok.any(axis=1), x[np.arange(len(x)), idx], math.nan)
 
 
-def _compute_rows(plan: _Plan, oscs) -> dict:
-    rows, states = pack_rows(oscs), start_states(oscs, plan.x0, plan.v0, plan.t0)
-    orb = map_batch(rows, plan.n, plan.transient, states, keep=plan.keep, s_cap=plan.s_cap)
+def _variables(plan: _Plan, orb) -> dict:
     exponent, error = orb.exponents_with_error(plan.n)
     window = min(plan.keep, 2 * plan.max_period + 1)
     period = detect_period(orb.phi[:, -window:], plan.max_period)
@@ -218,22 +229,76 @@ def _interleaved(m: int, threads: int) -> np.ndarray:
     return np.concatenate([np.arange(t, m, threads) for t in range(threads)])
 
 
+class _Chunk:
+    """The variables of one chunk, filled in batch by batch."""
+
+    def __init__(self, plan: _Plan, block):
+        self.block = block
+        self.shape = tuple(s.stop - s.start for s in plan.slices(block))
+        self.flat = {v: np.empty(math.prod(self.shape), _DTYPES[v]) for v in VARIABLES}
+        self.missing = math.prod(self.shape)
+
+    def add(self, points, part: dict) -> bool:
+        """Store a batch's variables; True once the chunk is complete."""
+        for v in VARIABLES:
+            self.flat[v][points] = part[v]
+        self.missing -= len(points)
+        return self.missing == 0
+
+    def result(self) -> dict:
+        return {v: a.reshape(self.shape) for v, a in self.flat.items()}
+
+
+@dataclass
+class _Batch:
+    """Points of one chunk computed in one kernel call (memory stays flat)."""
+    chunk: _Chunk
+    points: np.ndarray          # flat indices in the chunk, in kernel row order
+    run: BatchRun | None = None
+    out: list | None = None     # the orbit arrays lent to run
+
+
+def _batches(plan: _Plan, block, threads: int):
+    chunk = _Chunk(plan, block)
+    size = math.prod(chunk.shape)
+    for i in range(0, size, plan.per_batch):
+        yield _Batch(chunk, i + _interleaved(min(plan.per_batch, size - i), threads))
+
+
+class _BatchSteps:
+    """The Python steps around a batch's kernel call, which lend its orbit arrays on to
+    the next batch: fresh ones, page-faulted in at every batch, cost as much as the rest of
+    a batch's Python work."""
+
+    def __init__(self, plan: _Plan):
+        self.shape = (min(plan.per_batch, math.prod(plan.chunks)), plan.keep)
+        self.free = []
+
+    def prepare(self, plan: _Plan, batch: _Batch) -> _Batch:
+        """Rows, start states and orbit arrays of a batch, ready for run.compute()."""
+        rows = plan.rows(batch.chunk.block, batch.points)
+        batch.out = self.free.pop() if self.free else [np.empty(self.shape) for _ in range(5)]
+        batch.run = BatchRun(rows, plan.n, plan.transient,
+                             R.start_states(rows, plan.x0, plan.v0, plan.t0), keep=plan.keep,
+                             s_cap=plan.s_cap, out=batch.out)
+        return batch
+
+    def finish(self, plan: _Plan, batch: _Batch) -> bool:
+        """The variables of a computed batch into its chunk (True: the chunk is complete),
+        and its orbit arrays back for the next batch."""
+        part = _variables(plan, batch.run.orbits())
+        self.free.append(batch.out)
+        batch.run = batch.out = None
+        return batch.chunk.add(batch.points, part)
+
+
 def _compute_chunk(plan: _Plan, block) -> dict:
-    """All variables of one chunk, shaped like the chunk (row batches keep memory flat)."""
-    oscs = plan.oscillators(block)
-    per_batch = max(64, BATCH_BYTES // (5 * 8 * plan.keep))     # 5 float64 tails per row
-    order = np.concatenate([i + _interleaved(min(per_batch, len(oscs) - i),
-                                             numba.get_num_threads())
-                            for i in range(0, len(oscs), per_batch)])
-    parts = [_compute_rows(plan, [oscs[j] for j in order[i:i + per_batch]])
-             for i in range(0, len(oscs), per_batch)]
-    shape = tuple(s.stop - s.start for s in plan.slices(block))
-    out = {}
-    for v in VARIABLES:
-        flat = np.empty(len(oscs), _DTYPES[v])
-        flat[order] = np.concatenate([p[v] for p in parts])
-        out[v] = flat.reshape(shape)
-    return out
+    """All variables of one chunk, shaped like the chunk, batch after batch in this thread."""
+    steps = _BatchSteps(plan)
+    for batch in _batches(plan, block, numba.get_num_threads()):
+        steps.prepare(plan, batch).run.compute()
+        steps.finish(plan, batch)
+    return batch.chunk.result()
 
 
 def _write_chunk(group, plan: _Plan, block, result: dict) -> None:
@@ -370,9 +435,51 @@ class _Progress:
 
 
 def _run_local(plan, group, todo, bar):
-    for block in todo:
-        _write_chunk(group, plan, block, _compute_chunk(plan, block))
-        bar.step()
+    """Chunk after chunk on all cores, the kernel kept busy: it runs here and releases the
+    GIL, while one background thread prepares the next batch (rows, start states) and
+    finishes the previous one (exponents, periods, motions, the chunk's write, the bar)."""
+    steps = _BatchSteps(plan)
+    threads = numba.get_num_threads()      # this thread's: the kernel runs here
+
+    def finish(batch):
+        if steps.finish(plan, batch):
+            _write_chunk(group, plan, batch.chunk.block, batch.chunk.result())
+            bar.step()
+
+    _overlapped((b for block in todo for b in _batches(plan, block, threads)),
+                lambda b: steps.prepare(plan, b), lambda b: b.run.compute(), finish)
+
+
+def _overlapped(items, prepare, compute, finish) -> None:
+    """prepare, compute and finish each item, compute in this thread and the others in one
+    background thread, overlapped: while item i computes, item i-1 finishes and then item
+    i+1 is prepared (at most three items alive; what a finish frees, the next prepare reuses).
+
+    An error in the background is raised here.  On an error or Ctrl-C here, the queued
+    background tasks are dropped and the one running ends (a chunk being written is written
+    whole, data first and its done mark last) before the exception goes on."""
+    pool = ThreadPoolExecutor(1, thread_name_prefix="stickslip-sweep")
+    ready = finished = None
+    try:
+        item = next(items, None)
+        ready = None if item is None else pool.submit(prepare, item)
+        while ready is not None:
+            item = ready.result()
+            following = next(items, None)
+            ready = None if following is None else pool.submit(prepare, following)
+            compute(item)
+            if finished is not None:
+                finished.result()
+            finished = pool.submit(finish, item)
+        if finished is not None:
+            finished.result()
+    except BaseException as e:
+        pool.shutdown(wait=True, cancel_futures=True)
+        for f in (ready, finished):           # an error there too: say so, do not lose it
+            if f is not None and not f.cancelled() and f.exception() not in (None, e):
+                e.add_note(f"the sweep's background thread failed too: {f.exception()!r}")
+        raise
+    pool.shutdown()
 
 
 def _run_dask(plan, todo, client, bar):
