@@ -72,3 +72,19 @@ def test_exponent_from_long_orbit_is_stable():
     assert abs(res.exponent - half) < 3e-3
     other = ss.lyapunov(PAPER, n=200_000, transient=500, x0=0.3, t0=1.1)
     assert abs(other.exponent - res.exponent) < 3e-3
+
+
+@pytest.mark.parametrize("osc", [PAPER, ss.Oscillator(eta=2.304, M=3, N=5, lam=0.1)])
+@pytest.mark.parametrize("v0", [None, 0.0])
+def test_long_simulation_makes_exactly_the_map_breakaways(osc, v0):
+    """simulate() fills its event buffer in chunks (8192 events first) and continues from the
+    engine state and what the next segment takes over; the breakaways of one long trajectory
+    must be, bit for bit, those of stick_slip_map (one kernel call), across the chunk seam
+    and through the chaos.  Starting stuck or slipping puts a slip-to-stick or a breakaway at
+    the seam.  (A stick forgets a perturbation of its start below the resolution of the
+    breakaway time, so this catches a seam that is wrong by more than rounding.)"""
+    orbit = ss.stick_slip_map(osc, 6000, transient=0, v0=v0)
+    traj = ss.simulate(osc, orbit.t[-1] + 1.0, v0=v0)
+    breakaways = traj.events.time[traj.events.kind == "stick-slip"]
+    assert len(traj.events.time) > 8192              # past the first seam
+    np.testing.assert_array_equal(breakaways[:6000], orbit.t)

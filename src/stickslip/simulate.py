@@ -56,12 +56,13 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     k_end, r_end = R.split_time(row, t_end)
     chunks, n_total, j, status = [], 0, 0, _eng.EVENT
     cap = 4096
+    carry = np.full(6, np.nan)          # values the next segment takes over (engine)
     while n_total < max_events:
         cap = min(cap * 2, max_events - n_total, 1 << 22)
         buf = [np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64),
                np.empty(cap, np.int64)]
-        n, status, j = run_trajectory(row, state, k_end, r_end, *buf, smp_k, smp_r, smp_x,
-                                      smp_v, j, not chunks, R.MAX_STEPS, R.s_cap(osc))
+        n, status, j = run_trajectory(row, state, carry, k_end, r_end, *buf, smp_k, smp_r,
+                                      smp_x, smp_v, j, not chunks, R.MAX_STEPS, R.s_cap(osc))
         chunks.append([b[:n] for b in buf])
         n_total += n
         if n < cap:

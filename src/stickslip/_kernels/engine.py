@@ -273,13 +273,15 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
 
 
 @njit(cache=True, _nrt=False)
-def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
+def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
                    smp_k, smp_r, smp_x, smp_v, smp_start, first, max_steps, s_cap):
     """Record every event up to time k_end T + r_end, and fill dense samples on the way.
 
     state = [k, r, x, v, mode].  On the first call (first=True) a start that is released at
     once is recorded as a stick-slip event at t0.  The event arrays have a capacity; when
-    full the call returns and can be continued (first=False) from the updated state.
+    full the call returns and can be continued (first=False) from the updated state and
+    carry (6 floats: what the next segment takes over, ``closed_form.NO_FWD``; nan to start),
+    so that a continued run makes exactly the events of one long call.
     Samples are times (smp_k, smp_r), sorted, filled from index smp_start; each is evaluated
     from the segment that holds it, so sampling never changes the events.
     Returns (n_events, status, next_sample).
@@ -297,7 +299,7 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
         ev_t[0] = abs_time(k, r, prm)
         ev_x[0], ev_v[0], ev_kind[0], ev_mode[0] = x, v, STICK_SLIP, mode
         n = 1
-    fwd = NO_FWD
+    fwd = (carry[0], carry[1], carry[2], carry[3], carry[4], carry[5])
     while n < cap:
         s_end = (k_end - k) * per_hi + (r_end - r)
         k0, r0, x0, v0, m0 = k, r, x, v, mode
@@ -323,6 +325,8 @@ def run_trajectory(prm, state, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
         ev_t[n] = abs_time(k, r, prm)
         ev_x[n], ev_v[n], ev_kind[n], ev_mode[n] = x, v, kind, mode
         n += 1
+    for q in range(6):
+        carry[q] = fwd[q]
     state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
     return n, status, j
 
