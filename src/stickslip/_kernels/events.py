@@ -309,11 +309,13 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
         b3, b4 = slip_bounds(prm, nh, nr, cap)
         gpp = sig * (-prm[LAM] * acc - v + f1)
         h = min(leaving_step(gp, gpp, b4), cap)
-        if not h > 0.0:
+        bounded = h > 0.0
+        if not bounded:
             h = 1e-9 * (1.0 + abs(t0))
         # the cubic bound behind that step stays positive up to twice it: look beyond
+        # (not past a fallback step, which no bound covers)
         u = LEAVE * h
-        if u <= cap and s + u < s_max:
+        if bounded and u <= cap and s + u < s_max:
             u, n, q = slip_look(prm, t0, sig, X, V, c0, s0, s, u, 1.9 * h, b3, b4, tol)
             extra += n
             if u >= 0.0:
