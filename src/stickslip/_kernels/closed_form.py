@@ -40,10 +40,9 @@ from numba import njit
 from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, KAPPA, KRES,
                      LAM, MULT, NH, OM, OMEGA, PFREQ, PSI, SINPSI, SINTH, STRIDE, XFK, XV)
 
-NaN = math.nan
 # values at a segment start carried from the previous segment's end, in the order
 # (xp, vp, F, F', F'', F'''); nan where not known (then they are evaluated)
-NO_FWD = (NaN, NaN, NaN, NaN, NaN, NaN)
+NO_FWD = (math.nan,) * 6
 
 
 @njit(cache=True, _nrt=False)

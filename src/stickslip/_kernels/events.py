@@ -230,10 +230,10 @@ def carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3):
     ap = f0 - xp - lam * vp
     jp = f1 - vp - lam * ap
     sp = f2 - ap - lam * jp
+    F1, F2, F3 = carry_forcing(ds, f1, f2, f3)
     return (xp + ds * (vp + ds * (0.5 * ap + ds * (jp / 6.0 + ds * sp / 24.0))),
             vp + ds * (ap + ds * (0.5 * jp + ds * sp / 6.0)),
-            f0 + ds * (f1 + ds * (0.5 * f2 + ds * f3 / 6.0)),
-            f1 + ds * (f2 + 0.5 * ds * f3), f2 + ds * f3, f3)
+            f0 + ds * (f1 + ds * (0.5 * f2 + ds * f3 / 6.0)), F1, F2, F3)
 
 
 @njit(cache=True, inline="always")
@@ -258,6 +258,16 @@ def carry_slip(prm, ds, x, v, acc, ec, eS, f1, f2):
             eS + ds * (s1 + 0.5 * ds * s2))
 
 
+@njit(cache=True, inline="always")
+def slip_curvature(prm, sig, v, acc, f1):
+    """g'' of the slip switching function g = sig (x' - x_v), from the equation of motion
+    (x''' = -lam x'' - x' + F'), and the same lowered by its rounding allowance (what the
+    lower bounds take)."""
+    lam_acc = prm[LAM] * acc
+    gpp = sig * (-lam_acc - v + f1)
+    return gpp, gpp - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
+
+
 @njit(cache=True, _nrt=False)
 def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
     """Evaluate the slip at the look-ahead point s + u and try to prove g > 0 up to it.
@@ -267,8 +277,7 @@ def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
     is then re-evaluated at the proved point just before it), or -1 when nothing is proved.
     """
     q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
-    la = prm[LAM] * q[2]
-    gppq = sig * (-la - q[1] + q[7]) - ROUND * (abs(la) + abs(q[1]) + abs(q[7]))
+    gppq = slip_curvature(prm, sig, q[1], q[2], q[7])[1]
     lo = back_reach(sig * (q[1] - prm[XV]), sig * q[2], gppq, b3, b4, u - cov, tol)
     if lo > 0.0:
         u -= lo
@@ -307,7 +316,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
     if g <= tol:
         # leaving the belt speed (after a breakaway or a reversal)
         b3, b4 = slip_bounds(prm, nh, nr, cap)
-        gpp = sig * (-prm[LAM] * acc - v + f1)
+        gpp = slip_curvature(prm, sig, v, acc, f1)[0]
         h = min(leaving_step(gp, gpp, b4), cap)
         bounded = h > 0.0
         if not bounded:
@@ -346,9 +355,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
                 margin = steady_margin(prm, sig)
                 refined = True
             b3, b4 = slip_bounds(prm, nh, nr, cap)
-            lam_acc = prm[LAM] * acc
-            gpp0 = sig * (-lam_acc - v + f1)
-            gpp = gpp0 - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
+            gpp0, gpp = slip_curvature(prm, sig, v, acc, f1)
             if gp < 0.0:
                 # approaching a root: the window need not reach far beyond it
                 wnd = min(wnd, GROW * g / -gp)
