@@ -37,11 +37,11 @@ sys.path.insert(0, str(HERE))
 
 import bench_engine as BE                   # noqa: E402
 import stickslip as ss                      # noqa: E402
-from stickslip import _runner as R          # noqa: E402
+from stickslip.core import _runner as R          # noqa: E402
 from stickslip._kernels.closed_form import NO_FWD, needed_friction, slip_setup, slip_state  # noqa
 from stickslip._kernels.engine import run_map  # noqa: E402
-from stickslip import maps                  # noqa: E402
-from stickslip.maps import map_batch, pack_rows, start_states  # noqa: E402
+from stickslip.core import maps                  # noqa: E402
+from stickslip.core.maps import map_batch, pack_rows, start_states  # noqa: E402
 
 DOCS = HERE.parent / "docs"
 # Minimum evaluations per event: one at the segment start (initial values of the closed form)
@@ -116,7 +116,7 @@ def map_stats(osc, n, repeats=5) -> dict:
         return run_map(row, n, 0, st, *out, R.MAX_STEPS, R.s_cap(osc), R.event_budget(n, 0))
     count, status, sum_log, n_ev, evals = once()
     if count != n or status != 0:
-        raise RuntimeError(f"map stopped early: {ss.solution.stop_reason(status)}")
+        raise RuntimeError(f"map stopped early: {ss.core.solution.stop_reason(status)}")
     wall, cpu = BE.best_times(once, repeats)
     return {"cycles/s": n / wall, "cycles/s (CPU time)": n / cpu, "events/cycle": n_ev / n,
             "evals/event": evals / n_ev, "exponent": sum_log / n}

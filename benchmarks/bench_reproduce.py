@@ -13,7 +13,7 @@ import time
 
 import numba
 
-from stickslip.reproduce import reproduce
+from stickslip.face.reproduce import reproduce
 
 
 def timed(quick):

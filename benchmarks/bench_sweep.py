@@ -28,10 +28,11 @@ import numpy as np
 
 import stickslip as ss
 from stickslip import sweeps
-from stickslip.classify import MOTIONS
-from stickslip.maps import map_batch, pack_rows, start_states
-from stickslip.plots_sweep import save_map
-from stickslip.sweeps_cli import parse_axis
+from stickslip.sweeps import plan as sweep_plan
+from stickslip.analysis.classify import MOTIONS
+from stickslip.core.maps import map_batch, pack_rows, start_states
+from stickslip.plots.maps import save_map
+from stickslip.face.cli.sweeps import parse_axis
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,7 +106,7 @@ def main(argv=None):
     ss.sweep(osc, {"eta": [2.304]}, n=10, transient=1, store=str(work / "warm.zarr"),
              progress=False)                        # compile / load the kernel cache
     shutil.rmtree(work / "warm.zarr")
-    plan = sweeps._make_plan(osc, grid, args.n, args.transient, str(work / "x"), args.chunks,
+    plan = sweep_plan._make_plan(osc, grid, args.n, args.transient, str(work / "x"), args.chunks,
                              0.0, None, 0.0, sweeps.MAX_PERIOD, None)
     rates = engine_rate(plan, args.sample)
     rec["engine_rate_1_core"] = rates[1]

@@ -9,10 +9,10 @@ import pytest
 
 import stickslip as ss
 from stickslip._kernels.layout import OMEGA
-from stickslip.bifurcation import _carry, bifurcation
-from stickslip.maps import pack_rows
+from stickslip.analysis.bifurcation import _carry, bifurcation
+from stickslip.core.maps import pack_rows
 
-bif_mod = importlib.import_module("stickslip.bifurcation")   # the name is shadowed
+bif_mod = importlib.import_module("stickslip.analysis.bifurcation")   # name shadowed
 
 
 @pytest.fixture(scope="module")
@@ -62,9 +62,9 @@ def test_breakaways_satisfy_eq19(sweep35):
 
 def test_labels_come_from_classify(sweep35):
     _, ds = sweep35
-    per = ss.classify.detect_period(ds["phi"].values)
+    per = ss.analysis.classify.detect_period(ds["phi"].values)
     np.testing.assert_array_equal(ds["period"].values, per)
-    motion = ss.classify.classify_motion(per, ds["lyapunov"].values, ds["lyapunov_error"].values)
+    motion = ss.analysis.classify.classify_motion(per, ds["lyapunov"].values, ds["lyapunov_error"].values)
     np.testing.assert_array_equal(ds["motion"].values, motion)
     # eta = 1.4: the 3-period window of Fig. 3(a); eta = 2.304: the chaos of Fig. 4
     assert ds["period"].values[1] == 3 and ds["motion"].values[1] == "periodic"

@@ -10,7 +10,8 @@ import pytest
 import xarray as xr
 
 import stickslip as ss
-from stickslip.cli import build_parser, main
+from stickslip.face import cli
+from stickslip.face.cli import build_parser, main
 
 PAPER = ["--eta", "2.304", "--M", "3", "--N", "5"]
 
@@ -98,14 +99,14 @@ def test_help_has_examples(capsys):
         assert "example:" in capsys.readouterr().out
 
 
-def test_sweeps_cli_hook(monkeypatch):
-    """A stickslip.sweeps_cli module, when present, registers its subcommands."""
-    fake = types.ModuleType("stickslip.sweeps_cli")
+def test_command_groups_register_their_subcommands(monkeypatch):
+    """The parser is built from the command-group modules: a new group's register(sub)
+    is all it takes to add its subcommands."""
+    fake = types.ModuleType("plane_group")
 
     def register(sub):
         sub.add_parser("plane").set_defaults(func=lambda args: None)
     fake.register = register
-    monkeypatch.setitem(sys.modules, "stickslip.sweeps_cli", fake)
-    monkeypatch.setattr(ss, "sweeps_cli", fake, raising=False)
+    monkeypatch.setattr(cli, "GROUPS", (*cli.GROUPS, fake))
     args = build_parser().parse_args(["plane"])
     assert callable(args.func)

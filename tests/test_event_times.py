@@ -16,7 +16,7 @@ import pytest
 from reference import Reference  # tests/ is on sys.path (pytest prepend import mode)
 
 import stickslip as ss
-from stickslip import _runner as R
+from stickslip.core import _runner as R
 from stickslip._kernels.engine import EVENT, NO_FWD, abs_time, next_event, resolve_start
 from stickslip._kernels.layout import PER_HI
 

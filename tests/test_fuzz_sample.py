@@ -13,7 +13,8 @@ import pytest
 import stickslip as ss
 from reference import Reference
 from verification import checker as C
-from verification.fuzz import campaign, case, run_case
+from verification.cases import case
+from verification.fuzz import campaign, run_case
 
 
 def test_fixed_seed_sample_has_no_missed_spurious_or_hung_case():

@@ -21,8 +21,8 @@ The test checks the structure at one eta inside each window.
 import numpy as np
 
 import stickslip as ss
-from stickslip.classify import detect_period
-from stickslip.maps import map_batch, pack_rows, start_states
+from stickslip.analysis.classify import detect_period
+from stickslip.core.maps import map_batch, pack_rows, start_states
 
 PAPER_A = 0.051
 PAPER_DIGITS = 0.0005

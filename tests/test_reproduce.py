@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from stickslip import _report as rp
-from stickslip.cli import main
-from stickslip.reproduce import DIAGRAMS
+from stickslip.face.reproduce import report as rp
+from stickslip.face.cli import main
+from stickslip.face.reproduce import DIAGRAMS
 
 FIGURES = ["3a", "3b", "3c", "3d", "3e", "3f", "4a", "4b", "5", "6a", "6b", "7a", "7b", "7c",
            "7d", "7e", "8a", "8b", "9"]
@@ -94,7 +94,7 @@ def test_jumps_and_envelope():
 
 
 def test_ctrl_c_writes_what_finished(tmp_path, monkeypatch):
-    import stickslip.reproduce as R
+    import stickslip.face.reproduce.run as R
 
     def interrupted(*a, **kw):
         raise KeyboardInterrupt

@@ -17,7 +17,8 @@ import zarr
 
 import stickslip as ss
 from stickslip import sweeps
-from stickslip.classify import classify_motion, detect_period
+from stickslip.sweeps import compute as sweep_compute
+from stickslip.analysis.classify import classify_motion, detect_period
 
 OSC = ss.Oscillator(M=3, N=5)
 GRID = {"eta": [2.2, 2.304, 2.43], "u0": [0.25, 0.8]}     # Fig. 4's eta among them
@@ -178,7 +179,7 @@ def test_error_in_the_background_thread_is_raised_and_resumed(ref, tmp_path, mon
     an error there reaches the caller, the chunks written before it are kept, and running
     the same call again completes the store bit-identical."""
     store = str(tmp_path / "m.zarr")
-    real, calls = sweeps._variables, []
+    real, calls = sweep_compute._variables, []
 
     def failing(*args):
         calls.append(1)
@@ -186,12 +187,12 @@ def test_error_in_the_background_thread_is_raised_and_resumed(ref, tmp_path, mon
             raise RuntimeError("disk full")
         return real(*args)
 
-    monkeypatch.setattr(sweeps, "_variables", failing)
+    monkeypatch.setattr(sweep_compute, "_variables", failing)
     kw = dict(n=N_IT, transient=TRANSIENT, store=store, chunks=(1, 1), progress=False)
     with pytest.raises(RuntimeError, match="disk full"):
         sweeps.sweep(OSC, GRID, **kw)
     assert zarr.open_group(store, mode="r")["done"][...].sum() == 2
-    monkeypatch.setattr(sweeps, "_variables", real)
+    monkeypatch.setattr(sweep_compute, "_variables", real)
     same(sweeps.sweep(OSC, GRID, **kw), ref[0])
 
 
@@ -389,7 +390,7 @@ def test_harmonic_amplitude_axis(tmp_path):
 
 # -- command line ----------------------------------------------------------------------------
 def test_cli_sweep_and_plot_map(tmp_path, capsys):
-    from stickslip.cli import main
+    from stickslip.face.cli import main
     store = tmp_path / "c.zarr"
     assert main(["sweep", "--grid", "eta=2.2:2.4:3", "--grid", "u0=0.25,0.8",
                             "--M", "3", "--N", "5", "--n", "200", "--transient", "50",
@@ -412,7 +413,7 @@ def test_cli_sweep_and_plot_map(tmp_path, capsys):
 
 
 def test_parse_axis():
-    from stickslip.sweeps_cli import parse_axis
+    from stickslip.face.cli.sweeps import parse_axis
     name, v = parse_axis("u0=0.05:1.5:300")
     assert name == "u0" and len(v) == 300 and v[0] == 0.05 and v[-1] == 1.5
     assert parse_axis("N=1,3,5")[1].tolist() == [1, 3, 5]
@@ -421,7 +422,7 @@ def test_parse_axis():
 
 
 def test_period_categories_and_lyapunov_limits():
-    from stickslip.plots_sweep import MAX_PERIOD_COLOURS, _categories, _limit
+    from stickslip.plots.maps import MAX_PERIOD_COLOURS, _categories, _limit
     z = np.array([[0, 1, 3], [3, 3, 0]] + [[p, p, p] for p in range(4, 4 + MAX_PERIOD_COLOURS)])
     codes, names = _categories(z, "period")
     assert names[0] == "none" and names[-1] == "other"
@@ -433,7 +434,7 @@ def test_period_categories_and_lyapunov_limits():
 
 
 def test_plot_map_needs_two_axes(tmp_path):
-    from stickslip.plots_sweep import plot_map
+    from stickslip.plots.maps import plot_map
     ds = sweeps.sweep(OSC, {"eta": [2.2, 2.3]}, n=20, transient=5, store=str(tmp_path / "p.zarr"),
                       progress=False)
     with pytest.raises(ValueError, match="2-D sweep"):

@@ -134,7 +134,7 @@ def cli_message(argv: list[str]) -> tuple[object, str]:
     import contextlib
     import io
 
-    from stickslip.cli import main
+    from stickslip.face.cli import main
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):

@@ -20,7 +20,7 @@ import numpy as np
 import stickslip as ss
 
 from .checker import check_run
-from .fuzz import case
+from .cases import case
 from .symmetries import mirror, scaled
 
 PAPER = ss.Oscillator(eta=2.304, M=3, N=5)

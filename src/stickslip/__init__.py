@@ -3,17 +3,17 @@
 Reference system: G. Cheng & J.W. Zu, "Dynamics of a dry friction oscillator under
 two-frequency excitations" — a mass on a spring and damper riding a belt at speed x_v with
 Coulomb friction (static x_fs > kinetic x_fk), driven by u0 cos(eta tau) + u0 cos(nu eta tau).
+
+The layers, each importing only from those below it: ``_kernels`` (compiled) -> ``core``
+(model, simulate, maps) -> ``analysis`` -> ``sweeps`` -> ``plots`` -> ``face`` (CLI,
+reproduce).  This module re-exports the public API.
 """
 
-from .analysis import lyapunov, poincare_section
-from .bifurcation import bifurcation
-from .maps import map_batch, stick_slip_map
-from .model import Oscillator
-from .simulate import simulate
-from .solution import Events, LyapunovResult, MapOrbit, PoincareSection, Trajectory
+from ._version import __version__  # noqa: F401  (stickslip.__version__)
+from .analysis import bifurcation, lyapunov, poincare_section
+from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
+                   map_batch, simulate, stick_slip_map)
 from .sweeps import sweep
-
-__version__ = "0.1.0"
 
 __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_section",
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",

@@ -1,5 +1,5 @@
 """python -m stickslip: the stickslip command."""
 
-from .cli import main
+from .face.cli import main
 
 raise SystemExit(main())

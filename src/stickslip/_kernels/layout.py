@@ -6,7 +6,7 @@ what a GPU thread can read as easily as a CPU core, which is why the kernels tak
 else.  ``derive`` fills every derived constant from the base entries, so the Python side
 writes only the paper's quantities.
 
-Base entries (written by :mod:`stickslip.model`)
+Base entries (written by :mod:`stickslip.core.model`)
     LAM   lambda, viscous damping ratio c/(m omega_0)            (dimensionless, >= 0)
     XFK   x_fk, kinetic friction displacement mu_k F_N / k       (length)
     XFS   x_fs, static friction displacement  mu_s F_N / k       (length, >= x_fk)

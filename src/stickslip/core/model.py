@@ -22,7 +22,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from ._kernels.layout import new_row
+from .._kernels.layout import new_row
 
 __all__ = ["Oscillator"]
 

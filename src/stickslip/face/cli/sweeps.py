@@ -1,7 +1,7 @@
 """`stickslip sweep` and `stickslip plot-map`: parameter-plane maps from the command line.
 
 ``register(subparsers)`` adds both subcommands to the `stickslip` entry point
-(:mod:`stickslip.cli`, which turns a ValueError into one line and exit code 2).
+(:mod:`stickslip.face.cli`, which turns a ValueError into one line and exit code 2).
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import add_oscillator_options, oscillator_from
-from .plots_sweep import MAP_VARIABLES
+from ...plots.maps import MAP_VARIABLES
+from .options import add_oscillator_options, oscillator_from
 
 __all__ = ["register", "parse_axis"]
 
@@ -60,7 +60,7 @@ def _chunks(text: str | None):
 
 
 def cmd_sweep(args) -> int:
-    from .sweeps import sweep
+    from ...sweeps import sweep
 
     grid = dict(parse_axis(g) for g in args.grid)
     client = None
@@ -80,8 +80,8 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_plot_map(args) -> int:
-    from .plots_sweep import save_map
-    from .sweeps import open_sweep
+    from ...plots.maps import save_map
+    from ...sweeps import open_sweep
 
     variables = tuple(args.var or ("lyapunov", "period"))
     store = Path(args.store)

@@ -3,7 +3,7 @@
 For each value p of one parameter the map H (eq. 20) is iterated ``transient`` times, then
 ``n`` breakaways are kept: their positions x_n (eq. 19, the y-axis of Figs. 3 and 7) and
 phases phi_n (eq. 16).  Per value the Lyapunov exponent (eq. 21, H' analytic), the period and
-the kind of motion are computed (:mod:`stickslip.classify`).
+the kind of motion are computed (:mod:`stickslip.analysis.classify`).
 
 Two ways to sweep:
     follow=False    every value starts from the same state (x0, v0, t0), all values run in
@@ -27,11 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _runner as R
-from ._kernels.layout import OMEGA, PER_HI, XV
+from .._kernels.layout import OMEGA, PER_HI, XV
+from .._version import __version__
+from ..core import _runner as R
+from ..core.maps import map_batch, pack_rows, start_states
+from ..core.model import Oscillator
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
-from .maps import map_batch, pack_rows, start_states
-from .model import Oscillator
 from .parameters import oscillators_along, values_of
 
 __all__ = ["bifurcation"]
@@ -299,6 +300,5 @@ def _attributes(osc, parameter, n, transient, n_lyap, follow, start):
                  t0=float(t0), period_tol=PERIOD_TOL, exponent_tol=EXPONENT_TOL,
                  reference="G. Cheng, J.W. Zu, Dynamics of a dry friction oscillator under "
                            "two-frequency excitations")
-    from . import __version__
     attrs["stickslip_version"] = __version__
     return attrs

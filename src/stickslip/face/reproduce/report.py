@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .classify import EXPONENT_TOL, PERIOD_TOL
+from ..._version import __version__
+from ...analysis.classify import EXPONENT_TOL, PERIOD_TOL
+from .figures import DIAGRAMS
 
 NON_PERIODIC = ("chaotic", "quasi-periodic", "unresolved")
 
@@ -163,7 +165,6 @@ def _missing(t, claim):
 
 def write_report(rep):
     """Write rep.out/report.md and return its path."""
-    from . import __version__
     t41, t42, t5 = _Table(), _Table(), _Table()
     _section_41(rep, t41)
     _section_42(rep, t42)
@@ -182,7 +183,7 @@ def write_report(rep):
         "",
         "Parameters of eq. (22) unless varied: lam = 0, xfk = 2.5, xfs = 4, xv = 1, "
         "u0 = 0.25, eta = 2/3. Start: stuck on the belt at x = 0, tau = 0.",
-        f"Motion labels (`stickslip.classify`): period = smallest p with "
+        f"Motion labels (`stickslip.analysis.classify`): period = smallest p with "
         f"|phi_(i+p) - phi_i| <= {PERIOD_TOL:g} rad over the kept iterates; "
         f"chaotic = exponent > {EXPONENT_TOL:g} and > 3x its error; quasi-periodic = "
         f"|exponent| <= {EXPONENT_TOL:g} with no period; the exponent is eq. (21) with the "
@@ -218,7 +219,6 @@ def write_report(rep):
 
 
 def _ranges(rep):
-    from .reproduce import DIAGRAMS
     rows = ["| Figure | M/N | parameter range | values | kept iterates | transient | "
             "exponent iterates | time (s) |", "|---|---|---|---|---|---|---|---|"]
     for d in DIAGRAMS:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .classify import MOTIONS
+from ..analysis.classify import MOTIONS
 
 __all__ = ["plot_map", "save_map", "MAP_VARIABLES"]
 

@@ -7,8 +7,8 @@ from numbers import Integral
 
 import numpy as np
 
-from ._kernels.engine import MAX_BETWEEN
-from ._kernels.layout import PER_HI, PER_LO, XV, two_prod
+from .._kernels.engine import MAX_BETWEEN
+from .._kernels.layout import PER_HI, PER_LO, XV, two_prod
 from .model import Oscillator, _real
 
 # Bounds that keep every loop finite; each is reported when hit, never hidden.

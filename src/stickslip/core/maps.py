@@ -8,7 +8,7 @@ import numpy as np
 from numba import parallel_chunksize
 
 from . import _runner as R
-from ._kernels.engine import run_map, run_map_batch
+from .._kernels.engine import run_map, run_map_batch
 from .model import Oscillator
 from .solution import MapOrbit, stop_reason
 

@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 
-from .model import Oscillator
+from ..core.model import Oscillator
 
 __all__ = ["PARAMETERS", "oscillators_along", "values_of"]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _runner as R
-from ._kernels import engine as _eng
-from ._kernels.engine import run_trajectory
+from .._kernels import engine as _eng
+from .._kernels.engine import run_trajectory
 from .model import Oscillator, _real
 from .solution import EVENT_KINDS, MAX_EVENTS, Events, Trajectory, stop_reason
 

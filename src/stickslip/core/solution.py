@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._kernels import engine as _eng
-from ._kernels import events as _evt
+from .._kernels import engine as _eng
+from .._kernels import events as _evt
 
 __all__ = ["Events", "Trajectory", "MapOrbit", "LyapunovResult", "PoincareSection",
            "EVENT_KINDS", "stop_reason"]

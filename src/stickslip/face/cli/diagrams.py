@@ -1,0 +1,52 @@
+"""`stickslip bifurcation`: a bifurcation diagram against one parameter."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import plots
+from .options import (add_oscillator_options, add_output_options, finish, oscillator_from,
+                      start_kwargs, subcommand)
+
+__all__ = ["register"]
+
+EXAMPLES = {
+    "bifurcation": "stickslip bifurcation --M 1 --N 3 --parameter eta --range 2.3 2.6 "
+                   "--num 300 --follow both   # the jump of Fig. 3(b)",
+}
+
+
+def cmd_bifurcation(args):
+    from ...analysis.bifurcation import bifurcation
+    osc = oscillator_from(args)
+    lo, hi = args.range
+    if args.num < 1:
+        raise ValueError(f"--num must be an integer >= 1; got {args.num}")
+    values = np.linspace(lo, hi, args.num)
+    follow = {"no": False}.get(args.follow, args.follow)
+    lyap = False if args.no_lyapunov else (args.lyapunov_iterates or True)
+    ds = bifurcation(osc, args.parameter, values, n=args.n, transient=args.transient,
+                     follow=follow, lyapunov=lyap, **start_kwargs(args))
+    motions, counts = np.unique(ds["motion"].values, return_counts=True)
+    print(", ".join(f"{m}: {c}" for m, c in zip(motions, counts))
+          + (" (interrupted)" if ds.attrs["interrupted"] else ""))
+    finish(args, ds, lambda: plots.plot_bifurcation(ds))
+
+
+def register(sub) -> None:
+    p = subcommand(sub, "bifurcation", "bifurcation diagram of x against one parameter",
+                   cmd_bifurcation, EXAMPLES["bifurcation"])
+    add_oscillator_options(p)
+    p.add_argument("--parameter", default="eta",
+                   help="eta, u0, lam, xfk, xfs, xv, or amplitudes[k] (default eta)")
+    p.add_argument("--range", nargs=2, type=float, metavar=("LO", "HI"), required=True,
+                   help="parameter values from LO to HI")
+    p.add_argument("--num", type=int, default=500, help="number of values (default 500)")
+    p.add_argument("--n", type=int, default=200, help="breakaways kept per value (200)")
+    p.add_argument("--transient", type=int, default=500, help="discarded per value (500)")
+    p.add_argument("--follow", choices=("no", "forward", "backward", "both"), default="no",
+                   help="carry each value's final state to the next (default no)")
+    p.add_argument("--lyapunov-iterates", type=int, default=None,
+                   help="iterates for the exponent (default: --n)")
+    p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents")
+    add_output_options(p, "bifurcation")

@@ -1,0 +1,172 @@
+"""The plan of a sweep: the checked grid and every fixed setting, all a worker needs
+(picklable), and the spec that makes a store's numbers what they are."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.classify import EXPONENT_TOL, PERIOD_TOL
+from ..analysis.parameters import PARAMETERS, oscillators_along, values_of
+from ..core import _runner as R
+from ..core.maps import pack_rows
+from ..core.model import CHECKED_TOGETHER, Oscillator
+
+AXES = PARAMETERS               # sweepable Oscillator fields (and "amplitudes[k]", "phases[k]")
+_INT_AXES = ("M", "N")
+VARIABLES = ("lyapunov", "lyapunov_error", "period", "motion", "last_x")
+MAX_PERIOD = 64                  # longest period looked for (window of 2*64+1 points)
+DEFAULT_CHUNK = 64               # points per axis in a chunk
+BATCH_BYTES = 64 * 2**20         # orbit tails of one batch of a chunk's rows
+_DTYPES = {"lyapunov": "f8", "lyapunov_error": "f8", "period": "i4", "motion": "i1",
+           "last_x": "f8"}
+_FILL = {"lyapunov": math.nan, "lyapunov_error": math.nan, "period": -1, "motion": -1,
+         "last_x": math.nan}
+_FORMAT = 1                      # layout version of the store
+
+
+def _need(module: str):
+    try:
+        return __import__(module)
+    except ImportError as e:      # pragma: no cover - depends on the installation
+        raise ImportError(f"stickslip.sweep needs {module}: pip install 'stickslip[sweep]'") from e
+
+
+# -- the plan: everything a worker needs, picklable -----------------------------------------
+@dataclass(frozen=True)
+class _Plan:
+    base: Oscillator
+    names: tuple          # grid keys: Oscillator fields or "amplitudes[k]" / "phases[k]"
+    dims: tuple           # their dimension names ("amplitudes_k" for a harmonic)
+    values: tuple
+    chunks: tuple
+    n: int
+    transient: int
+    x0: float
+    v0: float | None
+    t0: float
+    max_period: int
+    s_cap: float
+    url: str
+    storage_options: dict | None
+
+    @property
+    def shape(self) -> tuple:
+        return tuple(len(v) for v in self.values)
+
+    @property
+    def nblocks(self) -> tuple:
+        return tuple(-(-s // c) for s, c in zip(self.shape, self.chunks))
+
+    def slices(self, block) -> tuple:
+        return tuple(slice(b * c, min((b + 1) * c, s))
+                     for b, c, s in zip(block, self.chunks, self.shape))
+
+    def rows(self, block, points) -> np.ndarray:
+        """Kernel parameter rows of the points of a chunk at these flat (C order) indices."""
+        axes = [v[s] for v, s in zip(self.values, self.slices(block))]
+        where = np.unravel_index(points, [len(a) for a in axes])
+        return pack_rows([self._at([a[i] for a, i in zip(axes, ix)]) for ix in zip(*where)])
+
+    def _at(self, point) -> Oscillator:
+        plain = {k: _py(k, x) for k, x in zip(self.names, point) if k in AXES}
+        if any(pair <= set(self.names) for pair in CHECKED_TOGETHER):
+            osc = self.base.replace(**plain)        # these axes are checked at each point
+        else:                                       # each value passed _check_grid alone
+            osc = self.base._prechecked(**plain)
+        for k, x in zip(self.names, point):
+            if k not in AXES:                 # a harmonic of a general forcing
+                osc = oscillators_along(osc, k, [x])[1][0]
+        return osc
+
+    @property
+    def keep(self) -> int:
+        """Points kept per orbit: the period window and the derivatives of the last half
+        (counts n//2 + 1 .. n of the running mean, the window of stickslip.lyapunov)."""
+        return max(1, min(self.n, 2 * self.max_period + 1), self.n - self.n // 2 - 1)
+
+    @property
+    def per_batch(self) -> int:
+        """Rows in one kernel call: BATCH_BYTES of orbit tails (5 float64 arrays a row).
+        Large batches pay off: cores idle at the end of each while its last rows finish
+        (about 0.1 core-second a batch on the map of benchmarks/bench_sweep.py)."""
+        return max(64, BATCH_BYTES // (5 * 8 * self.keep))
+
+    def spec(self) -> dict:
+        """What makes the store's numbers what they are (the grid values are checked apart)."""
+        fixed = {k: v for k, v in self.base.params().items() if k not in self.names}
+        return json.loads(json.dumps({
+            "stickslip_sweep": _FORMAT, "axes": list(self.names), "chunks": list(self.chunks),
+            "n": self.n, "transient": self.transient, "x0": self.x0,
+            "v0": "belt speed (stuck)" if self.v0 is None else self.v0, "t0": self.t0,
+            "max_period": self.max_period, "period_tol": PERIOD_TOL,
+            "exponent_tol": EXPONENT_TOL, "s_cap": self.s_cap, **fixed}))
+
+
+def _py(name, x):
+    return int(x) if name in _INT_AXES else float(x)
+
+
+# -- checking the call ------------------------------------------------------------------------
+def _check_grid(osc: Oscillator, grid) -> tuple[tuple, tuple, tuple]:
+    """(names, dims, values) of the grid axes, each value checked alone on osc."""
+    if not isinstance(grid, dict) or not grid:
+        raise ValueError("grid must be a non-empty dict {parameter: 1-D values}, e.g. "
+                         "{'eta': np.linspace(0.5, 3, 500)}")
+    names, dims, values = [], [], []
+    for name, vals in grid.items():
+        try:                       # the parameter checks of bifurcation(), one axis at a time
+            dim, oscs = oscillators_along(osc, name, vals)
+        except ValueError as e:
+            raise ValueError(f"grid axis {name!r}: {e}") from None
+        arr = values_of(oscs, name)
+        if len(np.unique(arr)) != len(arr):
+            raise ValueError(f"grid axis {name!r}: values must not repeat")
+        names.append(name)
+        dims.append(dim)
+        values.append(arr.astype(np.int64 if name in _INT_AXES else np.float64))
+    if len(set(dims)) != len(dims):
+        raise ValueError(f"grid axes must differ; got {names}")
+    return tuple(names), tuple(dims), tuple(values)
+
+
+def _check_chunks(chunks, shape) -> tuple:
+    if chunks is None:
+        chunks = DEFAULT_CHUNK
+    if isinstance(chunks, (int, np.integer)) and not isinstance(chunks, bool):
+        chunks = (chunks,) * len(shape)
+    chunks = tuple(chunks)
+    if len(chunks) != len(shape):
+        raise ValueError(f"chunks must have one entry per grid axis ({len(shape)}); got {chunks}")
+    out = tuple(R.check_count(f"chunks[{i}]", c) for i, c in enumerate(chunks))
+    return tuple(min(c, s) for c, s in zip(out, shape))
+
+
+def _global_s_cap(osc, names, values) -> float:
+    """One search cap for the whole grid (the largest any point would use), so a point's
+    numbers never depend on which chunk it is in."""
+    eta = values[names.index("eta")].min() if "eta" in names else osc.eta
+    big_n = values[names.index("N")].max() if "N" in names else osc.N
+    return R.s_cap(osc.replace(eta=float(eta), N=int(big_n), M=1))
+
+
+def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
+               storage_options) -> _Plan:
+    osc = R.check_oscillator(osc)
+    names, dims, values = _check_grid(osc, grid)
+    R.start_state(osc, x0, v0, t0)            # checks x0, v0, t0
+    if not isinstance(store, (str, os.PathLike)):
+        raise ValueError(f"store must be a path or fsspec URL string; got {store!r}")
+    if os.fspath(store).startswith("file://"):      # fsspec's local files: make the folders
+        storage_options = {"auto_mkdir": True, **(storage_options or {})}
+    return _Plan(base=osc, names=names, dims=dims, values=values,
+                 chunks=_check_chunks(chunks, tuple(len(v) for v in values)),
+                 n=R.check_count("n", n), transient=R.check_count("transient", transient, lo=0),
+                 x0=float(x0), v0=None if v0 is None else float(v0), t0=float(t0),
+                 max_period=R.check_count("max_period", max_period),
+                 s_cap=_global_s_cap(osc, names, values), url=os.fspath(store),
+                 storage_options=storage_options)

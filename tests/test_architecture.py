@@ -1,0 +1,134 @@
+"""The layers of the package: each module imports only from its own layer or those below,
+and no two modules import each other, directly or around a circle.
+
+    0  _kernels, _version   compiled kernels (Numba), the version string
+    1  core                 model, runner, solution types, simulate, the map H
+    2  analysis             exponents, sections, classification, parameters, bifurcation
+    3  sweeps               parameter-plane sweeps to Zarr
+    4  plots                figures
+    5  face                 what the user touches: CLI, reproduce, explorer
+    6  stickslip            the package itself, which re-exports the public API
+
+A new module is placed by its folder; one in a folder not listed here fails the test until
+its layer is named.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import stickslip
+
+ROOT = Path(stickslip.__file__).parent
+VERIFICATION = Path(__file__).resolve().parent.parent / "verification"
+LAYERS = {"_kernels": 0, "_version": 0, "core": 1, "analysis": 2, "sweeps": 3, "plots": 4,
+          "face": 5}
+TOP = 6
+
+
+def _name(path: Path, root: Path) -> str:
+    parts = (root.name,) + path.relative_to(root).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _modules(root: Path) -> dict[str, Path]:
+    return {_name(p, root): p for p in sorted(root.rglob("*.py"))}
+
+
+MODULES = {**_modules(ROOT), **_modules(VERIFICATION)}
+PACKAGE = sorted(m for m in MODULES if m.split(".")[0] == "stickslip")
+
+
+def layer(module: str) -> int:
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] == "__main__":
+        return TOP
+    if parts[1] not in LAYERS:
+        raise AssertionError(f"{module}: folder {parts[1]!r} has no layer; add it to LAYERS "
+                             "in tests/test_architecture.py and to docs/architecture.md")
+    return LAYERS[parts[1]]
+
+
+def _package_of(module: str) -> str:
+    return module if MODULES[module].name == "__init__.py" else module.rpartition(".")[0]
+
+
+def imports(module: str) -> set[str]:
+    """The modules of this project that `module` imports anywhere in its source (functions
+    included): ``from X import name`` counts as X.name where that is a module."""
+    tree = ast.parse(MODULES[module].read_text())
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                pkg = _package_of(module).split(".")
+                pkg = pkg[:len(pkg) - node.level + 1]
+                base = ".".join(pkg + ([base] if base else []))
+            subs = [f"{base}.{a.name}" for a in node.names]
+            found |= {s for s in subs if s in MODULES} or {base}
+    return {m for m in found if m in MODULES}
+
+
+GRAPH = {m: imports(m) for m in MODULES}
+
+
+@pytest.mark.parametrize("module", PACKAGE)
+def test_no_module_imports_a_higher_layer(module):
+    up = sorted(m for m in GRAPH[module] if layer(m) > layer(module))
+    assert not up, f"{module} (layer {layer(module)}) imports higher layers: {up}"
+
+
+def test_no_import_circles():
+    """Depth-first search for a back edge in the import graph of the package and of the
+    verification campaign."""
+    state, path, circles = {}, [], []
+
+    def visit(m):
+        state[m] = "open"
+        path.append(m)
+        for n in sorted(GRAPH[m]):
+            if state.get(n) == "open":
+                circles.append(path[path.index(n):] + [n])
+            elif n not in state:
+                visit(n)
+        path.pop()
+        state[m] = "done"
+
+    for m in sorted(GRAPH):
+        if m not in state:
+            visit(m)
+    assert not circles, "import circles: " + "; ".join(" -> ".join(c) for c in circles)
+
+
+def test_the_layer_test_sees_imports():
+    """The checker itself: it must see relative, function-level and `from .. import mod`
+    imports, or the two tests above prove nothing."""
+    assert "stickslip.core.maps" in GRAPH["stickslip.analysis.exponents"]
+    assert "stickslip.plots" in GRAPH["stickslip.face.cli.options"]        # from ... import plots
+    assert "stickslip.core.simulate" in GRAPH["stickslip.face.cli.orbit"]   # inside a function
+    assert "verification.cases" in GRAPH["verification.heavy"]
+    assert layer("stickslip.face.cli") == 5 and layer("stickslip") == TOP
+
+
+def test_every_module_imports_alone():
+    """Each module imports in a fresh interpreter state (sys.modules purged of stickslip
+    between modules), so none relies on another having been imported first."""
+    names = [m for m in PACKAGE if not m.endswith("__main__")]
+    code = ("import importlib, sys\n"
+            f"for name in {names!r}:\n"
+            "    for k in [k for k in sys.modules if k.split('.')[0] == 'stickslip']:\n"
+            "        del sys.modules[k]\n"
+            "    importlib.import_module(name)\n"
+            "print('ok', len(" + repr(names) + "))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.startswith("ok")
