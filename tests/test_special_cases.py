@@ -46,10 +46,9 @@ def test_free_limit_cycle(xfk, xfs, xv):
         np.testing.assert_allclose(orbit.derivative, 1.0, rtol=0, atol=1e-10)
         tr = ss.simulate(osc, orbit.t[3] + 1e-9)
         stick = tr.events.of_kind("slip-stick")
-        np.testing.assert_allclose(tr.events.x[stick], sign * xs, atol=1e-12)
-        brk = tr.events.time[tr.events.of_kind("stick-slip")]
-        np.testing.assert_allclose(tr.events.time[stick] - brk[:stick.sum()], slip,
-                                   atol=1e-12)
+        np.testing.assert_allclose(stick.x, sign * xs, atol=1e-12)
+        brk = tr.events.of_kind("stick-slip").time
+        np.testing.assert_allclose(stick.time - brk[:len(stick)], slip, atol=1e-12)
 
 
 @pytest.mark.parametrize("lam", [0.05, 0.1, 0.3, 1.0])

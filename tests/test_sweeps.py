@@ -8,7 +8,6 @@ import sys
 import threading
 import time
 import tracemalloc
-from pathlib import Path
 
 import distributed
 import numpy as np
@@ -19,6 +18,7 @@ import stickslip as ss
 from stickslip import sweeps
 from stickslip.sweeps import compute as sweep_compute
 from stickslip.analysis.classify import classify_motion, detect_period
+from _sweep_helpers import chunk_files, done_blocks, kill_midway, same  # tests/ on sys.path
 
 OSC = ss.Oscillator(M=3, N=5)
 GRID = {"eta": [2.2, 2.304, 2.43], "u0": [0.25, 0.8]}     # Fig. 4's eta among them
@@ -28,31 +28,6 @@ SLOW = dict(grid={"eta": list(np.linspace(2.2, 2.4, 8)), "u0": [0.25, 0.5, 0.8]}
             n=50_000, transient=500, chunks=(1, 3))
 SLOW_CLI = ["--grid", "eta=2.2:2.4:8", "--grid", "u0=0.25,0.5,0.8", "--M", "3", "--N", "5",
             "--n", "50000", "--transient", "500", "--chunks", "1,3", "--no-progress"]
-
-
-def bits(ds) -> dict:
-    """Every variable and coordinate as exact bytes (floats compared bit for bit)."""
-    out = {}
-    for name in list(ds.data_vars) + list(ds.coords):
-        a = np.asarray(ds[name].values)
-        out[name] = (a.dtype.str, a.shape, a.tobytes())
-    return out
-
-
-def same(a, b):
-    assert bits(a) == bits(b)
-
-
-def chunk_files(store) -> dict:
-    """mtime of every data chunk object of a local store, by path."""
-    root = Path(store)
-    return {str(p.relative_to(root)): p.stat().st_mtime_ns for v in sweeps.VARIABLES
-            for p in (root / v / "c").rglob("*") if _chunk_object(p)}
-
-
-def _chunk_object(p: Path) -> bool:
-    """A chunk file (not a temporary '.partial' one left by a write a kill interrupted)."""
-    return p.is_file() and not p.name.endswith(".partial")
 
 
 @pytest.fixture(scope="module")
@@ -191,7 +166,7 @@ def test_error_in_the_background_thread_is_raised_and_resumed(ref, tmp_path, mon
     kw = dict(n=N_IT, transient=TRANSIENT, store=store, chunks=(1, 1), progress=False)
     with pytest.raises(RuntimeError, match="disk full"):
         sweeps.sweep(OSC, GRID, **kw)
-    assert zarr.open_group(store, mode="r")["done"][...].sum() == 2
+    assert zarr.open_group(store, mode="r")["_progress/done"][...].sum() == 2
     monkeypatch.setattr(sweep_compute, "_variables", real)
     same(sweeps.sweep(OSC, GRID, **kw), ref[0])
 
@@ -202,7 +177,7 @@ def test_half_written_chunk_is_recomputed(ref, tmp_path):
     shutil.copytree(ref[1], store)
     g = zarr.open_group(str(store), mode="r+")
     g["lyapunov"][0:2, 0:1] = 12345.0          # garbage where a chunk was half written
-    g["done"][0, 0] = 0
+    g["_progress/done"][0, 0] = 0
     before = chunk_files(store)
     ds = sweeps.sweep(OSC, GRID, n=N_IT, transient=TRANSIENT, store=str(store), progress=False)
     same(ds, ref[0])
@@ -248,41 +223,21 @@ def test_foreign_store_is_refused(tmp_path):
         sweeps.sweep(OSC, GRID, n=10, store=str(tmp_path / "x.zarr"), progress=False)
 
 
-def run_cli(store, *, background=False):
-    cmd = [sys.executable, "-m", "stickslip", "sweep", *SLOW_CLI, "--out", str(store)]
-    if background:
-        return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+def cli_command(store) -> list:
+    return [sys.executable, "-m", "stickslip", "sweep", *SLOW_CLI, "--out", str(store)]
 
 
 def test_sigkill_then_same_command_resumes_bit_identical(slow_ref, tmp_path):
     store = tmp_path / "map.zarr"
     total = 8
-    proc = run_cli(store, background=True)
-    deadline = time.monotonic() + 120
-    while len(done_blocks(store)) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL
-    marked = done_blocks(store)
-    assert 1 <= len(marked) < total, "the kill must land in the middle of the sweep"
-    kept = {k: t for k, t in chunk_files(store).items() if k.partition("/c/")[2] in marked}
-    assert kept
-    res = run_cli(store)
+    kept = kill_midway(cli_command(store), store, total, at_least=2)
+    res = subprocess.run(cli_command(store), capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert f"{total}/{total} chunks" in res.stdout
     same(sweeps.open_sweep(store), slow_ref)
     after = chunk_files(store)
     assert all(after[k] == t for k, t in kept.items())   # finished chunks not recomputed
     assert len(done_blocks(store)) == total
-
-
-def done_blocks(store) -> set:
-    """'i/j' of every chunk whose done marker is written."""
-    d = Path(store) / "done" / "c"
-    return {str(p.relative_to(d)) for p in d.rglob("*") if _chunk_object(p)} if d.exists() \
-        else set()
 
 
 # -- Dask ------------------------------------------------------------------------------------
@@ -352,7 +307,7 @@ def test_progress_bar_counts_chunks(tmp_path, capsys):
     ({"eta": [1.0, -1.0]}, {}, "eta must be > 0"),
     ({"eta": [1.0, 1.0]}, {}, "must not repeat"),
     ({"eta": [1.0, np.nan]}, {}, "finite"),
-    ({"M": [2, 5]}, {}, "coprime"),
+    ({"M": [2, 5.5]}, {}, "M must be a positive integer"),  # shared factors: reduced (#11)
     ({"eta": [1.0]}, {"chunks": (1, 1)}, "one entry per grid axis"),
     ({"eta": [1.0]}, {"chunks": 0}, r"chunks\[0\]"),
     ({"eta": [1.0]}, {"n": 0}, "n must be"),

@@ -259,17 +259,25 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     return count, status, sum_log, n_ev + 1, evals
 
 
+@njit(cache=True, _nrt=False)
+def run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
+                out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
+    """run_map for row i of a batch, its results stored at i: one iteration of
+    run_map_batch's loop here, one thread of the GPU's batch (``cuda.batch``)."""
+    c, st, sl, ne, ev = run_map(prms[i], n, transient, states[i], out_t[i], out_phi[i],
+                                out_x[i], out_dir[i], out_der[i], max_steps, s_cap, max_events)
+    out_count[i] = c
+    out_status[i] = st
+    out_sumlog[i] = sl
+
+
 @njit(cache=True, parallel=True, nogil=True)
 def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                   out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
     """run_map for every row of prms on all cores (dynamic chunks: uneven work)."""
     for i in prange(prms.shape[0]):
-        c, st, sl, ne, ev = run_map(prms[i], n, transient, states[i], out_t[i], out_phi[i],
-                                    out_x[i], out_dir[i], out_der[i], max_steps, s_cap,
-                                    max_events)
-        out_count[i] = c
-        out_status[i] = st
-        out_sumlog[i] = sl
+        run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
+                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
 
 
 @njit(cache=True, _nrt=False)

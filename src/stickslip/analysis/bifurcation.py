@@ -30,6 +30,7 @@ import numpy as np
 from .._kernels.layout import OMEGA, PER_HI, XV
 from .._version import __version__
 from ..core import _runner as R
+from ..core.backend import check_backend
 from ..core.maps import map_batch, pack_rows, start_states
 from ..core.model import Oscillator
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
@@ -43,7 +44,7 @@ _CHUNK = 64          # values per parallel batch (progress and Ctrl-C granularit
 
 def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient: int = 500,
                 follow=False, lyapunov=True, x0=0.0, v0=None, t0=0.0,
-                progress: bool | None = None):
+                progress: bool | None = None, backend: str = "cpu"):
     """Bifurcation diagram of the breakaway position x against one parameter.
 
     Parameters
@@ -65,6 +66,8 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
         n are kept); False: no exponent (motion then rests on the period alone).
     x0, v0, t0 : start state (default: stuck on the belt at x = 0, tau = 0).
     progress : show a progress bar (default: when stderr is a terminal and the sweep is long).
+    backend : "cpu" (all cores) or "cuda" (one GPU thread per value; ``core.backend``: an
+        error, never a silent fallback, where no GPU is present).
 
     Returns
     -------
@@ -86,7 +89,7 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
     transient = R.check_count("transient", transient, lo=0)
     n_lyap = _lyapunov_count(lyapunov, n)
     sweeps = _sweeps(follow)
-    plan = _Plan(n, n_lyap, transient, max(R.s_cap(o) for o in oscs))
+    plan = _Plan(n, n_lyap, transient, max(R.s_cap(o) for o in oscs), check_backend(backend))
     rows = pack_rows(oscs)
     states = start_states(oscs, x0, v0, t0)
     res = _Results(len(sweeps) or 1, len(oscs), n)
@@ -131,10 +134,11 @@ class _Plan:
     n_lyap: int
     transient: int
     s_cap: float
+    backend: str = "cpu"
 
     def run(self, rows, states):
         return map_batch(rows, max(self.n, self.n_lyap), self.transient, states, keep=self.n,
-                         s_cap=self.s_cap)
+                         s_cap=self.s_cap, backend=self.backend)
 
 
 class _Results:

@@ -43,8 +43,9 @@ def check_count(name: str, value, lo: int = 1, hi: int = 10**9) -> int:
 
 def _remainder(row: np.ndarray, t, k):
     """t - k T, with k T exact as p + e (two_prod): a rounded k*T_hi would misplace a start
-    at tau ~ 1e7 by half an ulp of tau (~1e-9)."""
-    p, e = two_prod.py_func(k, row[PER_HI])
+    at tau ~ 1e7 by half an ulp of tau (~1e-9).  The plain Python function (no dispatch
+    cost); under NUMBA_DISABLE_JIT (the CUDA simulator) two_prod is that function already."""
+    p, e = getattr(two_prod, "py_func", two_prod)(k, row[PER_HI])
     return ((t - p) - e) - k * row[PER_LO]
 
 

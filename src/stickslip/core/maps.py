@@ -8,6 +8,7 @@ import numpy as np
 from numba import parallel_chunksize
 
 from . import _runner as R
+from .backend import check_backend, run_map_batch_cuda
 from .._kernels.engine import run_map, run_map_batch
 from .model import Oscillator
 from .solution import MapOrbit, stop_reason
@@ -108,15 +109,16 @@ class BatchOrbits:
 
 
 def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep: int | None = None,
-              s_cap: float = 1e4) -> BatchOrbits:
-    """run the map for every parameter row on all cores (numba prange).
+              s_cap: float = 1e4, backend: str = "cpu") -> BatchOrbits:
+    """run the map for every parameter row on all cores (numba prange), or with
+    backend="cuda" one GPU thread per row (``core.backend``: same kernel source, no fallback).
 
     rows : (m, row_length) parameter rows (``Oscillator.row``, or built by the sweeps);
     states : (m, 5) start states [k, r, x, v, mode] (see ``_runner.start_state``), updated
     in place to the final states; keep : how many of the last points to return per row
     (default n; less keeps memory flat for long runs, the exponent still uses all n).
     """
-    return BatchRun(rows, n, transient, states, keep, s_cap).compute().orbits()
+    return BatchRun(rows, n, transient, states, keep, s_cap, backend=backend).compute().orbits()
 
 
 class BatchRun:
@@ -127,7 +129,9 @@ class BatchRun:
     (fresh arrays are page-faulted in at every batch, which costs as much as a sweep's
     other Python work on them)."""
 
-    def __init__(self, rows, n, transient, states, keep=None, s_cap=1e4, out=None):
+    def __init__(self, rows, n, transient, states, keep=None, s_cap=1e4, out=None,
+                 backend="cpu"):
+        self.backend = check_backend(backend)
         self.rows = np.ascontiguousarray(rows, dtype=float)
         self.states = np.ascontiguousarray(states, dtype=float)
         m = self.rows.shape[0]
@@ -143,13 +147,17 @@ class BatchRun:
         self.sum_log = np.zeros(m)
 
     def compute(self) -> BatchRun:
+        args = (self.rows, self.n, self.transient, self.states, *self.out, self.count,
+                self.status, self.sum_log, R.MAX_STEPS, self.s_cap,
+                R.event_budget(self.n, self.transient))
+        if self.backend == "cuda":
+            run_map_batch_cuda(*args)
+            return self
         # rows go to the threads one at a time as they finish (dynamic scheduling): their
         # costs differ across a sweep, and with a static split the threads wait for the
         # slowest half (docs/benchmarks.md measures both)
         with parallel_chunksize(1):
-            run_map_batch(self.rows, self.n, self.transient, self.states, *self.out, self.count,
-                          self.status, self.sum_log, R.MAX_STEPS, self.s_cap,
-                          R.event_budget(self.n, self.transient))
+            run_map_batch(*args)
         return self
 
     def orbits(self) -> BatchOrbits:

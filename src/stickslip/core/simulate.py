@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from . import _runner as R
@@ -14,11 +16,12 @@ __all__ = ["simulate"]
 
 
 def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
-             max_events: int = 10_000_000) -> Trajectory:
+             max_events: int = 10_000_000, transient=0.0) -> Trajectory:
     """Integrate the motion exactly from t0 to t_end.
 
     Every switching event in (t0, t_end] is located (slip -> stick, stick -> slip and
-    velocity reversals without stick); between events the closed form is exact.
+    velocity reversals without stick); between events the closed form is exact.  The
+    result is also a dense solution: ``traj(t)`` evaluates the closed form at any t.
 
     Parameters
     ----------
@@ -29,8 +32,13 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
         stuck at x = 0, tau = 0.  A stuck start whose needed friction exceeds xfs is released
         at once: it is recorded as a "stick-slip" event at t0.
     dt : float > 0, optional
-        Spacing of dense samples t0, t0 + dt, ... <= t_end (traj.t, traj.x, traj.v).
-    max_events : bound on the number of events recorded.
+        Spacing of dense samples t0 + transient, ... + dt, ... <= t_end (traj.t, traj.x,
+        traj.v).
+    max_events : bound on the number of events located (the transient's included).
+    transient : float >= 0, time tau (not forcing periods, not breakaways)
+        The motion in [t0, t0 + transient) is integrated but not returned: events and
+        samples start at t0 + transient, which is ``traj.start``.  The events are those of
+        the run without a transient (the same run, only the first part dropped).
     """
     osc = R.check_oscillator(osc)
     state = R.start_state(osc, x0, v0, t0)
@@ -38,17 +46,22 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     t_end = _real("t_end", t_end)
     if t_end < t0:
         raise ValueError(f"t_end must be >= t0; got t_end={t_end!r} < t0={t0!r}")
+    transient = _real("transient", transient, 0.0, t_end - t0,
+                      rng=f"in [0, t_end - t0] = [0, {t_end - t0:g}] (time tau)")
     max_events = R.check_count("max_events", max_events)
     row = osc._row
+    start = (t0, float(state[2]), float(state[3]),
+             int(_eng.start_mode(row, state[1], state[2], state[3])[0]))
+    t_keep = t0 + transient
     if dt is None:
         smp_t = np.empty(0)
     else:
         dt = _real("dt", dt, 0.0, lo_open=True)
-        n_smp = int(np.floor((t_end - t0) / dt * (1 + 1e-12))) + 1
+        n_smp = int(np.floor((t_end - t_keep) / dt * (1 + 1e-12))) + 1
         if n_smp > 50_000_000:
-            raise ValueError(f"dt gives {n_smp} samples; dt must be >= {(t_end - t0) / 5e7:g}"
-                             " (at most 5e7 samples)")
-        smp_t = t0 + dt * np.arange(n_smp)
+            raise ValueError(f"dt gives {n_smp} samples; dt must be >= "
+                             f"{(t_end - t_keep) / 5e7:g} (at most 5e7 samples)")
+        smp_t = t_keep + dt * np.arange(n_smp)
     smp_k, smp_r = R.split_times(row, smp_t)
     smp_x = np.full(len(smp_t), np.nan)
     smp_v = np.full(len(smp_t), np.nan)
@@ -75,6 +88,21 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     events = Events(time=ev[0], x=ev[1], v=ev[2], kind=kinds, mode=ev[4])
     R.finite_or_raise("dense samples", smp_x[:j])
     final_t = float(_eng.abs_time(state[0], state[1], row))
-    return Trajectory(events=events, t=smp_t[:j], x=smp_x[:j], v=smp_v[:j],
+    traj = Trajectory(events=events, t=smp_t[:j], x=smp_x[:j], v=smp_v[:j],
                       final=(final_t, state[2], state[3], int(state[4])),
-                      stop_reason=stop_reason(status))
+                      stop_reason=stop_reason(status), start=start, _row=row)
+    return _after(traj, t_keep) if transient > 0 else traj
+
+
+def _after(traj: Trajectory, t_keep: float) -> Trajectory:
+    """The part of a trajectory from t_keep on: later events, and the start there (the
+    state from the closed form of the segment holding t_keep, in that segment's mode)."""
+    ev = traj.events
+    t_keep = min(t_keep, traj.final[0])        # a run that stopped early starts where it ended
+    later = ev.time >= t_keep
+    before = np.nonzero(~later)[0]
+    mode = int(ev.mode[before[-1]]) if before.size else traj.start[3]
+    x, v = traj(t_keep)
+    kept = Events(time=ev.time[later], x=ev.x[later], v=ev.v[later], kind=ev.kind[later],
+                  mode=ev.mode[later])
+    return dataclasses.replace(traj, events=kept, start=(t_keep, float(x), float(v), mode))

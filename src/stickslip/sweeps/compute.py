@@ -11,8 +11,10 @@ import numpy as np
 
 from ..analysis.classify import MOTIONS, classify_motion, detect_period
 from ..core import _runner as R
-from ..core.maps import BatchRun
-from .plan import _DTYPES, VARIABLES, _Plan
+from ..analysis.attractors import (canonical_order, count_attractors, engine_states,
+                                   random_starts)
+from ..core.maps import BatchRun, pack_rows
+from .plan import _DTYPES, BATCH_BYTES, _Plan
 
 
 def _last_finite(x: np.ndarray) -> np.ndarray:
@@ -45,13 +47,13 @@ class _Chunk:
     def __init__(self, plan: _Plan, block):
         self.block = block
         self.shape = tuple(s.stop - s.start for s in plan.slices(block))
-        self.flat = {v: np.empty(math.prod(self.shape), _DTYPES[v]) for v in VARIABLES}
+        self.flat = {v: np.empty(math.prod(self.shape), _DTYPES[v]) for v in plan.variables}
         self.missing = math.prod(self.shape)
 
     def add(self, points, part: dict) -> bool:
         """Store a batch's variables; True once the chunk is complete."""
-        for v in VARIABLES:
-            self.flat[v][points] = part[v]
+        for v, values in part.items():
+            self.flat[v][points] = values
         self.missing -= len(points)
         return self.missing == 0
 
@@ -75,6 +77,33 @@ def _batches(plan: _Plan, block, threads: int):
         yield _Batch(chunk, i + _interleaved(min(plan.per_batch, size - i), threads))
 
 
+def _multistart(plan: _Plan, batch: _Batch) -> dict:
+    """n_attractors and largest_basin of a batch's points: the k starts of each point
+    through the kernel (k rows a point, in kernel calls of at most BATCH_BYTES of orbits),
+    identified by analysis.attractors.count_attractors as attractors() identifies them:
+    whole tails of n breakaways (the other variables' window, about n/2 points, leaves a
+    quasi-periodic tail too few cells of the circle grid to meet its attractor's other
+    tails), the starts in canonical order (the non-periodic rule grows an attractor's
+    cells as tails join, so the order can matter)."""
+    oscs = plan.oscillators(batch.chunk.block, batch.points)
+    fixed = None if isinstance(plan.starts, int) else np.array(plan.starts)
+    k = plan.starts if fixed is None else len(fixed)
+    step = max(1, BATCH_BYTES // (5 * 8 * plan.n * k))
+    count, largest = [], []
+    for i in range(0, len(oscs), step):
+        part = oscs[i:i + step]
+        starts = [random_starts(o, k, plan.seed) if fixed is None else fixed for o in part]
+        starts = [s[canonical_order(s)] for s in starts]     # matched as attractors() does
+        states = np.concatenate([engine_states(o, *s.T) for o, s in zip(part, starts)])
+        orb = BatchRun(np.repeat(pack_rows(part), k, axis=0), plan.n, plan.transient, states,
+                       keep=plan.n, s_cap=plan.s_cap, backend=plan.backend
+                       ).compute().orbits()
+        c, s = count_attractors(part, orb, k, plan.n, plan.max_period)
+        count.append(c)
+        largest.append(s)
+    return {"n_attractors": np.concatenate(count), "largest_basin": np.concatenate(largest)}
+
+
 class _BatchSteps:
     """The Python steps around a batch's kernel call, which lend its orbit arrays on to
     the next batch: fresh ones, page-faulted in at every batch, cost as much as the rest of
@@ -90,13 +119,15 @@ class _BatchSteps:
         batch.out = self.free.pop() if self.free else [np.empty(self.shape) for _ in range(5)]
         batch.run = BatchRun(rows, plan.n, plan.transient,
                              R.start_states(rows, plan.x0, plan.v0, plan.t0), keep=plan.keep,
-                             s_cap=plan.s_cap, out=batch.out)
+                             s_cap=plan.s_cap, out=batch.out, backend=plan.backend)
         return batch
 
     def finish(self, plan: _Plan, batch: _Batch) -> bool:
         """The variables of a computed batch into its chunk (True: the chunk is complete),
         and its orbit arrays back for the next batch."""
         part = _variables(plan, batch.run.orbits())
+        if plan.starts is not None:
+            part.update(_multistart(plan, batch))
         self.free.append(batch.out)
         batch.run = batch.out = None
         return batch.chunk.add(batch.points, part)

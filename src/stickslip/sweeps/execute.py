@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -30,11 +31,17 @@ def _chunk_task(plan: _Plan, block, host_threads: dict) -> tuple:
 
 
 class _Progress:
-    """Chunks done and time left, on stderr (tqdm when it is there)."""
+    """Chunks done and time left, on stderr: a tqdm bar in a terminal; when stderr is
+    redirected (a log file), a plain line at most every LINE_SECONDS and at the end, never
+    the bar's carriage returns."""
+
+    LINE_SECONDS = 30.0
 
     def __init__(self, total, done, enabled):
         self.bar = None
-        if enabled:
+        self.total, self.done, self.enabled = total, done, enabled
+        self.start = self.last = time.monotonic()
+        if enabled and sys.stderr.isatty():
             try:
                 from tqdm import tqdm
                 self.bar = tqdm(total=total, initial=done, unit="chunk", desc="sweep",
@@ -43,8 +50,16 @@ class _Progress:
                 pass
 
     def step(self):
+        self.done += 1
         if self.bar is not None:
             self.bar.update(1)
+        elif self.enabled:
+            now = time.monotonic()
+            if now - self.last >= self.LINE_SECONDS or self.done == self.total:
+                self.last = now
+                print(f"sweep: {self.done}/{self.total} chunks "
+                      f"({100 * self.done / max(self.total, 1):.0f} %), "
+                      f"{now - self.start:.0f} s", file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:
@@ -99,9 +114,35 @@ def _overlapped(items, prepare, compute, finish) -> None:
     pool.shutdown()
 
 
+def _store_seen(plan: _Plan) -> str:
+    """Run on a worker: "" when the store opens there as a sweep store, else what this
+    worker finds instead (its host and working folder, which a relative path depends on)."""
+    import socket
+    try:
+        found = "stickslip_sweep" in _open_group(plan, "r").attrs
+        what = "a store without the sweep's settings"
+    except Exception as e:           # anything that stops the worker opening it
+        found, what = False, f"{type(e).__name__}: {e}"
+    return "" if found else f"on host {socket.gethostname()} in {os.getcwd()}: {what}"
+
+
+def _check_reachable(plan: _Plan, client) -> None:
+    """ValueError, before any chunk is sent, when a worker cannot open the store that was
+    just made here (e.g. a folder only this machine has, or a memory:// store)."""
+    seen = client.run(_store_seen, plan)
+    blind = {w: s for w, s in seen.items() if s}
+    if blind:
+        worker, what = next(iter(blind.items()))
+        raise ValueError(f"store {plan.url!r} is not reachable from {len(blind)} of "
+                         f"{len(seen)} Dask workers (worker {worker} {what}): give a store "
+                         "path or URL that every worker can open, e.g. on a shared file "
+                         "system")
+
+
 def _run_dask(plan, todo, client, bar):
     from distributed import as_completed
     from distributed.comm import get_address_host
+    _check_reachable(plan, client)
     host_threads = {}
     for addr, w in client.scheduler_info()["workers"].items():
         host = get_address_host(addr)

@@ -11,29 +11,39 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.classify import EXPONENT_TOL, PERIOD_TOL
+from ..analysis.attractors import check_starts
 from ..analysis.parameters import PARAMETERS, oscillators_along, values_of
 from ..core import _runner as R
+from ..core.backend import check_backend
 from ..core.maps import pack_rows
 from ..core.model import CHECKED_TOGETHER, Oscillator
 
 AXES = PARAMETERS               # sweepable Oscillator fields (and "amplitudes[k]", "phases[k]")
 _INT_AXES = ("M", "N")
 VARIABLES = ("lyapunov", "lyapunov_error", "period", "motion", "last_x")
+#: with starts=k: the attractors the k starts of a point reach (analysis.attractors)
+MULTISTART = ("n_attractors", "largest_basin")
+MULTISTART_ATTRS = {
+    "n_attractors": {"long_name": "number of distinct attractors the point's starts reach "
+                                  "(-1: not computed)", "units": "1"},
+    "largest_basin": {"long_name": "share of the point's starts on its most frequent "
+                                   "attractor", "units": "1"}}
 MAX_PERIOD = 64                  # longest period looked for (window of 2*64+1 points)
 DEFAULT_CHUNK = 64               # points per axis in a chunk
 BATCH_BYTES = 64 * 2**20         # orbit tails of one batch of a chunk's rows
 _DTYPES = {"lyapunov": "f8", "lyapunov_error": "f8", "period": "i4", "motion": "i1",
-           "last_x": "f8"}
+           "last_x": "f8", "n_attractors": "i2", "largest_basin": "f8"}
 _FILL = {"lyapunov": math.nan, "lyapunov_error": math.nan, "period": -1, "motion": -1,
-         "last_x": math.nan}
+         "last_x": math.nan, "n_attractors": -1, "largest_basin": math.nan}
 _FORMAT = 1                      # layout version of the store
 
 
 def _need(module: str):
     try:
         return __import__(module)
-    except ImportError as e:      # pragma: no cover - depends on the installation
-        raise ImportError(f"stickslip.sweep needs {module}: pip install 'stickslip[sweep]'") from e
+    except ImportError as e:      # part of the default install: a broken environment
+        raise ModuleNotFoundError(f"stickslip.sweep needs {module}, which is not installed: "
+                                  f"pip install {module}", name=module) from e
 
 
 # -- the plan: everything a worker needs, picklable -----------------------------------------
@@ -53,6 +63,14 @@ class _Plan:
     s_cap: float
     url: str
     storage_options: dict | None
+    backend: str = "cpu"  # core.backend; not in spec(): both give the same numbers to rounding
+    starts: int | tuple | None = None   # k random starts a point, or fixed (x0, v0, t0) rows
+    seed: int = 0                       # of the random starts
+
+    @property
+    def variables(self) -> tuple:
+        """The variables of the store: MULTISTART too when the plan has starts."""
+        return VARIABLES + MULTISTART if self.starts is not None else VARIABLES
 
     @property
     def shape(self) -> tuple:
@@ -68,12 +86,17 @@ class _Plan:
 
     def rows(self, block, points) -> np.ndarray:
         """Kernel parameter rows of the points of a chunk at these flat (C order) indices."""
+        return pack_rows(self.oscillators(block, points))
+
+    def oscillators(self, block, points) -> list:
+        """The Oscillators of the points of a chunk at these flat (C order) indices."""
         axes = [v[s] for v, s in zip(self.values, self.slices(block))]
         where = np.unravel_index(points, [len(a) for a in axes])
-        return pack_rows([self._at([a[i] for a, i in zip(axes, ix)]) for ix in zip(*where)])
+        return [self._at([a[i] for a, i in zip(axes, ix)]) for ix in zip(*where)]
 
     def _at(self, point) -> Oscillator:
-        plain = {k: _py(k, x) for k, x in zip(self.names, point) if k in AXES}
+        plain = _coprime(self.base, {k: _py(k, x) for k, x in zip(self.names, point)
+                                     if k in AXES})
         if any(pair <= set(self.names) for pair in CHECKED_TOGETHER):
             osc = self.base.replace(**plain)        # these axes are checked at each point
         else:                                       # each value passed _check_grid alone
@@ -104,11 +127,53 @@ class _Plan:
             "n": self.n, "transient": self.transient, "x0": self.x0,
             "v0": "belt speed (stuck)" if self.v0 is None else self.v0, "t0": self.t0,
             "max_period": self.max_period, "period_tol": PERIOD_TOL,
-            "exponent_tol": EXPONENT_TOL, "s_cap": self.s_cap, **fixed}))
+            "exponent_tol": EXPONENT_TOL, "s_cap": self.s_cap, **fixed,
+            **self._coprime_note(), **self._starts_note()}))
+
+    def _starts_note(self) -> dict:
+        """starts and their seed (none: no entry, so that stores without starts keep the
+        spec they always had)."""
+        if self.starts is None:
+            return {}
+        return {"starts": self.starts if isinstance(self.starts, int) else
+                [list(s) for s in self.starts], "starts_seed": self.seed}
+
+    def _coprime_note(self) -> dict:
+        """The points computed with M/N in lowest terms (see _coprime); none: no entry, so
+        that stores of grids without such points keep the spec they always had."""
+        pairs = reduced_ratios(self.base, self.names, self.values)
+        if not pairs:
+            return {}
+        return {"coprime_reduced": "; ".join(pairs),
+                "coprime_rule": "a point whose M and N share a factor g is computed as "
+                "M/g, N/g: the same forcing, map phase over its shortest period"}
 
 
 def _py(name, x):
     return int(x) if name in _INT_AXES else float(x)
+
+
+def _coprime(base: Oscillator, plain: dict) -> dict:
+    """A grid point's plain values with M/N in lowest terms: where M and N (from the grid or
+    the fixed parameters) share a factor g, the point is computed as M/g, N/g, the same
+    forcing u0 cos(eta tau) + u0 cos((M/N) eta tau), its map phase taken over the shortest
+    forcing period 2 pi (N/g)/eta.  Points with coprime M, N are left as they are."""
+    if "M" not in plain and "N" not in plain:
+        return plain
+    m, n = plain.get("M", base.M), plain.get("N", base.N)
+    g = math.gcd(m, n)
+    return plain if g == 1 else {**plain, "M": m // g, "N": n // g}
+
+
+def reduced_ratios(base: Oscillator, names, values) -> list[str]:
+    """The grid's M/N pairs that share a factor, each with the ratio computed instead
+    ("3/3 -> 1/1"); empty when M and N are not grid axes or always coprime."""
+    if "M" not in names and "N" not in names:
+        return []
+    ms = values[names.index("M")] if "M" in names else [base.M]
+    ns = values[names.index("N")] if "N" in names else [base.N]
+    return [f"{m}/{n} -> {m // g}/{n // g}" for m in ms for n in ns
+            if (g := math.gcd(int(m), int(n))) > 1]
 
 
 # -- checking the call ------------------------------------------------------------------------
@@ -119,8 +184,11 @@ def _check_grid(osc: Oscillator, grid) -> tuple[tuple, tuple, tuple]:
                          "{'eta': np.linspace(0.5, 3, 500)}")
     names, dims, values = [], [], []
     for name, vals in grid.items():
+        # M and N are checked against the other one = 1: a shared factor is reduced at each
+        # point (_coprime), not refused
+        on = osc.replace(**{({"M", "N"} - {name}).pop(): 1}) if name in _INT_AXES else osc
         try:                       # the parameter checks of bifurcation(), one axis at a time
-            dim, oscs = oscillators_along(osc, name, vals)
+            dim, oscs = oscillators_along(on, name, vals)
         except ValueError as e:
             raise ValueError(f"grid axis {name!r}: {e}") from None
         arr = values_of(oscs, name)
@@ -154,19 +222,44 @@ def _global_s_cap(osc, names, values) -> float:
     return R.s_cap(osc.replace(eta=float(eta), N=int(big_n), M=1))
 
 
+def _store_url(store) -> str:
+    """A local path (or file:// URL) made absolute: Dask workers resolve a relative path in
+    their own working folder, not in the client's.  Other URLs as given."""
+    url = os.fspath(store)
+    if "://" not in url:
+        return os.path.abspath(os.path.expanduser(url))
+    if url.startswith("file://"):
+        return "file://" + os.path.abspath(os.path.expanduser(url[len("file://"):]))
+    return url
+
+
 def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
-               storage_options) -> _Plan:
+               storage_options, backend="cpu", starts=None, seed=0) -> _Plan:
     osc = R.check_oscillator(osc)
+    backend = check_backend(backend, here=False)      # where it runs: see sweep()
     names, dims, values = _check_grid(osc, grid)
     R.start_state(osc, x0, v0, t0)            # checks x0, v0, t0
     if not isinstance(store, (str, os.PathLike)):
         raise ValueError(f"store must be a path or fsspec URL string; got {store!r}")
-    if os.fspath(store).startswith("file://"):      # fsspec's local files: make the folders
+    store = _store_url(store)
+    if store.startswith("file://"):      # fsspec's local files: make the folders
         storage_options = {"auto_mkdir": True, **(storage_options or {})}
     return _Plan(base=osc, names=names, dims=dims, values=values,
                  chunks=_check_chunks(chunks, tuple(len(v) for v in values)),
                  n=R.check_count("n", n), transient=R.check_count("transient", transient, lo=0),
                  x0=float(x0), v0=None if v0 is None else float(v0), t0=float(t0),
                  max_period=R.check_count("max_period", max_period),
-                 s_cap=_global_s_cap(osc, names, values), url=os.fspath(store),
-                 storage_options=storage_options)
+                 s_cap=_global_s_cap(osc, names, values), url=store,
+                 storage_options=storage_options, backend=backend,
+                 starts=_check_starts(osc, starts, seed),
+                 seed=R.check_count("seed", seed, lo=0, hi=2**63 - 1))
+
+
+def _check_starts(osc, starts, seed):
+    """None, k >= 1 (k seeded random starts at each point, attractors.random_starts of the
+    point's oscillator), or fixed (x0, v0, t0) rows as a tuple (picklable, comparable)."""
+    if starts is None:
+        return None
+    if isinstance(starts, (int, np.integer)) and not isinstance(starts, bool):
+        return R.check_count("starts", starts)
+    return tuple(map(tuple, check_starts(osc, starts, seed).tolist()))

@@ -11,34 +11,24 @@ import argparse
 import sys
 
 from ..._version import __version__
-from . import diagrams, orbit, reproduce
-from .options import Parser, fail, oscillator_from, write_data
+from . import attractors, diagrams, explore, export, orbit, orbits, reproduce, sweeps
+from .options import Parser, oscillator_from, run, write_data
 
 __all__ = ["main", "build_parser", "oscillator_from", "write_data"]
 
 #: the command groups, in the order of ``stickslip --help``
-GROUPS = (orbit, diagrams, reproduce)
-
-
-def _sweep_group():
-    """The sweep commands need the [sweep] extra: without it they are left out."""
-    try:
-        from . import sweeps
-    except ImportError:
-        return None
-    return sweeps
+GROUPS = (orbit, diagrams, orbits, attractors, reproduce, sweeps, export, explore)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    groups = [g for g in (*GROUPS, _sweep_group()) if g is not None]
-    examples = [e for g in groups for e in getattr(g, "EXAMPLES", {}).values()]
+    examples = [e for g in GROUPS for e in getattr(g, "EXAMPLES", {}).values()]
     parser = Parser(prog="stickslip", description=(
         "Dry-friction (stick-slip) oscillator of Cheng & Zu: exact simulation, the "
         "stick-to-slip map, Lyapunov exponents, Poincare sections, bifurcation diagrams.\n\n"
         "examples:\n  " + "\n  ".join(examples)))
     parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for g in groups:
+    for g in GROUPS:
         g.register(sub)
     return parser
 
@@ -49,13 +39,7 @@ def main(argv=None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2
-    try:
-        args.func(args)
-    except ValueError as e:
-        fail(str(e))
-    except KeyboardInterrupt:
-        fail("interrupted", code=130)
-    return 0
+    return run(args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ... import plots
-from .options import (add_oscillator_options, add_output_options, finish, oscillator_from,
+from ...core.metadata import describe
+from .options import (Interrupted, add_backend_option, add_oscillator_options,
+                      add_output_options, finish, interrupt_said_once, oscillator_from,
                       start_kwargs, subcommand)
 
 __all__ = ["register"]
@@ -17,7 +19,7 @@ EXAMPLES = {
 
 
 def cmd_bifurcation(args):
-    from ...analysis.bifurcation import bifurcation
+    from ...analysis.bifurcation import NOT_COMPUTED, bifurcation
     osc = oscillator_from(args)
     lo, hi = args.range
     if args.num < 1:
@@ -25,12 +27,21 @@ def cmd_bifurcation(args):
     values = np.linspace(lo, hi, args.num)
     follow = {"no": False}.get(args.follow, args.follow)
     lyap = False if args.no_lyapunov else (args.lyapunov_iterates or True)
-    ds = bifurcation(osc, args.parameter, values, n=args.n, transient=args.transient,
-                     follow=follow, lyapunov=lyap, **start_kwargs(args))
+    with interrupt_said_once():
+        ds = bifurcation(osc, args.parameter, values, n=args.n, transient=args.transient,
+                         follow=follow, lyapunov=lyap, backend=args.backend,
+                         **start_kwargs(args))
+    describe(ds, ds.attrs["title"])
     motions, counts = np.unique(ds["motion"].values, return_counts=True)
     print(", ".join(f"{m}: {c}" for m, c in zip(motions, counts))
           + (" (interrupted)" if ds.attrs["interrupted"] else ""))
-    finish(args, ds, lambda: plots.plot_bifurcation(ds))
+    finish(args, ds, lambda: plots.plot_bifurcation(
+        ds, title=plots.parameter_title(ds.attrs, skip=(args.parameter,))))
+    if ds.attrs["interrupted"]:
+        done = int((ds["motion"] != NOT_COMPUTED).sum())
+        raise Interrupted(f"kept the {done} of {ds['motion'].size} diagram points finished, "
+                          f"in {args.out} (the others: motion {NOT_COMPUTED!r}); run the same "
+                          "command again to compute them all")
 
 
 def register(sub) -> None:
@@ -49,4 +60,5 @@ def register(sub) -> None:
     p.add_argument("--lyapunov-iterates", type=int, default=None,
                    help="iterates for the exponent (default: --n)")
     p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents")
+    add_backend_option(p)
     add_output_options(p, "bifurcation")

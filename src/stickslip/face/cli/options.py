@@ -4,16 +4,30 @@ the output options, and writing a Dataset and its figure."""
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ... import plots
+from . import interrupt
+from ...core.backend import BACKENDS, BackendUnavailable
 from ...core.model import Oscillator
 
 __all__ = ["add_oscillator_options", "add_output_options", "oscillator_from", "write_data",
-           "subcommand", "fail", "Parser", "start_kwargs", "dataset_attrs", "finish"]
+           "subcommand", "fail", "Parser", "start_kwargs", "dataset_attrs", "finish",
+           "Interrupted", "check_output", "check_outputs", "figure_path", "DATA_SUFFIXES",
+           "FIGURE_SUFFIXES", "CREATES_FOLDERS", "run", "interrupt_said_once",
+           "add_backend_option"]
+
+DATA_SUFFIXES = (".nc", ".csv")
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+#: said in the --help of every output option
+CREATES_FOLDERS = "missing folders are created"
 
 
 class Parser(argparse.ArgumentParser):
@@ -30,6 +44,117 @@ class Parser(argparse.ArgumentParser):
 def fail(message, code=2):
     print(f"stickslip: error: {message}", file=sys.stderr)
     raise SystemExit(code)
+
+
+class Interrupted(Exception):
+    """Ctrl-C stopped a command: the message says what was kept and how to go on
+    (``run`` prints it as one line, exit code 130)."""
+
+
+@contextlib.contextmanager
+def interrupt_said_once():
+    """bifurcation() warns when Ctrl-C stops it (the API returns what it finished); a
+    command says so in its one ``Interrupted`` line instead, not in a warning as well."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "bifurcation sweep interrupted", RuntimeWarning)
+        yield
+
+
+def run(args) -> int:
+    """Run a parsed command: its outputs checked first (``args.check``), then the work.
+    A user's mistake, a missing package or an unusable file or folder is one
+    ``stickslip: error:`` line (exit 2), Ctrl-C one ``stickslip: interrupted:`` line saying
+    what was kept and how to go on (exit 130); never a traceback."""
+    try:
+        if getattr(args, "check", None) is not None:
+            args.check(args)
+        if getattr(args, "one_kernel_call", False):
+            interrupt.exit_at_once(args)
+        with interrupt.kept_interrupts():
+            args.func(args)
+    except (ValueError, BackendUnavailable) as e:
+        fail(str(e))
+    except ImportError as e:
+        missing = _missing_package(e)
+        if missing is None:          # not a package the user can install: a bug, shown whole
+            raise
+        fail(missing)
+    except OSError as e:
+        fail(f"{e.filename or ''}{': ' if e.filename else ''}{e.strerror or e}: check the "
+             "path and that you may write there")
+    except (KeyboardInterrupt, Interrupted) as e:
+        said = str(e) if isinstance(e, Interrupted) else interrupt.NOTHING_KEPT
+        print(f"stickslip: interrupted: {said}", file=sys.stderr)
+        raise SystemExit(130) from None
+    finally:
+        interrupt.restore()
+    return 0
+
+
+_PACKAGES = ("zarr", "dask", "distributed", "fsspec", "xarray", "scipy", "matplotlib",
+             "numba", "tqdm", "pandas", "netCDF4", "h5netcdf")
+
+
+def _missing_package(e: ImportError) -> str | None:
+    """What to install when a package is missing: its name from a ModuleNotFoundError, or
+    from a library's own words (xarray: 'The zarr package is required ...').  None for any
+    other ImportError (e.g. a name missing inside stickslip itself)."""
+    name = (e.name or "").split(".")[0] if isinstance(e, ModuleNotFoundError) else ""
+    if not name:
+        name = next((k for k in _PACKAGES if f"{k} package" in str(e)
+                     or f"No module named '{k}" in str(e)), "")
+    if not name or name == "stickslip":
+        return None
+    return (f"the Python package {name!r} is not installed (stickslip needs it): "
+            f"pip install {name}")
+
+
+# -- outputs, checked before any work starts -------------------------------------------------
+def check_output(path, option: str, suffixes=None, folder: bool = False) -> Path:
+    """The output ``path`` of ``option``, refused (ValueError naming the option) before any
+    work if its name or format is wrong or it cannot be written: a file name must end in
+    one of ``suffixes``; an existing path must be a file (a folder when ``folder``); the
+    nearest existing folder above it must take a new file (tried, and removed again).
+    Missing folders in between are created only when the output is written."""
+    path = Path(path).expanduser()
+    if suffixes and path.suffix not in suffixes:
+        names = ", ".join(suffixes[:-1]) + (" or " if len(suffixes) > 1 else "") + suffixes[-1]
+        raise ValueError(f"{option} must end in {names}; got {path.name!r}")
+    if path.exists() and path.is_dir() != folder:
+        raise ValueError(f"{option} {str(path)!r} is a {'file' if folder else 'folder'}, "
+                         f"not a {'folder' if folder else 'file'}: choose another name")
+    if path.is_file():
+        _try_write(path, option, lambda: open(path, "ab").close())   # appends nothing
+        return path
+    above = path if path.is_dir() else path.parent
+    while not above.exists():
+        above = above.parent
+    if not above.is_dir():
+        raise ValueError(f"{option} {str(path)!r}: {str(above)!r} is a file, not a folder")
+    _try_write(above, option, lambda: os.unlink(tempfile.mkstemp(dir=above)[1]))
+    return path
+
+
+def _try_write(where: Path, option: str, attempt) -> None:
+    try:
+        attempt()
+    except OSError as e:
+        raise ValueError(f"{option}: cannot write in {str(where)!r} ({e.strerror or e}): "
+                         "choose a place you can write to") from None
+
+
+def figure_path(args) -> Path | None:
+    """The figure file of a command with output options (None: --no-figure)."""
+    if args.no_figure:
+        return None
+    return Path(args.figure) if args.figure else Path(args.out).with_suffix(".png")
+
+
+def check_outputs(args) -> None:
+    """The data file and the figure of a command with output options, checked."""
+    check_output(args.out, "--out", DATA_SUFFIXES)
+    if not args.no_figure:
+        check_output(figure_path(args), "--figure", FIGURE_SUFFIXES)
 
 
 # -- shared options ----------------------------------------------------------------------
@@ -54,13 +179,22 @@ def add_oscillator_options(p):
     s.add_argument("--t0", type=float, default=0.0)
 
 
+def add_backend_option(p):
+    """--backend of the commands that run batches of the map (core.backend)."""
+    p.add_argument("--backend", choices=BACKENDS, default="cpu",
+                   help="where the map runs: cpu (all cores, default) or cuda (one GPU thread "
+                   "per point; an error where no GPU is present, never a fallback)")
+
+
 def add_output_options(p, default_stem):
-    g = p.add_argument_group("output")
+    g = p.add_argument_group(f"output (checked before any work; {CREATES_FOLDERS})")
     g.add_argument("-o", "--out", default=f"{default_stem}.nc", metavar="FILE",
                    help=f"data file, .nc (NetCDF) or .csv (default {default_stem}.nc)")
     g.add_argument("--figure", metavar="FILE",
-                   help="figure file, .png or .pdf (default: the data file's name, .png)")
+                   help="figure file, .png, .pdf or .svg (default: the data file's name, "
+                   ".png)")
     g.add_argument("--no-figure", action="store_true", help="do not draw a figure")
+    p.set_defaults(check=check_outputs)
 
 
 def oscillator_from(args) -> Oscillator:
@@ -118,12 +252,10 @@ def dataset_attrs(osc: Oscillator, **more) -> dict:
 
 def finish(args, ds, draw):
     """Write the data and the figure; print where they are."""
-    fig = Path(args.figure) if args.figure else Path(args.out).with_suffix(".png")
-    if not args.no_figure and fig.suffix not in (".png", ".pdf"):
-        raise ValueError(f"--figure must end in .png or .pdf; got {fig.name!r}")
+    interrupt.restore()             # Ctrl-C while writing: Python's KeyboardInterrupt
     written = write_data(ds, args.out)
     if not args.no_figure:
-        written += plots.save(draw(), fig)
+        written += plots.save(draw(), figure_path(args))
     for p in written:
         print(f"wrote {p}")
 

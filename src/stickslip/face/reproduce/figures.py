@@ -12,6 +12,10 @@ feature its text names (section 4) and are written into each data file and the r
     Fig. 9       u0 in [0.145, 0.152], M = N = 1       (stated in the paper)
     extra        Fig. 3(b) followed forward and backward over eta in [2.30, 2.60] (the jump);
                  M/N = 9/7 against u0 in [0, 2.0] (the claim "only periodic" of section 4.2)
+    orbits       (issue 12, ORBITS) Fig. 3(b)'s loop explained by continuation over
+                 [2.30, 2.60]; Fig. 6's cascade located from eta = 1.956 on [1.95, 1.962];
+                 the fold and period-doubling curves of the period-1 to 3 orbits of
+                 M/N = 3/5 over eta in [0.5, 3], u0 in [0.05, 1.5] (the README's map)
 
 Other parameters are eq. (22): lam = 0, xfk = 2.5, xfs = 4, xv = 1, u0 = 0.25, eta = 2/3.
 """
@@ -22,7 +26,8 @@ from dataclasses import dataclass
 
 from ...core.model import Oscillator
 
-__all__ = ["DIAGRAMS", "POINTS", "LYAPUNOV_STARTS", "Grid", "Diagram"]
+__all__ = ["DIAGRAMS", "POINTS", "LYAPUNOV_STARTS", "ORBITS", "CURVES_PLANE", "Grid",
+           "Diagram", "OrbitStudy"]
 
 
 @dataclass(frozen=True)
@@ -85,3 +90,30 @@ DIAGRAMS = _diagrams()
 POINTS = (("4", dict(M=3, N=5, eta=2.304), (4000, 1000), (100_000, 20_000)),
           ("8", dict(M=4, N=17, u0=0.6), (4000, 1000), (100_000, 20_000)))
 LYAPUNOV_STARTS = ((0.0, None), (0.5, None), (4.0, 1.5), (-1.0, 0.0))   # (x0, v0) for Fig. 4
+
+
+@dataclass(frozen=True)
+class OrbitStudy:
+    """A study of periodic orbits as objects (issue 12): its key (for ``only``), title and
+    settings, full and quick (keyword arguments of its computation in :mod:`.orbits`)."""
+    key: str
+    title: str
+    full: dict
+    quick: dict
+
+
+ORBITS = (
+    OrbitStudy("3b_loop", "Fig. 3(b): the hysteresis loop explained (M = 1, N = 3)",
+               dict(eta_mid=2.46), dict(eta_mid=2.46)),
+    OrbitStudy("6_cascade", "Fig. 6: the period-doubling cascade located (M = N = 1)",
+               dict(levels=5), dict(levels=5)),
+    # lines: u0 of the lines searched for orbits; starts: eta values per line; the map:
+    # grid (eta values, u0 values), n iterates after a transient
+    OrbitStudy("curves", "Fold and period-doubling curves over the (eta, u0) map, M = 3, "
+               "N = 5", dict(lines=(0.25, 0.8, 1.3), starts=12, grid=(100, 60), n=200,
+                             transient=200),
+               dict(lines=(0.25, 0.8), starts=6, grid=(50, 30), n=150, transient=150)),
+)
+#: the plane of the "curves" study: the README's (eta, u0) map
+CURVES_PLANE = dict(M=3, N=5, parameters=("eta", "u0"), bounds=((0.5, 3.0), (0.05, 1.5)),
+                    periods=(1, 2, 3))

@@ -163,8 +163,9 @@ def _missing(t, claim):
     t.add(claim, "not computed in this run", "n/a")
 
 
-def write_report(rep):
-    """Write rep.out/report.md and return its path."""
+def write_report(rep, extra=()):
+    """Write rep.out/report.md and return its path; extra: more markdown lines, a section
+    after the paper's (the orbit studies, :mod:`.report_orbits`)."""
     t41, t42, t5 = _Table(), _Table(), _Table()
     _section_41(rep, t41)
     _section_42(rep, t42)
@@ -203,9 +204,11 @@ def write_report(rep):
         "",
         t5.markdown(),
         "",
+        *extra,
         "## Figures",
         "",
-        *[f"![{p.stem}]({p.name})" for p in rep.files if p.suffix == ".png"],
+        *[f"![{p.stem}]({p.name})" if p.suffix != ".pdf" else f"[{p.stem}]({p.name}) (PDF)"
+          for p in rep.files if p.suffix in (".png", ".svg", ".pdf")],
         "",
         "## Files",
         "",

@@ -1,0 +1,245 @@
+"""Basins of attraction over a plane of starts (issue 13).
+
+A plane through the start space (x0, v0, t0) is spanned by two of them, the third fixed:
+(x0, v0) at a given t0, (x0, t0) stuck on the belt (v0 = None: v0 = x_v), or any other pair.
+Every grid start runs transient + n breakaways through the batch kernel (one parameter row
+repeated, all cores, in batches of bounded memory); its tail is identified with an attractor
+exactly as in :mod:`.attractors` (the grid's C order is the canonical order), and the
+catalogue is sorted canonically at the end.  The labels are held in memory (8 bytes a
+start) or, with ``store=``, written to a Zarr store as the batches finish and renumbered
+there strip by strip, so that memory stays flat in the number of starts.  Fractality of
+the labels (read by strips): :mod:`.fractality`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+
+import numpy as np
+
+from ..core import _runner as R
+from ..core.metadata import STUCK
+from ..core.model import Oscillator, _real
+from .attractors import (MAX_PERIOD, Catalogue, Labels, check_run, collect, described,
+                         settings)
+from .fractality import DAZA_BOX, fractality
+
+__all__ = ["basins", "catalogue_of"]
+
+_NAMES = ("x0", "v0", "t0")
+
+
+def _axis(name, values) -> np.ndarray:
+    arr = np.asarray(values)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D array of start values (or a number "
+                         f"for the fixed coordinate); got shape {arr.shape}")
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must hold real numbers; got dtype {arr.dtype}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite; entry {int(np.argmin(np.isfinite(arr)))} "
+                         f"is {arr[np.argmin(np.isfinite(arr))]!r}")
+    if arr.size > 1 and not np.all(np.diff(arr) > 0):
+        raise ValueError(f"{name} must be strictly increasing")
+    return arr
+
+
+def plane(x0, v0, t0):
+    """(axis names, axis values, fixed {name: value}) of a start plane; ValueError if it is
+    not a plane: exactly two of x0, v0, t0 must be 1-D arrays, the third a number (v0 may
+    be None: stuck on the belt, v0 = x_v)."""
+    given = {"x0": x0, "v0": v0, "t0": t0}
+    axes = [k for k, v in given.items() if v is not None and np.ndim(v) > 0]
+    if len(axes) != 2:
+        raise ValueError(
+            "plane: exactly two of x0, v0, t0 must be 1-D arrays (the axes) and the third a "
+            "number, e.g. x0=np.linspace(-6, 6, 200), v0=np.linspace(-5, 7, 200), t0=0.0, or "
+            f"x0=..., t0=..., v0=None (stuck on the belt); got axes {axes or 'none'}")
+    fixed = {}
+    for k, v in given.items():
+        if k in axes:
+            continue
+        if k == "v0" and v is None:
+            fixed[k] = None
+        else:
+            fixed[k] = _real(k, v.item() if isinstance(v, np.generic) else v)
+    values = [_axis(k, given[k]) for k in axes]
+    return tuple(axes), tuple(values), fixed
+
+
+def _grid_starts(osc, axes, values, fixed):
+    """starts_of(lo, hi): the grid's starts lo..hi-1 (C order, first axis slowest) as
+    (x0, v0, t0) rows."""
+    shape = tuple(len(v) for v in values)
+
+    def starts_of(lo, hi):
+        i, j = np.unravel_index(np.arange(lo, hi), shape)
+        cols = {axes[0]: values[0][i], axes[1]: values[1][j]}
+        for k, v in fixed.items():
+            cols[k] = np.full(hi - lo, osc.xv if v is None else v)
+        return np.stack([cols[k] for k in _NAMES], axis=1)
+    return starts_of
+
+
+def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 300,
+           max_period: int = MAX_PERIOD, box: int = DAZA_BOX, store=None,
+           progress: bool | None = None):
+    """Basins of attraction of the map over a plane of starts.
+
+    Parameters
+    ----------
+    osc : Oscillator
+    x0, v0, t0 : two 1-D strictly increasing arrays (the plane's axes) and one number (the
+        fixed coordinate); v0=None (the default) is the belt speed: starts stuck on the belt,
+        so ``basins(osc, x0=..., t0=...)`` is the (x0, t0) plane on the belt.
+    n : int >= 3
+        Breakaways of each tail (classified and matched, :mod:`.attractors`).  Chaotic
+        attractors need long tails (n >= 1000) to be told from unresolved motion
+        (classify: A > 3 x its error).
+    transient : int >= 0
+        Breakaways before the tail (they give the convergence time).
+    max_period : longest map period looked for.
+    box : int >= 1
+        Box side in grid cells for the basin entropy (Daza et al. 2016 use 5).
+    store : path, optional
+        A new Zarr store: the labels are written to it as the batches finish (memory flat
+        in the number of starts), and the Dataset returned reads it lazily.  None: in
+        memory (8 bytes a start).
+    progress : progress bar (default: when stderr is a terminal and the grid is large).
+
+    Returns
+    -------
+    xarray.Dataset on the two axes with
+        attractor     label of each start's attractor (index into the catalogue; -1
+                      unresolved), CF flag_values / flag_meanings naming each;
+        convergence   breakaways before the start is on its attractor (-1 unresolved);
+    attrs: ``catalogue`` (JSON: every attractor, see :func:`catalogue_of`), ``unresolved``,
+    the basin entropy S_b, the boundary basin entropy S_bb, the box and the uncertainty
+    exponent alpha (:mod:`.fractality`; when the grid holds at least one box), the fixed
+    start coordinate, the settings and every oscillator parameter.  Besides the labels,
+    memory holds the orbits of two kernel batches (attractors.BATCH_BYTES, 64 MiB).
+    """
+    osc = R.check_oscillator(osc)
+    axes, values, fixed = plane(x0, v0, t0)
+    n, transient, max_period = check_run(n, transient, max_period)
+    box = R.check_count("box", box)
+    shape = tuple(len(v) for v in values)
+    m = int(np.prod(shape))
+    sink = _InMemory(axes, values) if store is None else _Store(store, axes, values)
+    col = collect(osc, _grid_starts(osc, axes, values, fixed), m, n, transient, max_period,
+                  progress, "basins", sink)
+    atts, unresolved, new = col.finish(m)
+    sink.relabel(new)
+    cat = Catalogue(attractors=atts, labels=None, convergence=None, starts=None,
+                    unresolved=unresolved, settings=settings(osc, n, transient, max_period))
+    attrs = {k: STUCK if v is None else v for k, v in fixed.items()}
+    attrs.update(cat.netcdf_attrs())
+    if min(shape) >= box:
+        fr = fractality(sink.grid, box=box)
+        attrs.update(basin_entropy=fr.basin_entropy, boundary_basin_entropy=fr.boundary_entropy,
+                     entropy_box=fr.box, uncertainty_exponent=fr.uncertainty_exponent)
+    return sink.dataset(cat, f"stickslip basins of attraction over ({axes[0]}, {axes[1]})",
+                        attrs)
+
+
+class _InMemory(Labels):
+    """The grid's labels in memory; the Dataset holds them."""
+
+    def __init__(self, axes, values):
+        self.axes, self.values = axes, values
+        self.shape = tuple(len(v) for v in values)
+        super().__init__(int(np.prod(self.shape)))
+
+    @property
+    def grid(self) -> np.ndarray:
+        return self.labels.reshape(self.shape)
+
+    def dataset(self, cat, title, attrs):
+        import xarray as xr      # here: `import stickslip` stays light
+        ds = xr.Dataset({"attractor": (self.axes, self.grid, cat.flag_attrs()),
+                         "convergence": (self.axes, self.convergence.reshape(self.shape))},
+                        coords=dict(zip(self.axes, self.values)))
+        return described(ds, title, attrs)
+
+
+class _Store:
+    """The grid's labels in a new Zarr store, written as batches finish (a batch covers a
+    flat range of the C-order grid: whole rows where it can, parts of rows at its ends),
+    then renumbered strip by strip."""
+
+    STRIP_CELLS = 2**22
+
+    def __init__(self, path, axes, values):
+        import zarr
+        if not isinstance(path, (str, os.PathLike)):
+            raise ValueError(f"store must be a path (a new Zarr store) or None; got {path!r}")
+        self.path = os.fspath(path)
+        try:
+            self.group = zarr.open_group(self.path, mode="w-")
+        except FileExistsError:
+            raise ValueError(f"store {self.path!r} exists: choose a new name, or remove "
+                             "it") from None
+        self.axes, self.shape = axes, tuple(len(v) for v in values)
+        for a, v in zip(axes, values):
+            self.group.create_array(a, shape=v.shape, dtype=v.dtype, chunks=v.shape,
+                                    dimension_names=[a])[:] = v
+        rows = max(1, self.STRIP_CELLS // self.shape[1])
+        self.arrays = {name: self.group.create_array(
+            name, shape=self.shape, dtype="i4", chunks=(min(rows, self.shape[0]), self.shape[1]),
+            fill_value=-1, dimension_names=list(axes)) for name in ("attractor", "convergence")}
+
+    @property
+    def grid(self):
+        return self.arrays["attractor"]
+
+    def write(self, lo, hi, labels, conv):
+        ny = self.shape[1]
+        pos = lo
+        while pos < hi:                      # each pass writes at least one start
+            r, c = divmod(pos, ny)
+            if c == 0 and hi - pos >= ny:
+                end = pos + (hi - pos) // ny * ny
+                where = slice(r, end // ny), slice(None)
+                part = (hi - pos) // ny, ny
+            else:
+                end = min(hi, (r + 1) * ny)
+                where = r, slice(c, c + end - pos)
+                part = (end - pos,)
+            self.arrays["attractor"][where] = labels[pos - lo:end - lo].reshape(part)
+            self.arrays["convergence"][where] = conv[pos - lo:end - lo].reshape(part)
+            pos = end
+
+    def relabel(self, new):
+        lab = self.arrays["attractor"]
+        step = lab.chunks[0]
+        for a in range(0, self.shape[0], step):
+            lab[a:a + step] = new[lab[a:a + step]]
+
+    def dataset(self, cat, title, attrs):
+        import xarray as xr
+        import zarr
+        meta = described(xr.Dataset({"attractor": (self.axes, np.zeros((1, 1), np.int32)),
+                                     "convergence": (self.axes, np.zeros((1, 1), np.int32))},
+                                    coords={a: [0.0] for a in self.axes}), title, attrs)
+        for name in meta.variables:
+            extra = cat.flag_attrs() if name == "attractor" else {}
+            self.group[name].attrs.update(_json_safe({**meta[name].attrs, **extra}))
+        self.group.attrs.update(_json_safe(meta.attrs))
+        with warnings.catch_warnings():   # "consolidated metadata is not in the v3 spec"
+            warnings.simplefilter("ignore")
+            zarr.consolidate_metadata(self.group.store)
+        return xr.open_zarr(self.path, consolidated=True)
+
+
+def _json_safe(attrs: dict) -> dict:
+    """Attributes as JSON values (numpy arrays and scalars to lists and Python numbers)."""
+    return {k: v.tolist() if isinstance(v, (np.ndarray, np.generic)) else v
+            for k, v in attrs.items()}
+
+
+def catalogue_of(ds) -> list[dict]:
+    """The attractors of a basins Dataset (its ``catalogue`` attribute) as dicts."""
+    return json.loads(ds.attrs["catalogue"])["attractors"]

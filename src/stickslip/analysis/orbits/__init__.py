@@ -1,0 +1,16 @@
+"""Periodic orbits of the stick-to-slip map H as objects: find them all, continue them in a
+parameter, locate their folds, period doublings and grazings (issue 12).
+
+    periodic_orbits(osc, period=p)        every period-p orbit, stable and unstable
+    find_orbit(osc, phi, period, direction)   Newton from a guess (or from the attractor)
+    continuation(orb, parameter, (lo, hi))    pseudo-arclength branch, xarray.Dataset
+    find_strobe_orbit(osc, x, v, phase, periods)  an orbit that never sticks (map P)
+"""
+
+from .continuation import continuation
+from .find import find_orbit, periodic_orbits
+from .result import Branch, PeriodicOrbit, SpecialPoint
+from .strobe import StroboscopicOrbit, find_strobe_orbit, stroboscopic_map
+
+__all__ = ["find_orbit", "periodic_orbits", "continuation", "Branch", "PeriodicOrbit",
+           "SpecialPoint", "StroboscopicOrbit", "find_strobe_orbit", "stroboscopic_map"]

@@ -1,0 +1,122 @@
+"""H^p from a given breakaway, compiled: the engine's event loop with H' seeded at the start.
+
+A breakaway is fixed by its phase phi and slip direction d (paper eq. 19): at tau = phi/omega,
+v = x_v and x = -lam x_v - d x_fs + F(tau).  From there ``walk`` runs the engine's
+``next_event`` up to the p-th breakaway, carrying the perturbation (dtau, dx, dv) seeded with
+(1, F'(tau), 0) -- d x/d tau of eq. 19 -- so ``out_der[i]`` is H'(phi_i) exactly as in
+``engine.run_map`` (which cannot be seeded at its first point).  It records every switching
+event on the way: the orbit's signature comes from them.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..._kernels.closed_form import NO_FWD, needed_friction
+from ..._kernels.engine import END, EVENT, NO_BREAKAWAY, STICK_SLIP, next_event, phase
+from ..._kernels.layout import LAM, OMEGA, XFS, XV
+
+
+@njit(cache=True, inline="always")
+def _record(i, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode):
+    """Store event i: its kind, time k T + r, position and the mode after it."""
+    ev_kind[i] = kind
+    ev_k[i] = k
+    ev_r[i] = r
+    ev_x[i] = x
+    ev_mode[i] = mode
+
+
+@njit(cache=True, _nrt=False)
+def walk(prm, phi0, d, p, out_phi, out_dir, out_der, out_k, ev_kind, ev_k, ev_r, ev_x,
+         ev_mode, max_steps, s_cap, max_between):
+    """p breakaways from the breakaway (phi0, d); returns (found, status, n_events).
+
+    out_phi[i], out_dir[i], out_k[i]: phase, direction and whole forcing periods (tau = k T +
+    r) of breakaway i + 1; out_der[i] = H'(phi_i) (phi_0 = phi0).  The first len(ev_kind)
+    events are stored (kind, k, r, x, mode after it); n_events counts all.  Every loop is
+    bounded: next_event by max_steps / s_cap, the walk by max_between switches without a
+    breakaway (status NO_BREAKAWAY).
+    """
+    r = phi0 / prm[OMEGA]
+    k = 0.0
+    f0, f1 = needed_friction(prm, r, 0.0)[2:4]
+    xv = prm[XV]
+    x = -prm[LAM] * xv - d * prm[XFS] + f0
+    v = xv
+    mode = d
+    dtau, dx, dv = 1.0, f1, 0.0
+    found = 0
+    n_ev = 0
+    since = 0
+    status = EVENT
+    fwd = NO_FWD
+    cap = ev_kind.shape[0]
+    while found < p:
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap, fwd)
+        if st != EVENT:
+            status = st
+            break
+        if n_ev < cap:
+            _record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
+        n_ev += 1
+        if kind != STICK_SLIP:
+            since += 1
+            if since > max_between:
+                status = NO_BREAKAWAY
+                break
+            continue
+        since = 0
+        out_der[found] = dtau
+        out_phi[found] = phase(r, prm)
+        out_dir[found] = mode
+        out_k[found] = k
+        found += 1
+        dtau, dx, dv = 1.0, f1, 0.0
+    return found, status, n_ev
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def walk_batch(prm, phis, dirs, p, out_phi, out_dir, out_der, out_k, out_found, out_status,
+               max_steps, s_cap, max_between):
+    """walk from every (phis[i], dirs[i]) of one oscillator on all cores (no event records)."""
+    ev_i = np.zeros((1, 0), np.int64)
+    ev_f = np.zeros((1, 0))
+    for i in prange(phis.shape[0]):
+        f, st, ne = walk(prm, phis[i], dirs[i], p, out_phi[i], out_dir[i], out_der[i],
+                         out_k[i], ev_i[0], ev_f[0], ev_f[0], ev_f[0], ev_i[0], max_steps,
+                         s_cap, max_between)
+        out_found[i] = f
+        out_status[i] = st
+
+
+@njit(cache=True, _nrt=False)
+def strobe(prm, k, r, x, v, mode, span, dx, dv, ev_kind, ev_k, ev_r, ev_x, ev_mode,
+           max_steps, s_cap, max_events):
+    """Advance the state (k, r, x, v, mode) by exactly `span` in time, carrying the
+    fixed-time perturbation (dx, dv) (dtau = 0 at the start and, on arrival, at the end).
+
+    Returns (status, k, r, x, v, mode, dx, dv, n_events); status EVENT when `span` was
+    reached.  Through each switch the kernel applies its saltation (engine docstring).
+    The first len(ev_kind) events are stored (kind, k, r, x, mode after it); more than
+    max_events switches stop it (status NO_BREAKAWAY).
+    """
+    dtau = 0.0
+    fwd = NO_FWD
+    left = span
+    cap = ev_kind.shape[0]
+    n_ev = 0
+    while True:
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, left, dtau, dx, dv, max_steps, s_cap, fwd)
+        left -= s
+        if st == END:
+            return EVENT, k, r, x, v, mode, dx, dv, n_ev
+        if st != EVENT:
+            return st, k, r, x, v, mode, dx, dv, n_ev
+        if n_ev < cap:
+            _record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
+        n_ev += 1
+        if n_ev > max_events:
+            return NO_BREAKAWAY, k, r, x, v, mode, dx, dv, n_ev

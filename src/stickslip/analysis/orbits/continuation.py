@@ -1,0 +1,314 @@
+"""Pseudo-arclength continuation of a periodic orbit of H in one parameter (Keller).
+
+Unknowns u = (phi, mu), equation R(phi, mu) = wrap(H^p(phi) - phi) = 0 (see
+:mod:`.problem`).  From a converged point A with unit tangent t ⟂ (R_phi, R_mu):
+
+    predictor   u = u_A + ds t
+    corrector   Newton on  R(u) = 0,  t.(u - u_A) = ds   (Jacobian [[R_phi, R_mu], t])
+
+so the branch turns around folds (there t_mu = 0, R_phi = 0 and natural continuation in mu
+breaks).  Step control: ds grows by GROW after a point that converged in <= 3 iterations and
+the tangent turned less than MAX_TURN, and is halved after a failure or a larger turn.
+
+Between consecutive points A, B the branch is checked for
+    a signature change (grazing)       -> located by bisection, kind from the grazing functions
+    sgn(m - 1) change, same signature  -> fold, located on R = 0, m = 1
+    sgn(m + 1) change, same signature  -> period doubling, located on R = 0, m = -1
+A corrector that fails down to ds < DS_DISCONTINUITY is a discontinuity of H^p (a grazing
+where the orbit's breakaways change, e.g. a stick turning into a reversal): the branch ends
+there, located by bisection like a grazing.  Every run is bounded by max_points and
+max_steps; each end has a reason ("end" special points).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from ...core import _runner as R
+from ...core.model import _real
+from .curves import continue_curve
+from .problem import CONTINUOUS, Point, Problem, check_bounds, check_parameter, value_of
+from .result import Branch, PeriodicOrbit, SpecialPoint, branch_attrs, make_branch
+from .special import (
+    GRAZINGS,
+    born_orbit,
+    grazing_functions,
+    grazing_kind,
+    locate_root,
+    locate_switch,
+)
+from .strobe import StroboscopicOrbit, continue_strobe
+
+__all__ = ["continuation", "Branch"]
+
+GROW = 1.5
+MAX_TURN = 0.3            # radians between successive tangents
+DS_DISCONTINUITY = 1e-7   # a corrector failing below this step: H^p jumps there
+
+
+def continuation(orb, parameter: str | None = None, bounds=None, ds: float | None = None,
+                 ds_max: float | None = None, max_points: int = 2000,
+                 max_steps: int | None = None, progress: bool | None = None,
+                 at=None) -> Branch:
+    """Continue a periodic orbit of H in one parameter by pseudo-arclength, both ways.
+
+    Parameters
+    ----------
+    orb : PeriodicOrbit (from find_orbit / periodic_orbits); with ``at``: a Branch
+    parameter : str
+        Any continuous sweepable parameter: "eta", "u0", "lam", "xfk", "xfs", "xv", or
+        "amplitudes[k]" / "phases[k]" of a general forcing.
+    bounds : (lo, hi) containing the orbit's parameter value; the branch stops at them.
+    ds : first step in arclength of (phi [rad], mu); default (hi - lo) / 200.
+    ds_max : largest step; default (hi - lo) / 20.
+    max_points : bound on the points of the whole branch; max_steps: on the corrector
+        calls (default 4 max_points).
+    at : a "period-doubling" SpecialPoint of the Branch ``orb``: branch switching.  The
+        period-2p orbit born there is found by Newton on R^{2p} next to the doubling point
+        (``born_orbit``) and continued away from it, in the branch's parameter and bounds
+        unless others are given.
+
+    A "fold" or "period-doubling" SpecialPoint with two parameters, e.g.
+    ``continuation(fold, ("eta", "u0"), ((2.3, 2.6), (0.2, 0.3)))``, gives the curve of
+    such points in that plane (``curves.continue_curve``).
+
+    An orbit that never sticks (a StroboscopicOrbit, fixed point of the stroboscopic map)
+    is continued by natural continuation instead (``strobe.continue_strobe``; ds is then
+    the parameter step).
+
+    Returns a Branch (xarray.Dataset) along ``s`` (arclength from the start, negative on the
+    way down) with the parameter, phi (phase of the first breakaway), x (eq. 19), direction,
+    multiplier m, stable (|m| < 1), signature, residual; variables along ``point`` hold all p
+    breakaways.  ``branch.special`` lists the folds, period doublings, grazings and the two
+    ends, each with its parameter value (<= 1e-10) and orbit.
+    """
+    settings = dict(ds=ds, ds_max=ds_max, max_points=max_points, max_steps=max_steps,
+                    progress=progress)
+    if at is not None:
+        return _switch(orb, at, parameter, bounds, settings)
+    if isinstance(orb, SpecialPoint):
+        return continue_curve(orb, parameter, bounds, ds=ds, ds_max=ds_max,
+                              max_points=max_points)
+    if isinstance(orb, StroboscopicOrbit):
+        return continue_strobe(orb, parameter, bounds, step=ds, max_points=max_points)
+    if not isinstance(orb, PeriodicOrbit):
+        raise ValueError(f"orb must be a PeriodicOrbit (from find_orbit or periodic_orbits) "
+                         f"or a StroboscopicOrbit (find_strobe_orbit); got "
+                         f"{type(orb).__name__}")
+    return _continue(orb, parameter, bounds, (-1.0, 1.0), **settings)
+
+
+def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps, progress):
+    """continuation of a PeriodicOrbit along the given senses of the tangent (-1: towards
+    smaller parameter values at the start, +1: larger)."""
+    parameter = check_parameter(orb.osc, parameter)
+    lo, hi = check_bounds(bounds, value_of(orb.osc, parameter), parameter)
+    span = hi - lo
+    ds = _real("ds", ds, 0.0, lo_open=True) if ds is not None else span / 200
+    ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / 20
+    max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
+    max_steps = (4 * max_points if max_steps is None
+                 else R.check_count("max_steps", max_steps, lo=1, hi=10**8))
+
+    problem = Problem(orb.osc, parameter, orb.period, int(orb.direction[0]))
+    for b in (lo, hi):
+        problem.oscillator(b)          # a ValueError naming the parameter if out of range
+    problem.checked = (lo, hi) if parameter in CONTINUOUS else None
+    start = problem.at_value(Point(u=np.array([orb.phi[0], value_of(orb.osc, parameter)]),
+                                   walk=None), value_of(orb.osc, parameter))
+    if start is None or not problem.tangent(start, None):
+        raise ValueError("orb: the orbit does not converge again at its own parameter value")
+    bar = _progress(progress, max_points)
+    halves, special = [], []
+    budget = {"points": max_points - 1, "steps": max_steps}
+    for k, sense in enumerate(senses):
+        if budget.get("closed"):
+            break
+        first = Point(u=start.u.copy(), walk=start.walk, r_mu=start.r_mu,
+                      tangent=sense * start.tangent)
+        share = 0.5 if k < len(senses) - 1 else 1.0
+        pts, spec = _trace(problem, first, (lo, hi), ds, ds_max, budget, bar, share)
+        halves.append(pts)
+        special += spec
+    if bar is not None:
+        bar.close()
+    down, up = halves if len(halves) == 2 else (halves[0][:1], halves[0])
+    points = down[::-1] + up[1:]
+    s = np.concatenate([-_arclength(down)[::-1], _arclength(up)[1:]])
+    special.sort(key=lambda sp: sp.value)
+    return _dataset(problem, points, s, special, (lo, hi))
+
+
+def _switch(branch, at, parameter, bounds, settings):
+    """The period-2p branch born at the period doubling `at` of `branch`."""
+    if not isinstance(branch, Branch) or not hasattr(branch, "special"):
+        raise ValueError("with at=, the first argument must be the Branch that holds it")
+    if not isinstance(at, SpecialPoint) or at.kind != "period-doubling":
+        raise ValueError(f"at must be a 'period-doubling' SpecialPoint of the branch; got "
+                         f"{getattr(at, 'kind', at)!r}")
+    parameter = parameter or branch.attrs["parameter"]
+    bounds = bounds if bounds is not None else tuple(branch.attrs["bounds"])
+    child, side = born_orbit(at)
+    return _continue(child, parameter, bounds, (side,), **settings)
+
+
+def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
+    """Continue from a along a.tangent until a bound, a discontinuity or a limit; returns
+    (points, special points) with the 'end' point last."""
+    lo, hi = bounds
+    pts, special = [a], []
+    limit = int(budget["points"] * share) if share < 1 else budget["points"]
+    reason, end_error = None, 0.0
+    while reason is None:
+        if budget["steps"] <= 0:
+            reason = "max_steps reached"
+            break
+        if len(pts) - 1 >= limit:
+            reason = "max_points reached"
+            break
+        budget["steps"] -= 1
+        edge = _edge_ahead(a, ds, lo, hi)
+        if edge is not None and a.mu == edge:
+            reason = f"reached {problem.parameter} = {edge:g}"
+            break
+        b = problem.correct(a, ds)
+        if b is not None and not problem.tangent(b, a.tangent):
+            b = None
+        if b is None and edge is not None:
+            land = edge     # the predictor left the range (the parameter may be invalid)
+        elif b is None or (b.tangent @ a.tangent < math.cos(MAX_TURN)
+                           and ds > DS_DISCONTINUITY):
+            if ds > DS_DISCONTINUITY:
+                ds *= 0.5
+                continue
+            # the corrector fails at any step: H^p jumps ahead, the branch ends there
+            graze, last = _grazing(problem, a, ds)
+            special.append(graze)
+            pts.append(last)
+            end_error = graze.error
+            reason = f"H^{problem.p} discontinuous at a {graze.kind} ({GRAZINGS[graze.kind]})"
+            break
+        else:
+            land = None if lo <= b.mu <= hi else (hi if b.mu > hi else lo)
+        if land is not None:
+            last = problem.at_value(a, land)
+            if last is not None and problem.tangent(last, a.tangent):
+                special += _between(problem, a, last)
+                pts.append(last)
+            reason = f"reached {problem.parameter} = {land:g}"
+            break
+        special += _between(problem, a, b)
+        pts.append(b)
+        budget["points"] -= 1
+        if bar is not None:
+            bar.update(1)
+        if _returned(pts, ds):
+            reason = "closed loop (the branch returns to its start)"
+            budget["closed"] = True
+            break
+        if b.tangent @ a.tangent > math.cos(MAX_TURN / 3):
+            ds = min(ds * GROW, ds_max)
+        a = b
+    special.append(SpecialPoint("end", problem.parameter, pts[-1].mu, problem.orbit(pts[-1]),
+                                error=end_error, detail=reason))
+    return pts, special
+
+
+def _edge_ahead(a, ds, lo, hi):
+    """The bound the predictor from a crosses (None if it stays inside)."""
+    mu = a.mu + ds * a.tangent[1]
+    return hi if mu > hi else lo if mu < lo else None
+
+
+def _returned(pts, ds) -> bool:
+    """The last step passed the start again (phi on the circle), after leaving it."""
+    if len(pts) < 4:
+        return False
+    a, b, start = pts[-2].u, pts[-1].u, pts[0].u
+    # distance of the start from the segment a-b, phi taken mod 2 pi
+    shift = np.array([2 * math.pi * round((a[0] - start[0]) / (2 * math.pi)), 0.0])
+    d, ab = start + shift - a, b - a
+    t = np.clip(d @ ab / (ab @ ab), 0.0, 1.0)
+    # near: within a quarter step (the chord leaves the curve by ~ curvature ds^2 / 8);
+    # heading the same way as at the start (the other sheet near a fold heads back)
+    same_way = pts[-1].tangent @ pts[0].tangent > 0.9
+    return bool(np.hypot(*(d - t * ab)) < 0.25 * ds and same_way)
+
+
+def _between(problem, a, b):
+    """Special points between consecutive converged points a, b (a's tangent, s = t.(b-a))."""
+    s_b = float(a.tangent @ (b.u - a.u))
+    if a.signature != b.signature:
+        return [_grazing(problem, a, s_b)[0]]
+    out = []
+    for kind, shift in (("fold", 1.0), ("period-doubling", -1.0)):
+        if (a.multiplier - shift) * (b.multiplier - shift) < 0:
+            found = locate_root(problem, a, s_b, lambda p, c=shift: p.multiplier - c)
+            if found is None:
+                continue
+            pt, err = found
+            out.append(SpecialPoint(kind, problem.parameter, pt.mu, problem.orbit(pt),
+                                    error=err, detail=f"m = {pt.multiplier:.15g}"))
+    return out
+
+
+def _grazing(problem, a, s_b):
+    """Where a's signature stops holding between a and the point s_b from it (bisection,
+    ``special.locate_switch``), its kind from the grazing functions there; returns (the
+    grazing point, the last point with a's signature)."""
+    good, bad, err = locate_switch(problem, a, s_b, lambda p: p.signature == a.signature)
+    kind, z = grazing_kind(problem.oscillator(good.mu), good.walk)
+    err = max(err, _extrapolation_gap(problem, a, good, kind, z))
+    what = (f"signature '{' '.join(a.signature)}' -> '{' '.join(bad.signature)}'"
+            if bad is not None else f"no period-{problem.p} orbit nearby beyond it")
+    problem.tangent(good, a.tangent)
+    return SpecialPoint(kind, problem.parameter, good.mu, problem.orbit(good), error=err,
+                        detail=f"z = {z:.2e}; {what}"), good
+
+
+def _extrapolation_gap(problem, a, good, kind, z) -> float:
+    """|mu where z extrapolates to 0 - good.mu|, z linear in mu through a and good: the
+    distance to the grazing left where the corrector stopped converging before z = 0
+    (e.g. near a tangent breakaway, where m grows without bound)."""
+    if good.mu == a.mu:
+        return 0.0
+    za = grazing_functions(problem.oscillator(a.mu), a.walk)[kind]
+    slope = (z - za) / (good.mu - a.mu)
+    return abs(z / slope) if slope and math.isfinite(slope) else 0.0
+
+
+def _arclength(pts):
+    steps = [np.hypot(*(b.u - a.u)) for a, b in zip(pts[:-1], pts[1:])]
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _dataset(problem, points, s, special, bounds) -> Branch:
+    p = problem.p
+    orbs = [problem.orbit(pt) for pt in points]
+    mu = np.array([pt.mu for pt in points])
+    data = {
+        problem.parameter.replace("[", "_").replace("]", ""): ("s", mu),
+        "phi": ("s", np.array([o.phi[0] for o in orbs])),
+        "x": ("s", np.array([o.x[0] for o in orbs])),
+        "multiplier": ("s", np.array([o.multiplier for o in orbs])),
+        "stable": ("s", np.array([o.stable for o in orbs])),
+        "signature": ("s", np.array([" ".join(o.signature) for o in orbs], dtype=str)),
+        "residual": ("s", np.array([o.residual for o in orbs])),
+        "phi_all": (("s", "point"), np.array([o.phi for o in orbs]).reshape(-1, p)),
+        "x_all": (("s", "point"), np.array([o.x for o in orbs]).reshape(-1, p)),
+        "direction_all": (("s", "point"), np.array([o.direction for o in orbs]).reshape(-1, p)),
+    }
+    attrs = branch_attrs(problem.osc, problem.parameter, bounds, period=p, map="H")
+    return make_branch(data, {"s": s}, attrs, special)
+
+
+def _progress(progress, total):
+    if progress is None:
+        progress = sys.stderr.isatty() and total > 200
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+    return tqdm(total=total, unit="point", desc="continuation", leave=False)

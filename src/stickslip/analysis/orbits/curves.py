@@ -1,0 +1,223 @@
+"""Two-parameter curves of folds and period doublings (codimension one in a plane).
+
+Unknowns u = (phi, mu1, mu2); equations
+
+    R(phi; mu1, mu2) = wrap(H^p(phi) - phi) = 0,     m(phi; mu1, mu2) - c = 0,
+
+c = +1 on a fold curve, -1 on a period-doubling curve.  Pseudo-arclength as for a branch:
+tangent t = the null vector of the 2 x 3 Jacobian (cross product of its rows), predictor
+u + ds t, Newton corrector on (R, m - c, t.(u - u_pred)).  R_phi = m - 1 is analytic; the
+other five entries are central differences (step FD_STEP max(1, |.|)), good to ~1e-9,
+enough for Newton to converge linearly to |R| <= 1e-12, |m - c| <= M_CURVE.  Grazing curves
+(a signature change in the plane) are not continued here.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from ...core import _runner as R
+from ...core.model import _real
+from ..parameters import oscillators_along
+from .find import TOL
+from .problem import CONTINUOUS, FD_STEP, check_bounds, check_parameter, value_of
+from .residual import iterate
+from .result import SpecialPoint, branch_attrs, make_branch
+
+__all__ = ["continue_curve"]
+
+M_CURVE = 1e-11           # |m - c| on the curve
+DS_MIN = 1e-8             # a curve ends where Newton fails at every step down to this
+MAX_NEWTON = 20
+KINDS = {"fold": 1.0, "period-doubling": -1.0}
+
+
+class _Curve:
+    def __init__(self, point: SpecialPoint, parameters, bounds):
+        orb = point.orbit
+        self.base, self.p, self.d = orb.osc, orb.period, int(orb.direction[0])
+        self.c = KINDS[point.kind]
+        self.names = parameters
+        self.bounds = bounds
+        self.checked = all(n in CONTINUOUS for n in parameters) and all(
+            self._valid(corner) for corner in itertools.product(*bounds))
+
+    def osc(self, mu):
+        if self.checked and all(lo <= v <= hi for v, (lo, hi) in zip(mu, self.bounds)):
+            # inside the box, whose corners were validated (as Problem.oscillator does):
+            # building a validated Oscillator costs more than the H^p it is used for
+            return self.base._prechecked(**{n: float(v) for n, v in zip(self.names, mu)})
+        o = self.base
+        for name, v in zip(self.names, mu):
+            o = oscillators_along(o, name, [float(v)])[1][0]
+        return o
+
+    def _valid(self, mu) -> bool:
+        try:
+            self.base.replace(**{n: float(v) for n, v in zip(self.names, mu)})
+        except ValueError:
+            return False
+        return True
+
+    def f(self, u):
+        """(R, m - c) at u, or None where no orbit can close."""
+        try:
+            w = iterate(self.osc(u[1:]), u[0], self.d, self.p)
+        except ValueError:
+            return None
+        if not w.closes:
+            return None
+        return np.array([w.residual, w.multiplier - self.c]), w
+
+    def jacobian(self, u, f0):
+        J = np.empty((2, 3))
+        J[0, 0] = f0[0][1] + self.c - 1.0          # R_phi = m - 1, analytic
+        for j in range(3):
+            h = FD_STEP * max(1.0, abs(u[j]))
+            e = np.zeros(3)
+            e[j] = h
+            a, b = self.f(u + e), self.f(u - e)
+            if a is None or b is None:
+                return None
+            col = (a[0] - b[0]) / (2 * h)
+            J[1, j] = col[1]
+            if j > 0:
+                J[0, j] = col[0]
+        return J
+
+
+def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None,
+                   max_points: int = 500, ds_min: float = DS_MIN):
+    """Continue the fold or period-doubling `point` (of a branch) in two parameters.
+
+    parameters : (name1, name2), the first being the branch's parameter;
+    bounds : ((lo1, hi1), (lo2, hi2)) holding the point.  Both ways from the point, until a
+    bound, a Newton failure at every step down to ds_min (reason given) or max_points.
+    Returns a Branch along ``s``
+    with both parameters, phi, x (eq. 19) and the multiplier; ``special`` holds the ends.
+    """
+    if not isinstance(point, SpecialPoint) or point.kind not in KINDS:
+        raise ValueError(f"a two-parameter curve starts at a 'fold' or 'period-doubling' "
+                         f"SpecialPoint; got {getattr(point, 'kind', point)!r}")
+    if len(parameters) != 2 or len(bounds) != 2:
+        raise ValueError("parameters must be a pair of names and bounds a pair of ranges")
+    if point.parameter != parameters[0]:
+        raise ValueError(f"parameters[0] must be the branch's parameter {point.parameter!r}; "
+                         f"got {parameters[0]!r}")
+    osc = point.orbit.osc
+    names = tuple(check_parameter(osc, p) for p in parameters)
+    box = [check_bounds(b, value_of(osc, n), n) for n, b in zip(names, bounds)]
+    span = min(hi - lo for lo, hi in box)
+    ds = span / 100 if ds is None else float(ds)
+    ds_max = span / 10 if ds_max is None else float(ds_max)
+    max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
+    ds_min = _real("ds_min", ds_min, 0.0, lo_open=True)
+    curve = _Curve(point, names, box)
+    u0 = np.array([point.orbit.phi[0], *(value_of(osc, n) for n in names)])
+    start = _correct(curve, u0, None, u0)
+    if start is None:
+        raise ValueError("point: the fold / doubling does not converge in two parameters")
+    halves, special = [], []
+    for sense in (-1.0, 1.0):
+        pts, reason = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
+                             ds_min)
+        halves.append(pts)
+        special.append(SpecialPoint("end", f"{names[0]},{names[1]}", float(pts[-1][0][1]),
+                                    None, detail=reason))
+    pts = halves[0][::-1] + halves[1][1:]
+    u = np.array([p[0] for p in pts])
+    walks = [p[1] for p in pts]
+    s = np.concatenate([-_arclength(halves[0])[::-1], _arclength(halves[1])[1:]])
+    data = {names[0].replace("[", "_").replace("]", ""): ("s", u[:, 1]),
+            names[1].replace("[", "_").replace("]", ""): ("s", u[:, 2]),
+            "phi": ("s", np.mod(u[:, 0], 2 * math.pi)),
+            "multiplier": ("s", np.array([w.multiplier for w in walks])),
+            "residual": ("s", np.array([abs(w.residual) for w in walks]))}
+    attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
+                         period=curve.p, curve=point.kind)
+    attrs["bounds"] = str(attrs["bounds"])
+    return make_branch(data, {"s": s}, attrs, special)
+
+
+def _on_edge(curve, u, u1, j, edge):
+    """The curve point where parameter j equals edge, between u (inside) and u1: Newton on
+    (R, m - c, mu_j - edge) from the linear interpolation."""
+    w = (edge - u[1 + j]) / (u1[1 + j] - u[1 + j])
+    guess = u + w * (u1 - u)
+    e = np.zeros(3)
+    e[1 + j] = 1.0
+    got = _correct(curve, guess, e, guess)
+    return None if got is None else got[:2]
+
+
+def _tangent(J, previous):
+    t = np.cross(J[0], J[1])
+    t /= np.linalg.norm(t)
+    return t if previous is None or t @ previous >= 0 else -t
+
+
+def _correct(curve, u, t, pred):
+    """Newton on (R, m - c[, t.(u - pred)]) from u; (u, walk, J) or None."""
+    for _ in range(MAX_NEWTON):
+        f0 = curve.f(u)
+        if f0 is None:
+            return None
+        F, w = f0
+        if abs(F[0]) <= TOL and abs(F[1]) <= M_CURVE:
+            J = curve.jacobian(u, f0)
+            return None if J is None else (u, w, J)
+        J = curve.jacobian(u, f0)
+        if J is None:
+            return None
+        if t is None:
+            # the start: fix the second parameter (move phi and the first)
+            du2 = np.linalg.lstsq(J[:, :2], -F, rcond=None)[0]
+            du = np.array([du2[0], du2[1], 0.0])
+        else:
+            A = np.vstack([J, t])
+            du = np.linalg.solve(A, np.concatenate([-F, [-(t @ (u - pred))]]))
+        if not np.all(np.isfinite(du)) or np.linalg.norm(du) > 0.5:
+            return None
+        u = u + du
+    return None
+
+
+def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
+    u, w, J = start
+    t = sense * _tangent(J, None)
+    pts = [(u, w)]
+    reason = "max_points reached"
+    for _ in range(4 * limit):
+        if len(pts) > limit:
+            break
+        pred = u + ds * t
+        got = _correct(curve, pred, t, pred)
+        if got is None:
+            if ds < ds_min:
+                reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
+                break
+            ds *= 0.5
+            continue
+        u1, w1, J1 = got
+        out = [j for j, (v, (lo, hi)) in enumerate(zip(u1[1:], box)) if not lo <= v <= hi]
+        if out:
+            j = out[0]
+            edge = min(max(u1[1 + j], box[j][0]), box[j][1])
+            last = _on_edge(curve, u, u1, j, edge)
+            if last is not None:
+                pts.append(last)
+            reason = f"reached {curve.names[j]} = {edge:g}"
+            break
+        t1 = _tangent(J1, t)
+        u, w, t = u1, w1, t1
+        pts.append((u, w))
+        ds = min(ds * 1.5, ds_max)
+    return pts, reason
+
+
+def _arclength(pts):
+    u = np.array([p[0] for p in pts])
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(u, axis=0), axis=1))])

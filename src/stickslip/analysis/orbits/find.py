@@ -1,0 +1,231 @@
+"""Periodic orbits of H: Newton from a guess (find_orbit), and all of them (periodic_orbits).
+
+Both solve R(phi) = wrap(H^p(phi) - phi) = 0 (see :mod:`.residual`) with the analytic slope
+R' = m - 1.  ``periodic_orbits`` brackets the sign changes of R on a grid of phases for both
+slip directions, refines intervals where two roots could hide between grid points, and
+polishes each bracket with a safeguarded Newton (bisection when a step leaves the bracket).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...core import _runner as R
+from ...core.maps import stick_slip_map
+from ...core.model import Oscillator, _real
+from .residual import (
+    TWO_PI,
+    Walk,
+    check_direction,
+    check_period,
+    iterate,
+    residual_grid,
+    wrap,
+)
+from .result import PeriodicOrbit
+
+__all__ = ["find_orbit", "periodic_orbits", "orbit_of"]
+
+TOL = 1e-12               # |R| at a solution
+MAX_NEWTON = 60           # Newton iterations from a guess
+MAX_HALVINGS = 30         # step halvings in one Newton iteration
+MAX_BRACKET = 200         # iterations of the bracketed solver (bisection alone needs ~50)
+SAME_POINT = 1e-9         # two breakaways closer than this in phase are the same point
+REFINE = 8                # subintervals of a grid interval that may hide two roots
+MAX_DEPTH = 4             # refinement levels
+
+
+def orbit_of(osc: Oscillator, w: Walk) -> PeriodicOrbit:
+    """The PeriodicOrbit of a closed walk."""
+    p = len(w.derivative)
+    phi = w.phi[:p].copy()
+    d = w.direction[:p].copy()
+    m = w.multiplier
+    return PeriodicOrbit(osc=osc, period=p, phi=phi, x=w.x, direction=d,
+                         derivative=w.derivative.copy(), multiplier=m, stable=bool(abs(m) < 1),
+                         signature=w.signature(), forcing_periods=w.forcing_periods,
+                         residual=abs(w.residual))
+
+
+def newton(osc: Oscillator, phi: float, d: int, p: int, tol: float = TOL,
+           max_iter: int = MAX_NEWTON) -> Walk:
+    """Newton on R from phi with step halving (|R| must decrease); the closed walk at
+    |R| <= tol, else ValueError giving the last residual."""
+    w = iterate(osc, phi, d, p)
+    for _ in range(max_iter):
+        r = w.residual
+        if abs(r) <= tol:
+            if not w.closes:
+                raise ValueError(f"phi: the solution at phi={w.phi[0]:.12g} comes back after "
+                                 f"{p} breakaways with direction {w.direction[-1]:+d}, not "
+                                 f"{d:+d}: no period-{p} orbit there")
+            return w
+        step = _newton_step(w)
+        for _ in range(MAX_HALVINGS):
+            trial = iterate(osc, w.phi[0] + step, d, p) if math.isfinite(step) else w
+            if trial.ok and abs(trial.residual) < abs(r):
+                w = trial
+                break
+            step *= 0.5
+        else:
+            break
+    raise ValueError(f"phi: Newton on R(phi) = wrap(H^{p}(phi) - phi) from phi={phi!r} "
+                     f"(direction {d:+d}) did not converge: |R| = {abs(w.residual):.3g} "
+                     f"> {tol:g} at phi={w.phi[0]:.12g}"
+                     + (f" ({w.reason})" if w.reason else ""))
+
+
+def _newton_step(w: Walk) -> float:
+    slope = w.multiplier - 1.0
+    if not w.ok or slope == 0.0 or not math.isfinite(slope):
+        return math.nan
+    # R is an angle: a step beyond pi can only land on another orbit
+    return float(np.clip(-w.residual / slope, -1.0, 1.0))
+
+
+def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
+               transient: int = 500) -> PeriodicOrbit:
+    """The period-p orbit of H through a guess, by Newton on R(phi) = wrap(H^p(phi) - phi).
+
+    Parameters
+    ----------
+    osc : Oscillator
+    phi : float, optional
+        Guess of one breakaway phase (eq. 16, radians).  None: the attractor reached after
+        ``transient`` breakaways from the default start gives phi and direction.
+    period : int >= 1
+        p, breakaways per cycle (the minimal period is not checked: a period-1 orbit is also
+        a solution for p = 2).
+    direction : +1 or -1, optional
+        Slip direction after the breakaway (eq. 19 sign).  None with phi given: both are
+        tried and the one that converges (from the smaller initial |R|) is returned.
+
+    Returns a PeriodicOrbit with |R| <= 1e-12.  Raises ValueError naming the parameter for
+    bad input and when Newton does not converge (the message gives the residual).
+    """
+    osc = R.check_oscillator(osc)
+    p = check_period(period)
+    if phi is None:
+        att = stick_slip_map(osc, 1, transient=R.check_count("transient", transient, lo=0))
+        if len(att.phi) == 0:
+            raise ValueError(f"phi: no breakaway after {transient} from the default start "
+                             f"({att.stop_reason}); give a guess phi")
+        phi = float(att.phi[0])
+        direction = int(att.direction[0]) if direction is None else direction
+    phi = _real("phi", phi)
+    dirs = (1, -1) if direction is None else (check_direction(direction),)
+    dirs = sorted(dirs, key=lambda d: _abs_residual(osc, phi, d, p))
+    errors = []
+    for d in dirs:
+        try:
+            return orbit_of(osc, newton(osc, phi, d, p))
+        except ValueError as e:
+            errors.append(str(e))
+    raise ValueError("; ".join(errors))
+
+
+def _abs_residual(osc, phi, d, p) -> float:
+    r = iterate(osc, phi, d, p).residual
+    return abs(r) if math.isfinite(r) else math.inf
+
+
+def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048) -> list:
+    """Every period-p orbit of H (minimal period p), stable and unstable.
+
+    R(phi) is evaluated at n_grid phases for each slip direction (all cores).  A sign change
+    between neighbours (not a jump of the wrap by 2 pi) is a bracket; an interval where
+    |R| is smaller than its slope times the spacing is split REFINE-fold (up to MAX_DEPTH
+    times) so that two close roots are not missed.  Each bracket is solved to |R| <= 1e-12;
+    a bracket that closes onto a discontinuity of H (|R| does not go to 0) is not an orbit.
+    Orbits are returned once (cyclic shifts removed), each starting at its smallest phase,
+    sorted by that phase and direction.  Roots where R touches 0 without changing sign
+    (exactly at a fold) are not found.
+    """
+    osc = R.check_oscillator(osc)
+    p = check_period(period)
+    n_grid = R.check_count("n_grid", n_grid, lo=16, hi=10**6)
+    orbits = []
+    for d in (1, -1):
+        for a, b in _brackets(osc, d, p, n_grid):
+            w = _bracketed(osc, a, b, d, p)
+            if w is None or _known(orbits, w.phi[0], d) or _minimal_period(w) < p:
+                continue
+            orbits.append(_canonical(osc, w))
+    return sorted(orbits, key=lambda o: (o.phi[0], o.direction[0]))
+
+
+def _brackets(osc, d, p, n_grid):
+    """Intervals [a, b] of phase where R changes sign (direction d)."""
+    lo = np.arange(n_grid) * (TWO_PI / n_grid)
+    hi = np.append(lo[1:], TWO_PI)
+    out = []
+    for depth in range(MAX_DEPTH + 1):
+        m = len(lo)
+        res, slope = residual_grid(osc, np.concatenate([lo, hi]), np.full(2 * m, d), p)
+        ra, rb = res[:m], res[m:]
+        ok = np.isfinite(ra) & np.isfinite(rb) & (np.abs(ra - rb) < math.pi)
+        change = ok & (np.sign(ra) != np.sign(rb))
+        out += list(zip(lo[change], hi[change]))
+        # |R| below |R'| h at both ends: R may dip through 0 and back inside
+        reach = np.maximum(np.abs(slope[:m]), np.abs(slope[m:])) * (hi - lo)
+        hidden = ok & ~change & (np.minimum(np.abs(ra), np.abs(rb)) < reach)
+        if not hidden.any() or depth == MAX_DEPTH:
+            break
+        edges = lo[hidden, None] + (hi - lo)[hidden, None] * np.linspace(0, 1, REFINE + 1)
+        lo, hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+    return out
+
+
+def _bracketed(osc, a, b, d, p) -> Walk | None:
+    """Safeguarded Newton inside [a, b] (R(a), R(b) of opposite signs); None if the bracket
+    closes on a jump of R or the root does not close in direction."""
+    wa = iterate(osc, a, d, p)
+    ra = wa.residual
+    w = iterate(osc, 0.5 * (a + b), d, p)
+    for _ in range(MAX_BRACKET):
+        r = w.residual
+        if not math.isfinite(r):
+            return None
+        if abs(r) <= TOL:
+            return w if w.closes else None
+        x = w.phi[0]
+        if np.sign(r) == np.sign(ra):
+            a, ra = x, r
+        else:
+            b = x
+        step = _newton_step(w)
+        nxt = x + step if math.isfinite(step) else math.nan
+        if not (min(a, b) < nxt < max(a, b)):
+            nxt = 0.5 * (a + b)
+        if abs(b - a) < 4e-16 * TWO_PI:
+            return None
+        w = iterate(osc, nxt, d, p)
+    return None
+
+
+def _known(orbits, phi, d) -> bool:
+    for o in orbits:
+        close = np.abs(wrap(o.phi - phi)) < SAME_POINT
+        if np.any(close & (o.direction == d)):
+            return True
+    return False
+
+
+def _minimal_period(w: Walk) -> int:
+    p = len(w.derivative)
+    for q in range(1, p):
+        if p % q == 0 and abs(wrap(w.phi[q] - w.phi[0])) < SAME_POINT and \
+                w.direction[q] == w.direction[0]:
+            return q
+    return p
+
+
+def _canonical(osc, w: Walk) -> PeriodicOrbit:
+    """The orbit re-solved from its smallest phase (a cyclic shift of the same orbit)."""
+    p = len(w.derivative)
+    j = int(np.argmin(w.phi[:p]))
+    if j == 0:
+        return orbit_of(osc, w)
+    return orbit_of(osc, newton(osc, float(w.phi[j]), int(w.direction[j]), p))

@@ -1,0 +1,211 @@
+"""One branch problem: R(phi, mu) = 0 for a fixed period, start direction and parameter.
+
+u = (phi, mu): phi the phase of the orbit's first breakaway (lifted, continuous along a
+branch), mu the value of the continuation parameter.  R_phi = m - 1 is analytic; R_mu is a
+central difference (R(phi, mu + h) - R(phi, mu - h)) / 2h with h = FD_STEP max(1, |mu|):
+its error is O(h^2 R_mu''') + O(eps_R/h) ~ 1e-9 (eps_R ~ 1e-15 the rounding of R).  That
+is enough for the tangent and the chord Newton
+corrector; special points are located by solving on converged points (|R| <= 1e-12), so the
+1e-9 of R_mu does not enter their location.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...core.model import Oscillator
+from ..parameters import PARAMETERS, oscillators_along, values_of
+from .find import MAX_HALVINGS, TOL, newton, orbit_of
+from .residual import Walk, iterate
+
+FD_STEP = 1e-6
+FD_AGREE = 1e-2           # one-sided differences agreeing this well: no jump in between
+FD_SHRINK = 100.0
+FD_TRIES = 2
+MAX_CORRECTOR = 12        # Newton iterations of the corrector
+POLISH = 3                # further iterations of a tight correction
+CONTINUOUS = tuple(p for p in PARAMETERS if p not in ("M", "N"))
+CACHE = 8                 # oscillators kept (the corrector and R_mu reuse a few values)
+
+
+def check_parameter(osc: Oscillator, parameter) -> str:
+    """A parameter that can be continued: a real Oscillator field or a harmonic."""
+    if parameter in ("M", "N"):
+        raise ValueError(f"parameter {parameter!r} takes integer values and cannot be "
+                         f"continued; continue one of {', '.join(CONTINUOUS)} or "
+                         "'amplitudes[k]' / 'phases[k]'")
+    oscillators_along(osc, parameter, [value_of(osc, parameter)])   # names it if invalid
+    return parameter
+
+
+def check_bounds(bounds, value, parameter) -> tuple[float, float]:
+    """(lo, hi) of a continuation, holding the start's value."""
+    try:
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds must be a pair (lo, hi) of {parameter} values; "
+                         f"got {bounds!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"bounds must be finite with lo < hi; got {bounds!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"bounds ({lo:g}, {hi:g}) exclude the start: the orbit has "
+                         f"{parameter} = {value!r}")
+    return lo, hi
+
+
+def value_of(osc: Oscillator, parameter: str) -> float:
+    if not isinstance(parameter, str):
+        raise ValueError(f"parameter must be a string, one of {', '.join(CONTINUOUS)} or "
+                         f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
+    try:
+        return float(values_of([osc], parameter)[0])
+    except (AttributeError, TypeError, IndexError):
+        # oscillators_along gives the full message
+        oscillators_along(osc, parameter, [0.0])
+        raise
+
+
+@dataclass
+class Point:
+    """A converged point of a branch: u = (phi, mu), the walk there, R_mu and the tangent."""
+    u: np.ndarray
+    walk: Walk
+    r_mu: float = math.nan
+    tangent: np.ndarray | None = None
+
+    @property
+    def mu(self) -> float:
+        return float(self.u[1])
+
+    @property
+    def multiplier(self) -> float:
+        return self.walk.multiplier
+
+    @property
+    def signature(self) -> tuple:
+        return self.walk.signature()
+
+
+class Problem:
+    """R(phi, mu) for the orbit family of `orbit` in `parameter`."""
+
+    def __init__(self, osc: Oscillator, parameter: str, period: int, direction: int):
+        self.osc, self.parameter, self.p, self.d = osc, parameter, period, direction
+        # (lo, hi) validated at both ends: a field checked alone, or with one other
+        # (xfk <= xfs), is then valid on the whole interval, so values inside skip the
+        # checks (as a sweep does, Oscillator._prechecked); None: check every value
+        self.checked = None
+        self._last = {}
+
+    def oscillator(self, mu: float) -> Oscillator:
+        mu = float(mu)
+        osc = self._last.get(mu)
+        if osc is None:
+            if self.checked is not None and self.checked[0] <= mu <= self.checked[1]:
+                osc = self.osc._prechecked(**{self.parameter: mu})
+            else:
+                osc = oscillators_along(self.osc, self.parameter, [mu])[1][0]
+            if len(self._last) >= CACHE:
+                self._last.pop(next(iter(self._last)))
+            self._last[mu] = osc
+        return osc
+
+    def walk(self, phi: float, mu: float) -> Walk | None:
+        """H^p from (phi, d) at mu; None where the parameter is invalid or no orbit can close."""
+        try:
+            osc = self.oscillator(mu)
+        except ValueError:
+            return None
+        w = iterate(osc, phi, self.d, self.p)
+        return w if w.ok else None
+
+    def r_mu(self, phi: float, mu: float, r0: float) -> float:
+        """dR/dmu by central differences (module docstring), r0 = R(phi, mu).
+
+        Where H jumps within h of mu (an orbit close to a discontinuity), the two one-sided
+        differences disagree: the step is cut by FD_SHRINK (up to FD_TRIES times), and
+        then the one-sided difference of smaller size is taken (the other spans the jump).
+        One-sided also where mu - h or mu + h is outside the parameter's range."""
+        h = FD_STEP * max(1.0, abs(mu))
+        for _ in range(FD_TRIES):
+            a, b = self.walk(phi, mu + h), self.walk(phi, mu - h)
+            if a is None or b is None:
+                # at the edge of the parameter's range (lam = 0, u0 = 0, ...): one-sided
+                if a is None and b is None:
+                    return math.nan
+                return (a.residual - r0) / h if b is None else (r0 - b.residual) / h
+            up, down = (a.residual - r0) / h, (r0 - b.residual) / h
+            if abs(up - down) <= FD_AGREE * max(abs(up), abs(down), 1.0):
+                return (a.residual - b.residual) / (2.0 * h)
+            h /= FD_SHRINK
+        return up if abs(up) < abs(down) else down
+
+    def tangent(self, pt: Point, previous: np.ndarray | None, sense: float = 1.0) -> bool:
+        """Fill pt.r_mu and the unit tangent t ⟂ (R_phi, R_mu), oriented along `previous`
+        (or with t_mu of sign `sense` at the start).  False if R_mu cannot be evaluated."""
+        pt.r_mu = self.r_mu(pt.u[0], pt.mu, pt.walk.residual)
+        if not math.isfinite(pt.r_mu):
+            return False
+        t = np.array([-pt.r_mu, pt.multiplier - 1.0])
+        t /= np.hypot(*t)
+        ref = previous if previous is not None else np.array([0.0, sense])
+        pt.tangent = t if t @ ref >= 0 else -t
+        return True
+
+    def correct(self, base: Point, s: float, tight: bool = False) -> Point | None:
+        """The branch point on the hyperplane t.(u - base.u) = s, t = base.tangent: chord
+        Newton on (R, t.(u - pred)) with R_mu from base, each step halved until |R|
+        decreases (R jumps where H does: a full step could land across); None if |R| <=
+        1e-12 is not reached in MAX_CORRECTOR iterations.  tight: iterate on while |R|
+        halves (up to POLISH more times), for special points."""
+        t = base.tangent
+        u = base.u + s * t
+        w = self.walk(u[0], u[1])
+        if w is None or not w.closes:
+            return None
+        best, extra = None, 0
+        for _ in range(MAX_CORRECTOR + POLISH):
+            r = w.residual
+            if abs(r) <= TOL:
+                best = Point(u=u.copy(), walk=w)
+                extra += 1
+                if not tight or r == 0.0 or extra > POLISH:
+                    break
+            J = np.array([[w.multiplier - 1.0, base.r_mu], [t[0], t[1]]])
+            try:
+                du = np.linalg.solve(J, [-r, s - t @ (u - base.u)])
+            except np.linalg.LinAlgError:
+                break
+            if not np.all(np.isfinite(du)):
+                break
+            du *= min(1.0, 0.5 / np.hypot(*du))      # R is an angle: no step beyond 0.5
+            for _ in range(MAX_HALVINGS):
+                trial = self.walk(u[0] + du[0], u[1] + du[1])
+                if trial is not None and trial.closes and abs(trial.residual) < abs(r):
+                    break
+                du *= 0.5
+            else:
+                break
+            u, w = u + du, trial
+        return best
+
+    def at_value(self, base: Point, mu: float) -> Point | None:
+        """The branch point at parameter mu near base (Newton in phi at fixed mu)."""
+        phi = base.u[0] + (mu - base.mu) * base.tangent[0] / base.tangent[1] \
+            if base.tangent is not None and base.tangent[1] != 0 else base.u[0]
+        try:
+            osc = self.oscillator(mu)
+        except ValueError:
+            return None
+        try:
+            w = newton(osc, phi, self.d, self.p)
+        except ValueError:
+            return None
+        lifted = base.u[0] + float(np.mod(w.phi[0] - base.u[0] + math.pi, 2 * math.pi) - math.pi)
+        return Point(u=np.array([lifted, mu]), walk=w)
+
+    def orbit(self, pt: Point):
+        return orbit_of(self.oscillator(pt.mu), pt.walk)

@@ -1,0 +1,281 @@
+"""Special points of a branch: folds, period doublings and grazings, located exactly.
+
+On a piece of branch where the signature is constant, m(s) is smooth in the arclength s,
+so a fold (m = +1) or a period doubling (m = -1) between two converged points A, B is a
+root of m(s) -+ 1; each trial s is a converged branch point (the corrector from A on the
+hyperplane t_A.(u - u_A) = s, |R| <= 1e-12), so the defining system R = 0, m -+ 1 = 0 is
+solved, by the Illinois variant of regula falsi.
+
+Where the signature changes (a discontinuity-induced bifurcation, di Bernardo et al. 2008)
+the switch is located by bisection along the branch on the predicate "the corrector
+converges with A's signature", down to a bracket of 5e-12 in arclength (the parameter moves
+by at most as much).  Its kind is read off the grazing functions of the orbit at the
+located point: the one closest to 0 (``GRAZINGS``; shared/notes/orbits-and-grazing.md
+numbers them 1-4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..._kernels.engine import REVERSAL, SLIP_STICK, STICK_SLIP, segment_state
+from ..._kernels.layout import PER_HI
+from ...core.model import Oscillator
+from ..parameters import oscillators_along
+from .find import _minimal_period, newton, orbit_of
+from .residual import Walk, breakaway_x, wrap
+
+GRAZINGS = {
+    "grazing-slip": "a slip touches belt speed without crossing it (z = the interior "
+                    "minimum of |x' - x_v| over a slip, > 0, or how deep it dips past belt "
+                    "speed where it crosses, < 0)",
+    "grazing-stick": "the needed friction touches +-x_fs inside a stick "
+                     "(z = x_fs - interior maximum of |G|; H jumps there)",
+    "stick-reversal": "the needed friction equals x_fs at a belt-speed crossing, so a stick "
+                      "turns into a reversal or back (z = x_fs - |G| at the slip's end)",
+    "tangent-breakaway": "G' = 0 at a breakaway: H' is unbounded there (z = how far G "
+                         "would pass x_fs, G'^2 / 2|G''|)",
+}
+MAX_ROOT = 100            # regula falsi iterations
+MAX_BISECT = 80           # bisections of a grazing bracket
+S_BRACKET = 5e-12         # final width in s of a grazing bracket
+M_TOL = 1e-13             # |m -+ 1| accepted as a root
+M_ROUND = 1e-14           # rounding allowance of m, per breakaway of the orbit
+R_ROUND = 1e-15           # rounding allowance of R (a difference of two phases < 2 pi)
+SAMPLES = 256             # samples per segment when searching the grazing extrema
+GOLDEN = 60               # golden-section steps refining one extremum (to ~1e-12 relative)
+BORN_EPS = (1e-6, 1e-5, 1e-4)                # parameter offsets (relative) from a doubling
+BORN_DELTA = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)  # phase offsets of the Newton guesses
+BORN_NEAR = 0.2           # the born orbit's point lies this close (rad) to the doubling's
+
+
+def locate_root(problem, a, s_b, f):
+    """Root s in (0, s_b) of f(point(s)) for a converged point a; (point, error in mu) or None.
+
+    f(a) and f(point(s_b)) have opposite signs.  Stops at |f| <= M_TOL or a bracket below
+    1e-10 in s.  error: |t_mu| (|f| + p M_ROUND) / |df/ds|, the parameter change over the
+    distance in s that the remaining |f| allows (~0 at a fold, where t_mu = 0), plus the
+    shift |R|/|R_mu| the residual allows."""
+    lo, hi = 0.0, s_b
+    f_lo, b = f(a), problem.correct(a, s_b)
+    if b is None:
+        return None
+    f_hi = f(b)
+    side = 0
+    best, s_best = (a, lo) if abs(f_lo) < abs(f_hi) else (b, hi)
+    slope = (f_hi - f_lo) / (hi - lo)
+    for _ in range(MAX_ROOT):
+        s = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        if not lo < s < hi:
+            s = 0.5 * (lo + hi)
+        pt = problem.correct(a, s, tight=True)
+        if pt is None:
+            return None
+        fs = f(pt)
+        if abs(fs) < abs(f(best)):
+            if s != s_best:
+                slope = (fs - f(best)) / (s - s_best)
+            best, s_best = pt, s
+        if np.sign(fs) == np.sign(f_lo):
+            lo, f_lo = s, fs
+            f_hi = 0.5 * f_hi if side == -1 else f_hi      # Illinois: halve the stale end
+            side = -1
+        else:
+            hi, f_hi = s, fs
+            f_lo = 0.5 * f_lo if side == 1 else f_lo
+            side = 1
+        if abs(fs) <= M_TOL or hi - lo < 1e-10:
+            break
+    if not problem.tangent(best, a.tangent):
+        return None
+    # f itself is known to ~p M_ROUND (rounding of the product of the p factors H')
+    ds = (abs(f(best)) + problem.p * M_ROUND) / abs(slope) if slope else hi - lo
+    return best, abs(best.tangent[1]) * ds + _shift(a, best)
+
+
+def locate_switch(problem, a, s_b, good):
+    """Bisection on good(point) along the branch: good(a) is True, good at the corrector's
+    point s_b from a is False.  Each trial is corrected from the last good point (its own
+    tangent, a step of half the remaining width), so that the predictor never jumps
+    across a discontinuity of H that the branch has not reached yet.
+
+    Returns (last good point, last bad point or None where the corrector failed, error
+    bound in mu: the final width, |dmu/ds| <= 1, plus the residual's shift)."""
+    base, bad, width = a, None, s_b
+    for _ in range(MAX_BISECT):
+        if width <= S_BRACKET:
+            break
+        width *= 0.5
+        pt = problem.correct(base, width, tight=True)
+        if pt is not None and good(pt) and problem.tangent(pt, base.tangent):
+            base = pt
+        else:
+            bad = pt
+    return base, bad, width + _shift(a, base)
+
+
+def _shift(a, pt) -> float:
+    """(|R| + R_ROUND) / |R_mu|: how far in mu the residual left at pt, and the rounding
+    of R itself, can move the point."""
+    return (abs(pt.walk.residual) + R_ROUND) / abs(a.r_mu) if a.r_mu else 0.0
+
+
+# -- branch switching at a period doubling --------------------------------------------------
+
+def born_orbit(pd):
+    """(the period-2p orbit born at the period doubling pd, its side: +1 / -1 where it exists
+    for larger / smaller parameter values).
+
+    Near the doubling at (phi*, mu*) the new orbit's points sit at phi* +- delta with
+    delta ~ sqrt(|mu - mu*|): Newton on R^{2p} from phi* +- delta at mu* +- eps, for the
+    offsets BORN_EPS and BORN_DELTA in turn; the first solution of minimal period 2p within
+    BORN_NEAR of phi* (not the period-p orbit itself, also a root of R^{2p}) is it."""
+    o, mu = pd.orbit, pd.value
+    p, d = 2 * o.period, int(o.direction[0])
+    for eps in BORN_EPS:
+        for side in (1, -1):
+            osc = oscillators_along(o.osc, pd.parameter, [mu + side * eps * max(1.0, abs(mu))])
+            osc = osc[1][0]
+            for delta in BORN_DELTA:
+                for sgn in (1, -1):
+                    try:
+                        w = newton(osc, o.phi[0] + sgn * delta, d, p)
+                    except ValueError:
+                        continue
+                    if _minimal_period(w) == p and abs(wrap(w.phi[0] - o.phi[0])) < BORN_NEAR:
+                        return orbit_of(osc, w), side
+    raise ValueError(f"at: no period-{p} orbit found next to the period doubling at "
+                     f"{pd.parameter} = {mu!r}")
+
+
+# -- grazing functions ---------------------------------------------------------------------
+
+def grazing_functions(osc: Oscillator, w: Walk) -> dict:
+    """The grazing function of each kind (GRAZINGS) on the orbit of walk w: its signed value
+    closest to 0 over the orbit's segments (inf where the orbit has no such segment)."""
+    start = (w.phi[0] / osc.omega, float(breakaway_x(osc, w.phi[0], w.direction[0])), osc.xv,
+             int(w.direction[0]))
+    return segment_grazings(osc, start, w.events)
+
+
+def segment_grazings(osc: Oscillator, start, events) -> dict:
+    """grazing_functions of the motion from start = (r0, x0, v0, mode0) (r0: time within
+    the forcing period) through events = (kind, k, r, x, mode after) arrays."""
+    z = {k: math.inf for k in GRAZINGS}
+    for mode, r0, x0, v0, dur, end_kind, r1, x1, after in _segments(osc, start, events):
+        if mode == 0:
+            _keep(z, "grazing-stick", _stick_margin(osc, r0, x0, dur))
+            if end_kind == STICK_SLIP:
+                _keep(z, "tangent-breakaway", _breakaway_depth(osc, after, r1))
+            continue
+        _keep(z, "grazing-slip", _slip_margin(osc, mode, r0, x0, v0, dur))
+        if end_kind in (SLIP_STICK, REVERSAL):
+            G = -osc.lam * osc.xv - x1 + float(osc.forcing(r1))
+            _keep(z, "stick-reversal", osc.xfs - abs(G))
+            _keep(z, "grazing-slip", _crossing_depth(osc, mode, G, r1))
+    return z
+
+
+def grazing_kind(osc: Oscillator, w: Walk) -> tuple[str, float]:
+    """(kind, z) of the grazing function closest to 0 on the orbit of w."""
+    z = grazing_functions(osc, w)
+    kind = min(z, key=lambda k: abs(z[k]))
+    return kind, z[kind]
+
+
+def _keep(z, kind, value):
+    if abs(value) < abs(z[kind]):
+        z[kind] = value
+
+
+def _segments(osc, start, events):
+    """(mode, r0, x0, v0, duration, end kind, r1, x1, mode after) of each segment from the
+    start through the events; r is time within the forcing period, v = x_v after every
+    event."""
+    T = osc._row[PER_HI]
+    kinds, ks, rs, xs, modes = events
+    r0, x0, v0, mode = start
+    k0 = 0.0
+    for kind, k, r, x, m in zip(kinds, ks, rs, xs, modes):
+        dur = (k - k0) * T + (r - r0)
+        yield mode, r0, x0, v0, dur, int(kind), r, x, int(m)
+        k0, r0, x0, v0, mode = k, r, x, osc.xv, int(m)
+
+
+def _interior_extrema(fun, dur):
+    """Values of the interior local minima of fun on (0, dur), refined by golden section."""
+    s = np.linspace(0.0, dur, SAMPLES)
+    g = np.array([fun(v) for v in s])
+    out = []
+    for i in range(1, SAMPLES - 1):
+        if g[i] <= g[i - 1] and g[i] <= g[i + 1]:
+            out.append(_golden(fun, s[i - 1], s[i + 1]))
+    return out
+
+
+def _golden(fun, a, b):
+    q = 0.5 * (math.sqrt(5.0) - 1.0)
+    c, d = b - q * (b - a), a + q * (b - a)
+    fc, fd = fun(c), fun(d)
+    for _ in range(GOLDEN):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - q * (b - a)
+            fc = fun(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + q * (b - a)
+            fd = fun(d)
+    return min(fc, fd)
+
+
+def _slip_margin(osc, mode, r0, x0, v0, dur):
+    """min over the slip's interior of sgn(x' - x_v)(x' - x_v) (>= 0; 0 at a graze)."""
+    prm, xv = osc._row, osc.xv
+
+    def g(s):
+        return mode * (segment_state(prm, mode, r0, x0, v0, s)[1] - xv)
+    mins = _interior_extrema(g, dur)
+    return min(mins) if mins else math.inf
+
+
+def _stick_margin(osc, r0, x0, dur):
+    """x_fs - max over the stick's interior of |G| (> 0; 0 when G touches +-x_fs)."""
+    def neg_abs_g(s):
+        return -abs(-osc.lam * osc.xv - (x0 + osc.xv * s) + float(osc.forcing(r0 + s)))
+    maxima = _interior_extrema(neg_abs_g, dur)
+    return osc.xfs + min(maxima) if maxima else math.inf
+
+
+def _crossing_depth(osc, sig, G, r):
+    """How deep g = sig (x' - x_v) dips below 0 past the slip's end at belt speed, on the
+    slip's closed form continued: g ~ g1 s + g2 s^2 / 2, depth -g1^2 / (2 g2) (< 0; -> 0 as
+    the crossing becomes a tangency, linearly in the parameter, while g1 -> 0 only as its
+    square root).  g1 = sig x'', g2 = sig x''' with x'' = G - sig x_fk and
+    x''' = -lam x'' - x_v + F' at belt speed."""
+    acc = G - sig * osc.xfk
+    g1 = sig * acc
+    g2 = sig * (-osc.lam * acc - osc.xv + _forcing_derivative(osc, r, 1))
+    return -g1 * g1 / (2.0 * g2) if g2 > 0 else -math.inf
+
+
+def _breakaway_depth(osc, d, tau):
+    """How far the needed friction G would have gone past d x_fs at a breakaway, had it
+    stayed stuck: G1^2 / (2 |G2|) with G1 = F' - x_v, G2 = F'' (> 0; -> 0 linearly as the
+    breakaway becomes tangent, G1 = 0)."""
+    g1 = d * (_forcing_derivative(osc, tau, 1) - osc.xv)
+    g2 = d * _forcing_derivative(osc, tau, 2)
+    return g1 * g1 / (2.0 * -g2) if g2 < 0 else math.inf
+
+
+def _forcing_derivative(osc, tau, k):
+    """d^k F / d tau^k (k = 1, 2)."""
+    amps, mults, phases = osc.harmonics()
+    total = 0.0
+    for a, n, p in zip(amps, mults, phases):
+        om = n * osc.omega
+        arg = om * tau + p
+        total += a * om ** k * (-math.sin(arg) if k == 1 else -math.cos(arg))
+    return total

@@ -1,0 +1,265 @@
+"""Orbits that never stick: the stroboscopic map P and its fixed points.
+
+An orbit without a breakaway has no map H.  P maps the state u = (x, x') at the phase phi0
+(tau = phi0/omega + j T, T = 2 pi N/eta) to the state k forcing periods later; a fixed point
+of P^k is a periodic orbit of the flow whatever its events.  DP is carried by the engine as
+the fixed-time perturbation (dx, dv) through every segment: the transition matrix of each
+slip times the saltation matrix of each switch (shared/notes/nonsmooth-sensitivity.md), so
+its eigenvalues are the Floquet multipliers.  A stick collapses the velocity (saltation
+[[1, 0], [0, 0]] at slip -> stick), so for an orbit that sticks DP has rank 1 and its
+nonzero eigenvalue is the multiplier of H^p.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..._kernels.engine import REVERSAL, SLIP_STICK, resolve_start
+from ...core import _runner as R
+from ...core.model import Oscillator, _real
+from ...core.solution import stop_reason
+from ..parameters import oscillators_along
+from ._walk import strobe
+from .problem import check_bounds, check_parameter, value_of
+from .residual import EVENTS_KEPT, segments
+from .result import SpecialPoint, branch_attrs, make_branch
+from .special import segment_grazings
+
+__all__ = ["StroboscopicOrbit", "stroboscopic_map", "find_strobe_orbit", "continue_strobe"]
+
+TOL = 1e-12               # |P(u) - u| (max norm) at a solution
+MAX_NEWTON = 60
+MAX_HALVINGS = 30
+
+
+@dataclass(frozen=True)
+class StroboscopicOrbit:
+    """A fixed point u = (x, v) of P^k at the phase `phase`: a periodic orbit of the flow.
+
+    periods : k, forcing periods per cycle;  jacobian : DP^k (2 x 2);
+    multipliers : its eigenvalues (Floquet multipliers, complex);  stable : all |.| < 1;
+    signature : the segments over one cycle from the phase on ("slip+", "slip-", "stick",
+    "reversal");  residual : |P^k(u) - u| (max norm);  reversal_x : x at each reversal;
+    stop_margin : x_fs - |G| at the belt-speed crossing nearest the boundary, G the needed
+    friction there (< 0 a reversal, > 0 a stick; 0 where stops begin or end);
+    motion : (start (r0, x, v, mode), events (kind, k, r, x, mode after)) over one cycle.
+    """
+    osc: Oscillator = field(repr=False)
+    phase: float
+    periods: int
+    x: float
+    v: float
+    jacobian: np.ndarray = field(repr=False)
+    multipliers: np.ndarray
+    stable: bool
+    signature: tuple
+    residual: float
+    reversal_x: np.ndarray = field(repr=False)
+    stop_margin: float = math.nan
+    motion: tuple = field(default=(), repr=False)
+
+    def __repr__(self) -> str:
+        ms = ", ".join(f"{m:.6g}" for m in self.multipliers)
+        return (f"StroboscopicOrbit(periods={self.periods}, phase={self.phase:g}, "
+                f"x={self.x:.10g}, v={self.v:.10g}, multipliers=[{ms}], "
+                f"{'stable' if self.stable else 'unstable'}, signature="
+                f"'{' '.join(self.signature)}', residual={self.residual:.1e})")
+
+
+def stroboscopic_map(osc: Oscillator, x: float, v: float, phase: float = 0.0,
+                     periods: int = 1):
+    """P^k(x, v) and DP^k at the phase (radians, eq. 16), k = periods.
+
+    Returns (u, DP, events, reason): u the state k T later, DP its 2 x 2 Jacobian, events
+    (kind, k, r, x, mode after) of the switches on the way (tau = k T + r) and the start's
+    mode, reason None or why the run stopped early.
+    """
+    row = osc._row
+    state = np.array([0.0, float(np.mod(phase, 2 * math.pi)) / osc.omega, x, v, 0.0])
+    resolve_start(row, state)       # a stuck start that cannot stay stuck is released
+    span = periods * osc.period
+    cap = EVENTS_KEPT * max(periods, 1) * 4
+    cols, end = [], None
+    for dx0, dv0 in ((1.0, 0.0), (0.0, 1.0)):
+        ev = (np.empty(cap, np.int64), np.empty(cap), np.empty(cap), np.empty(cap),
+              np.empty(cap, np.int64))
+        st, _k, _r, x1, v1, _m, dx, dv, n_ev = strobe(row, *state[:4], int(state[4]), span,
+                                                      dx0, dv0, *ev, R.MAX_STEPS,
+                                                      R.s_cap(osc),
+                                                      R.MAX_EVENTS_PER_ITERATE * periods)
+        if st != 0:
+            return None, None, None, stop_reason(st)
+        if n_ev > cap:
+            return None, None, None, f"more than {cap} switching events in {periods} periods"
+        cols.append((dx, dv))
+        end = (x1, v1, tuple(e[:n_ev] for e in ev), int(state[4]))
+    x1, v1, events, mode0 = end
+    return np.array([x1, v1]), np.array(cols).T, events + (mode0,), None
+
+
+def find_strobe_orbit(osc: Oscillator, x: float, v: float, phase: float = 0.0,
+                      periods: int = 1) -> StroboscopicOrbit:
+    """The fixed point of P^k near (x, v) by Newton on P^k(u) - u with the Jacobian DP^k - I
+    (steps halved until the residual decreases); ValueError giving the residual if it does
+    not converge."""
+    R.check_oscillator(osc)
+    periods = R.check_count("periods", periods, lo=1, hi=1000)
+    u = np.array([_real("x", x), _real("v", v)])
+    phase = _real("phase", phase)
+    p_u, jac, events, reason = stroboscopic_map(osc, *u, phase, periods)
+    for _ in range(MAX_NEWTON):
+        if reason is not None:
+            break
+        f = p_u - u
+        res = float(np.max(np.abs(f)))
+        if res <= TOL:
+            return _orbit(osc, phase, periods, u, jac, events, res)
+        try:
+            du = np.linalg.solve(jac - np.eye(2), -f)
+        except np.linalg.LinAlgError:
+            break
+        for _ in range(MAX_HALVINGS):
+            trial = stroboscopic_map(osc, *(u + du), phase, periods)
+            if trial[3] is None and np.max(np.abs(trial[0] - (u + du))) < res:
+                break
+            du *= 0.5
+        else:
+            break
+        u = u + du
+        p_u, jac, events, reason = trial
+    res = float(np.max(np.abs(p_u - u))) if reason is None else math.nan
+    raise ValueError(f"x, v: Newton on P^{periods}(u) - u from ({x!r}, {v!r}) did not "
+                     f"converge: |P(u) - u| = {res:.3g}" + (f" ({reason})" if reason else ""))
+
+
+def _orbit(osc, phase, periods, u, jac, events, res):
+    kinds, _ks, rs, xs, modes, mode0 = events
+    mult = np.linalg.eigvals(jac)
+    ends = (kinds == REVERSAL) | (kinds == SLIP_STICK)
+    need = -osc.lam * osc.xv - xs[ends] + osc.forcing(rs[ends])
+    margins = osc.xfs - np.abs(need)
+    margin = float(margins[np.argmin(np.abs(margins))]) if len(margins) else math.inf
+    start = (float(np.mod(phase, 2 * math.pi)) / osc.omega, float(u[0]), float(u[1]), mode0)
+    return StroboscopicOrbit(osc=osc, phase=phase, periods=periods, x=float(u[0]),
+                             v=float(u[1]), jacobian=jac, multipliers=mult,
+                             stable=bool(np.all(np.abs(mult) < 1)),
+                             signature=segments(mode0, kinds, modes), residual=res,
+                             reversal_x=xs[kinds == REVERSAL], stop_margin=margin,
+                             motion=(start, events[:5]))
+
+
+# -- continuation of a stroboscopic orbit ----------------------------------------------------
+
+BISECT = 60               # bisections of a parameter bracket (to ~1e-18 of it)
+MU_TOL = 1e-11            # final width of a located parameter bracket
+
+
+def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
+                    max_points: int = 2000):
+    """Natural continuation of a fixed point of P^k in one parameter (both ways from the
+    start): at each step Newton from the previous point, extrapolated linearly.  Between
+    consecutive points, a change of signature (e.g. where stops begin: stop_margin = 0) and
+    max |multiplier| crossing 1 (fold: +1, period doubling: -1, Neimark-Sacker: a complex
+    pair) are located by bisection on the parameter to MU_TOL.  A Newton failure ends the
+    branch (a fold of P cannot be passed this way: use the H-map continuation for orbits
+    that stick).  Returns a Branch along ``point`` with the parameter, the fixed point (x, v),
+    the multipliers, stability, signature, stop_margin, residual and x_extreme (the largest
+    |x| at a reversal: the amplitude of a motion that turns round without stopping)."""
+    parameter = check_parameter(orb.osc, parameter)
+    mu0 = value_of(orb.osc, parameter)
+    lo, hi = check_bounds(bounds, mu0, parameter)
+    step = (hi - lo) / 100 if step is None else _real("ds", step, 0.0, lo_open=True)
+    max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
+
+    def solve(mu, u):
+        osc = oscillators_along(orb.osc, parameter, [mu])[1][0]
+        return find_strobe_orbit(osc, *u, orb.phase, orb.periods)
+
+    halves, special = [], []
+    for sense in (-1.0, 1.0):
+        pts, mus = [orb], [mu0]
+        reason = "max_points reached"
+        while len(pts) < max_points // 2:
+            mu = min(max(mus[-1] + sense * step, lo), hi)
+            guess = np.array([pts[-1].x, pts[-1].v])
+            if len(pts) > 1:
+                guess = 2 * guess - np.array([pts[-2].x, pts[-2].v])
+            try:
+                o = solve(mu, guess)
+            except ValueError as e:
+                reason = f"Newton failed at {parameter} = {mu:.12g} ({e})"
+                break
+            special += _between(solve, parameter, mus[-1], pts[-1], mu, o)
+            pts.append(o)
+            mus.append(mu)
+            if mu in (lo, hi):
+                reason = f"reached {parameter} = {mu:g}"
+                break
+        special.append(SpecialPoint("end", parameter, mus[-1], pts[-1], detail=reason))
+        halves.append((pts, mus))
+    (dp, dm), (up, um) = halves
+    pts, mus = dp[::-1] + up[1:], dm[::-1] + um[1:]
+    special.sort(key=lambda sp: sp.value)
+    mult = np.array([o.multipliers for o in pts])
+    data = {parameter.replace("[", "_").replace("]", ""): ("point", np.array(mus)),
+            "x": ("point", np.array([o.x for o in pts])),
+            "v": ("point", np.array([o.v for o in pts])),
+            "multiplier_abs": ("point", np.abs(mult).max(axis=1)),
+            "multiplier_re": (("point", "floquet"), mult.real),
+            "multiplier_im": (("point", "floquet"), mult.imag),
+            "stable": ("point", np.array([o.stable for o in pts])),
+            "signature": ("point", np.array([" ".join(o.signature) for o in pts], dtype=str)),
+            "stop_margin": ("point", np.array([o.stop_margin for o in pts])),
+            "x_extreme": ("point", np.array([np.max(np.abs(o.reversal_x))
+                                             if len(o.reversal_x) else np.nan for o in pts])),
+            "residual": ("point", np.array([o.residual for o in pts]))}
+    attrs = branch_attrs(orb.osc, parameter, (lo, hi), periods=orb.periods, phase=orb.phase,
+                         map="stroboscopic")
+    return make_branch(data, {}, attrs, special)
+
+
+def _between(solve, parameter, mu_a, a, mu_b, b):
+    """Special points between consecutive points a (at mu_a) and b (at mu_b)."""
+    out = []
+    if a.signature != b.signature:
+        good, mu_g, err = _bisect(solve, mu_a, a, mu_b, lambda o: o.signature == a.signature)
+        z = segment_grazings(good.osc, *good.motion)
+        kind = min(z, key=lambda k: abs(z[k]))
+        out.append(SpecialPoint(kind, parameter, mu_g, good, error=err,
+                                detail=f"z = {z[kind]:.2e}; signature "
+                                       f"'{' '.join(a.signature)}' -> '{' '.join(b.signature)}'"))
+        return out          # the multipliers may jump across the switch: not a crossing
+    ma, mb = np.max(np.abs(a.multipliers)), np.max(np.abs(b.multipliers))
+    if (ma - 1) * (mb - 1) < 0:
+        inside = ma < 1
+        good, mu_c, err = _bisect(solve, mu_a, a, mu_b,
+                                  lambda o: (np.max(np.abs(o.multipliers)) < 1) == inside)
+        lead = good.multipliers[np.argmax(np.abs(good.multipliers))]
+        kind = ("neimark-sacker" if abs(lead.imag) > 1e-8 else
+                "fold" if lead.real > 0 else "period-doubling")
+        out.append(SpecialPoint(kind, parameter, mu_c, good, error=err,
+                                detail=f"multiplier {lead:.6g}"))
+    return out
+
+
+def _bisect(solve, mu_a, a, mu_b, good):
+    """Bisection on the parameter between a (good) and mu_b (not good): (last good orbit,
+    its parameter, bracket width)."""
+    lo, hi, best = mu_a, mu_b, a
+    for _ in range(BISECT):
+        if abs(hi - lo) <= MU_TOL:
+            break
+        mid = 0.5 * (lo + hi)
+        try:
+            o = solve(mid, (best.x, best.v))
+        except ValueError:
+            hi = mid
+            continue
+        if good(o):
+            lo, best = mid, o
+        else:
+            hi = mid
+    return best, lo, abs(hi - lo)

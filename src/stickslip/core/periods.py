@@ -1,0 +1,44 @@
+"""The period of a map orbit, where the core can use it (``MapOrbit.period``); the analysis
+layer's classification (:mod:`stickslip.analysis.classify`) takes it from here.
+
+Period.  The smallest p <= max_period such that the map returns to itself within ``tol``
+over the whole window: |phi_{i+p} - phi_i| (on the circle) <= tol for every i.  The window is
+the points given, at least 2 p + 1 long.  0 means no period was found.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["detect_period", "circle_distance", "PERIOD_TOL", "MAX_PERIOD"]
+
+PERIOD_TOL = 1e-6        # rad: returns of the map closer than this count as the same point
+MAX_PERIOD = 64          # longest period MapOrbit.period looks for (as the sweeps)
+
+
+def circle_distance(d):
+    """|d| taken on the circle: the distance of two phases d apart, in [0, pi]."""
+    return np.abs((d + np.pi) % (2 * np.pi) - np.pi)
+
+
+def detect_period(phi: np.ndarray, max_period: int | None = None,
+                  tol: float = PERIOD_TOL) -> np.ndarray:
+    """Period of each orbit (rows of phi, time order, nan = missing); 0 when none.
+
+    phi : (m, L) or (L,) phases of consecutive breakaways.  The loop over p stops at
+    max_period (at most (L - 1) // 2) or once every row has its period.
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    m, L = phi.shape
+    max_period = (L - 1) // 2 if max_period is None else min(max_period, (L - 1) // 2)
+    period = np.zeros(m, dtype=np.int64)
+    undecided = np.all(np.isfinite(phi), axis=1)
+    for p in range(1, max_period + 1):
+        if not undecided.any():
+            break
+        rows = np.nonzero(undecided)[0]
+        w = phi[rows]
+        ok = np.all(circle_distance(w[:, p:] - w[:, :-p]) <= tol, axis=1)
+        period[rows[ok]] = p
+        undecided[rows[ok]] = False
+    return period

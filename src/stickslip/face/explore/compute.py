@@ -1,0 +1,453 @@
+"""What the explorer computes, without any web code: every view is one call of the public
+API on the current point, bounded, and returned as a typed result that the page draws and
+the export writes.
+
+The current point is an Oscillator (paper eq. 6: eta, M, N, u0, lam, xfk, xfs, xv) plus the
+run settings: n breakaways kept after ``transient`` discarded ones, the start (x0, v0, t0)
+and the phase of the Poincare section.  The views:
+
+    bifurcation   x_n (eq. 19) against one parameter over a window [lo, hi] at ``points``
+                  values (:func:`stickslip.bifurcation`), drawn as a density image of
+                  RASTER_ROWS rows x one column per value; exponent, period and motion
+                  per value under it;
+    orbit         the point alone: its map summary (bifurcation at one value), the Lyapunov
+                  convergence (:func:`stickslip.lyapunov`), the Poincare section
+                  (:func:`stickslip.poincare_section`) and the time series / phase portrait
+                  (:func:`stickslip.simulate`) over the kept breakaways, stick marked;
+    plane         lyapunov / period / motion over two parameters: a sweep store
+                  (:func:`stickslip.sweeps.open_sweep`) or a live grid, row by row with
+                  :func:`stickslip.bifurcation` (same numbers as the diagram).
+
+Bounds (LIMITS): text fields are short, n and transient are capped, and each request does
+at most ``work`` breakaways; a view that would do more is computed at fewer values (or a
+coarser grid) and says so in its ``note``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...analysis.bifurcation import bifurcation
+from ...analysis.exponents import lyapunov
+from ...analysis.sections import poincare_section
+from ...core import _runner as R
+from ...core.model import Oscillator
+from ...core.simulate import simulate
+from ...core.solution import LyapunovResult, PoincareSection, Trajectory
+
+__all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABLES", "Point",
+           "Window", "BifurcationView", "OrbitView", "PlaneView", "parse_point",
+           "check_parameter", "default_window", "bifurcation_view", "raster", "orbit_view",
+           "time_series_window", "parse_count", "parse_range", "grid_levels", "plane_view",
+           "plane_blocks", "join_planes", "store_fields",
+           "store_plane_view"]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one request may cost.  field_chars: characters per text field; n, transient:
+    breakaways per value; points: values of a diagram; work: breakaways of one request
+    (values x (n + transient)); samples: dense samples of the time series; grid: points per
+    axis of a live parameter plane."""
+    field_chars: int = 40
+    n: int = 100_000
+    transient: int = 100_000
+    points: int = 4000
+    work: int = 4_000_000
+    samples: int = 20_000
+    grid: int = 256
+
+
+LIMITS = Limits()
+RASTER_ROWS = 400            # y resolution of the bifurcation image (one column per value)
+SAMPLES_PER_BREAKAWAY = 100  # time-series resolution
+SHOWN_BREAKAWAYS = 20        # the time series shows the first kept breakaways
+
+#: the page's text fields, in order; start: v0 empty = stuck on the belt
+FIELDS = ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv", "n", "transient", "x0", "v0",
+          "t0", "phase")
+_INTS = ("M", "N", "n", "transient")
+SWEEPABLE = ("eta", "u0", "lam", "xfk", "xfs", "xv")   # float parameters for the views
+
+
+def _defaults() -> dict:
+    osc = Oscillator(eta=2.304, M=3, N=5)       # the paper's Fig. 6 system
+    d = {k: repr(getattr(osc, k)) for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv")}
+    d.update(n="200", transient="500", x0="0.0", v0="", t0="0.0", phase="0.0")
+    return d
+
+
+DEFAULTS = _defaults()
+
+
+@dataclass(frozen=True)
+class Point:
+    """The current point: the oscillator and the run settings of every view."""
+    osc: Oscillator
+    n: int = 200
+    transient: int = 500
+    x0: float = 0.0
+    v0: float | None = None
+    t0: float = 0.0
+    phase: float = 0.0
+
+    @property
+    def start(self) -> dict:
+        return dict(x0=self.x0, v0=self.v0, t0=self.t0)
+
+    def value(self, parameter: str) -> float:
+        return float(getattr(self.osc, parameter))
+
+    def moved(self, **changes) -> Point:
+        """The point with some oscillator parameters changed (validated again)."""
+        return dataclasses.replace(self, osc=self.osc.replace(**changes))
+
+
+def _number(name: str, text: str, integer: bool, blank=False):
+    """A field's text as a number (None for an empty field if `blank`), or the text itself
+    for the API to reject in its own words."""
+    if not isinstance(text, str):
+        raise ValueError(f"{name} must be given as text; got {type(text).__name__}")
+    if len(text) > LIMITS.field_chars:
+        raise ValueError(f"{name}: at most {LIMITS.field_chars} characters; got {len(text)}")
+    s = text.strip()
+    if blank and not s:
+        return None
+    try:
+        return int(s) if integer else float(s)
+    except ValueError:
+        pass
+    try:
+        return float(s)                 # "2.5" for M: the API says it is not an integer
+    except ValueError:
+        return s
+
+
+def parse_point(fields: dict) -> Point:
+    """The Point the page's fields describe; ValueError with the API's own text."""
+    missing = [f for f in FIELDS if f not in fields]
+    if missing:
+        raise ValueError(f"missing fields: {', '.join(missing)}")
+    num = {k: _number(k, fields[k], k in _INTS) for k in FIELDS if k != "v0"}
+    osc = Oscillator(**{k: num[k] for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs",
+                                            "xv")})
+    n = R.check_count("n", num["n"], hi=LIMITS.n)
+    transient = R.check_count("transient", num["transient"], lo=0, hi=LIMITS.transient)
+    v0 = _number("v0", fields["v0"], False, blank=True)
+    R.start_state(osc, num["x0"], v0, num["t0"])          # the API's checks of the start
+    # the phase is checked by poincare_section (its own message, in the orbit view)
+    return Point(osc=osc, n=n, transient=transient, x0=float(num["x0"]),
+                 v0=None if v0 is None else float(v0), t0=float(num["t0"]),
+                 phase=num["phase"])
+
+
+def check_parameter(name: str, parameter) -> str:
+    if parameter not in SWEEPABLE:
+        raise ValueError(f"{name} must be one of {', '.join(SWEEPABLE)}; got {parameter!r}")
+    return parameter
+
+
+# -- the bifurcation diagram -------------------------------------------------------------
+@dataclass(frozen=True)
+class Window:
+    """A diagram window: ``parameter`` from lo to hi, x shown from ylo to yhi (None: the
+    range of the data, found when it is computed)."""
+    parameter: str
+    lo: float
+    hi: float
+    ylo: float | None = None
+    yhi: float | None = None
+
+    def __post_init__(self):
+        check_parameter("parameter", self.parameter)
+        for name in ("lo", "hi", "ylo", "yhi"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ValueError(f"window {name} must be a finite number; got {v!r}")
+        if not self.lo < self.hi:
+            raise ValueError(f"window must have lo < hi; got [{self.lo!r}, {self.hi!r}]")
+        if (self.ylo is None) != (self.yhi is None) or (
+                self.ylo is not None and not self.ylo < self.yhi):
+            raise ValueError(f"window must have ylo < yhi; got [{self.ylo!r}, {self.yhi!r}]")
+
+
+def default_window(point: Point, parameter: str, width: float = 0.1) -> Window:
+    """[v - h, v + h] around the point's value v (h = width * max(|v|, 0.5)), cut to where
+    the oscillator is defined (eta > 0; u0, lam, xfk >= 0; xfk <= xfs)."""
+    v = point.value(check_parameter("parameter", parameter))
+    h = width * max(abs(v), 0.5)
+    lo, hi = v - h, v + h
+    floor = {"eta": 1e-3 * v, "u0": 0.0, "lam": 0.0, "xfk": 0.0, "xfs": point.osc.xfk}
+    lo = max(lo, floor.get(parameter, lo))
+    if parameter == "xfk":
+        hi = min(hi, point.osc.xfs)
+    if not lo < hi:                                  # xfk = xfs: widen on the free side
+        lo, hi = (lo - h, lo) if parameter == "xfk" else (hi, hi + h)
+    return Window(parameter, lo, hi)
+
+
+@dataclass(frozen=True, repr=False)
+class BifurcationView:
+    """A computed diagram.  ds: the Dataset of :func:`stickslip.bifurcation` at ``values``
+    parameter values (``requested`` were asked for: fewer when a limit was hit, see note);
+    image: (RASTER_ROWS, values) counts of kept breakaways per pixel of the window
+    [lo, hi] x [ylo, yhi] (window with ylo, yhi resolved)."""
+    point: Point
+    window: Window
+    values: int
+    requested: int
+    ds: object
+    image: np.ndarray
+    note: str
+
+    def __repr__(self):
+        w = self.window
+        return (f"BifurcationView({w.parameter} in [{w.lo:.6g}, {w.hi:.6g}], {self.values} "
+                f"values x {self.point.n} iterates{'; ' + self.note if self.note else ''})")
+
+
+def _fit(requested: int, per_point: int, what: str) -> tuple[int, str]:
+    """How many of `requested` points fit LIMITS.work breakaways, and the note if not all."""
+    fit = max(1, LIMITS.work // per_point)
+    if fit >= requested:
+        return requested, ""
+    return fit, (f"limit hit: {fit} {what} instead of {requested} (at most "
+                 f"{LIMITS.work:,} breakaways per view; lower n or transient for more)")
+
+
+def bifurcation_view(point: Point, window: Window, points: int = 1000) -> BifurcationView:
+    """The diagram of ``window`` at ``points`` values (fewer if LIMITS.work is hit)."""
+    requested = R.check_count("points", points, lo=2, hi=LIMITS.points)
+    m, note = _fit(requested, point.n + point.transient, "values")
+    m = max(m, 2)
+    ds = bifurcation(point.osc, window.parameter, np.linspace(window.lo, window.hi, m),
+                     n=point.n, transient=point.transient, progress=False, **point.start)
+    x = ds["x"].values
+    if window.ylo is None:
+        window = dataclasses.replace(window, **_data_range(x))
+    image = raster(x, window.ylo, window.yhi, RASTER_ROWS)
+    return BifurcationView(point, window, m, requested, ds, image, note)
+
+
+def _data_range(x: np.ndarray) -> dict:
+    """ylo, yhi: the finite values of x with a 3 % margin (+-0.5 around a single value)."""
+    ok = x[np.isfinite(x)]
+    if ok.size == 0:
+        return dict(ylo=-1.0, yhi=1.0)
+    lo, hi = float(ok.min()), float(ok.max())
+    pad = 0.03 * (hi - lo) if hi > lo else 0.5
+    return dict(ylo=lo - pad, yhi=hi + pad)
+
+
+def raster(x: np.ndarray, ylo: float, yhi: float, rows: int) -> np.ndarray:
+    """Counts of x[i, :] in `rows` equal bins of [ylo, yhi): an image (rows, len(x)) with
+    one column per parameter value (row 0 at ylo).  Points outside and nan are left out."""
+    m = x.shape[0]
+    with np.errstate(invalid="ignore"):
+        r = np.floor((x - ylo) / (yhi - ylo) * rows)
+    ok = np.isfinite(r) & (r >= 0) & (r < rows)
+    col = np.broadcast_to(np.arange(m)[:, None], x.shape)
+    flat = r[ok].astype(np.int64) * m + col[ok]
+    return np.bincount(flat, minlength=rows * m).reshape(rows, m)
+
+
+# -- the orbit of the point --------------------------------------------------------------
+@dataclass(frozen=True, repr=False)
+class OrbitView:
+    """The orbit of the point.  summary: :func:`stickslip.bifurcation` at the point's value
+    alone (exponent, period, motion as in the diagram); exponent: :func:`stickslip.lyapunov`
+    (its running mean is the convergence curve); section: the Poincare section at
+    point.phase; trajectory: :func:`stickslip.simulate` over the first kept breakaways
+    (dense samples) from t_a to t_b, window = (t_a, t_b, dt); stuck: per sample, True while
+    the mass sticks to the belt."""
+    point: Point
+    summary: object
+    exponent: LyapunovResult
+    section: PoincareSection
+    trajectory: Trajectory
+    stuck: np.ndarray
+    window: tuple
+    note: str
+
+    @property
+    def period(self) -> int:
+        return int(self.summary["period"].values[0])
+
+    @property
+    def motion(self) -> str:
+        return str(self.summary["motion"].values[0])
+
+    def __repr__(self):
+        return (f"OrbitView(A={self.exponent.exponent:.6g}, period={self.period}, "
+                f"motion={self.motion!r})")
+
+
+def orbit_view(point: Point) -> OrbitView:
+    osc, n, tr, start = point.osc, point.n, point.transient, point.start
+    summary = bifurcation(osc, "eta", [osc.eta], n=n, transient=tr, progress=False, **start)
+    exponent = lyapunov(osc, n, tr, **start)
+    section = poincare_section(osc, n, point.phase, tr, **start)
+    window = time_series_window(point)
+    trajectory, stuck, note = _time_series(point, *window)
+    return OrbitView(point, summary, exponent, section, trajectory, stuck, window, note)
+
+
+def time_series_window(point: Point) -> tuple[float, float, float]:
+    """(t_a, t_b, dt) of the time series: from just before the first kept breakaway to the
+    SHOWN_BREAKAWAYS-th, SAMPLES_PER_BREAKAWAY samples each; 10 forcing periods from t0
+    when there are not two breakaways (permanent stick or slip)."""
+    from ...core.maps import stick_slip_map
+    orbit = stick_slip_map(point.osc, min(point.n, SHOWN_BREAKAWAYS), point.transient,
+                           **point.start)
+    T = point.osc.period
+    if len(orbit) >= 2:
+        t_a, t_b = max(point.t0, orbit.t[0] - 0.02 * T), orbit.t[-1] + 0.02 * T
+        k = len(orbit)
+    else:
+        t_a, t_b, k = point.t0, point.t0 + 10 * T, SHOWN_BREAKAWAYS
+    dt = (t_b - t_a) / min(LIMITS.samples, SAMPLES_PER_BREAKAWAY * k)
+    return t_a, t_b, dt
+
+
+def _time_series(point: Point, t_a: float, t_b: float, dt: float):
+    """simulate() to t_a without samples, then on to t_b with samples from the state there
+    (a restart in stick or slip continues the same motion: both are memoryless)."""
+    osc = point.osc
+    head = simulate(osc, t_a, **point.start)
+    tau, x, v, _ = head.final
+    traj = simulate(osc, t_b, x0=x, v0=v, t0=tau, dt=dt)
+    ev = traj.events
+    idx = np.searchsorted(ev.time, traj.t, side="right") - 1
+    first = 0 if v == osc.xv else 1
+    mode = np.where(idx >= 0, ev.mode[np.maximum(idx, 0)], first)
+    note = "" if traj.stop_reason is None else f"time series stopped: {traj.stop_reason}"
+    return traj, mode == 0, note
+
+
+# -- the parameter plane -----------------------------------------------------------------
+PLANE_VARIABLES = ("lyapunov", "period", "motion")
+BLOCK_WORK = 250_000          # breakaways per block of a live plane (~0.1 s on two cores)
+
+
+@dataclass(frozen=True, repr=False)
+class PlaneView:
+    """A parameter plane: ds has dims (x, y) (the two parameters) and the variables of a
+    sweep store (lyapunov, lyapunov_error, period, motion, last_x); source: "live" or the
+    store's path; note: a limit that was hit (or "")."""
+    ds: object
+    source: str
+    note: str
+
+    @property
+    def dims(self) -> tuple[str, str]:
+        return tuple(self.ds["lyapunov"].dims)
+
+    def __repr__(self):
+        (a, b), s = self.dims, self.ds["lyapunov"].shape
+        return f"PlaneView({a} x {b}: {s[0]} x {s[1]} from {self.source})"
+
+
+def parse_count(name: str, text: str, lo: int, hi: int) -> int:
+    """An integer field (e.g. the diagram's number of values) in [lo, hi]."""
+    return R.check_count(name, _number(name, text, True), lo=lo, hi=hi)
+
+
+def parse_range(name: str, lo_text: str, hi_text: str) -> tuple[float, float]:
+    """Two float fields lo < hi (the plane's axis ranges)."""
+    lo, hi = (_number(name, t, False) for t in (lo_text, hi_text))
+    if not all(isinstance(v, float) and math.isfinite(v) for v in (lo, hi)) or not lo < hi:
+        raise ValueError(f"{name} must be two finite numbers lo < hi; got {lo_text!r}, "
+                         f"{hi_text!r}")
+    return lo, hi
+
+
+def grid_levels(point: Point, largest: int = 128) -> tuple[list[tuple[int, int]], str]:
+    """The live plane's grids, coarse to fine (each axis doubling from 16 x 12), those
+    within LIMITS.work breakaways; and the note when finer ones were left out."""
+    per = point.n + point.transient
+    levels, side, note = [], 16, ""
+    while side <= min(largest, LIMITS.grid):
+        shape = (side, side * 3 // 4)
+        if shape[0] * shape[1] * per > LIMITS.work:
+            note = (f"limit hit: map stops at {levels[-1][0]} x {levels[-1][1]} (finer grids "
+                    f"exceed {LIMITS.work:,} breakaways; lower n or transient)"
+                    if levels else "")
+            break
+        levels.append(shape)
+        side *= 2
+    if not levels:
+        levels = [(max(2, int(math.sqrt(LIMITS.work / per))),) * 2]
+        note = f"limit hit: map {levels[0][0]} x {levels[0][1]} (n + transient = {per})"
+    return levels, note
+
+
+def plane_view(point: Point, xname: str, xs, yname: str, ys, note: str = "") -> PlaneView:
+    """The live plane: for each y value one :func:`stickslip.bifurcation` along x."""
+    import xarray as xr
+    check_parameter("x axis", xname)
+    if check_parameter("y axis", yname) == xname:
+        raise ValueError(f"the plane's axes must be two different parameters; got {xname!r}"
+                         " twice")
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    if xs.size * ys.size * (point.n + point.transient) > LIMITS.work:
+        raise ValueError(f"plane of {xs.size} x {ys.size} points exceeds {LIMITS.work:,} "
+                         "breakaways")
+    cols = [bifurcation(point.moved(**{yname: float(y)}).osc, xname, xs, n=point.n,
+                        transient=point.transient, progress=False, **point.start)
+            for y in ys]
+    data = {v: ((xname, yname), np.stack([c[v].values for c in cols], axis=1))
+            for v in ("lyapunov", "lyapunov_error", "period", "motion")}
+    data["last_x"] = ((xname, yname), np.stack([c["x"].values[:, -1] for c in cols], axis=1))
+    attrs = {k: v for k, v in cols[0].attrs.items() if k not in (xname, yname, "parameter",
+                                                                 "title")}
+    ds = xr.Dataset(data, coords={xname: xs, yname: ys}, attrs=attrs)
+    return PlaneView(ds, "live", note)
+
+
+def plane_blocks(point: Point, xs, ys) -> list[np.ndarray]:
+    """ys in blocks of rows of about BLOCK_WORK breakaways: a live plane is computed block
+    by block, so that a diagram request waits for one block at most, not a whole grid."""
+    rows = max(1, BLOCK_WORK // (len(xs) * (point.n + point.transient)))
+    return [ys[i:i + rows] for i in range(0, len(ys), rows)]
+
+
+def join_planes(parts: list[PlaneView], note: str = "") -> PlaneView:
+    """The live plane of the blocks' rows together (in order)."""
+    import xarray as xr
+    ydim = parts[0].dims[1]
+    ds = xr.concat([p.ds for p in parts], dim=ydim, combine_attrs="override")
+    return PlaneView(ds, "live", note)
+
+
+def store_fields(attrs: dict, fields: dict) -> dict:
+    """The page's fields with the fixed parameters and settings of a sweep store."""
+    out = dict(fields)
+    for k in FIELDS:
+        if k in attrs and k != "v0":
+            out[k] = repr(attrs[k])
+    if "v0" in attrs:
+        out["v0"] = "" if isinstance(attrs["v0"], str) else repr(attrs["v0"])
+    return out
+
+
+def store_plane_view(store, largest: int = 1024) -> PlaneView:
+    """A 2-D sweep store (:func:`stickslip.sweeps.open_sweep`), every `s`-th point per
+    axis so that neither exceeds `largest` (the note says so)."""
+    from ...sweeps import open_sweep
+    ds = open_sweep(store)
+    if ds["lyapunov"].ndim != 2:
+        raise ValueError(f"store {store!s} has axes {ds['lyapunov'].dims}: the explorer shows"
+                         " 2-D sweeps")
+    shape = ds["lyapunov"].shape
+    step = max(1, -(-max(shape) // largest))
+    dims = ds["lyapunov"].dims
+    if step > 1:
+        ds = ds.isel({d: slice(None, None, step) for d in dims})
+    note = (f"limit hit: every {step}th point of the {shape[0]} x {shape[1]} store shown"
+            if step > 1 else "")
+    ds = ds[["lyapunov", "lyapunov_error", "period", "motion", "last_x"]].load()
+    return PlaneView(ds.assign_attrs(stride=step), str(store), note)

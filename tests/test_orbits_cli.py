@@ -1,0 +1,37 @@
+"""`stickslip continue`: writes the branch (NetCDF) and its figure; bad input in one line."""
+
+import pytest
+import xarray as xr
+
+from stickslip import Oscillator, continuation, find_orbit
+from stickslip.face.cli import build_parser, main
+
+LOOP = ["continue", "--M", "1", "--N", "3", "--eta", "2.45", "--parameter", "eta",
+        "--range", "2.3", "2.6"]
+
+
+def test_continue_writes_the_branch_and_its_figure(tmp_path, capsys):
+    out = tmp_path / "b.nc"
+    assert main([*LOOP, "--diagram", "20", "-o", str(out)]) == 0
+    ds = xr.load_dataset(out, engine="scipy")
+    api = continuation(find_orbit(Oscillator(eta=2.45, M=1, N=3), period=1), "eta",
+                       (2.3, 2.6))
+    assert ds.sizes["s"] == api.sizes["s"]
+    assert list(ds.special_kind.values) == [sp.kind for sp in api.special]
+    assert ds.special_value.values == pytest.approx([sp.value for sp in api.special],
+                                                    abs=1e-12)
+    assert (ds.residual.values <= 1e-12).all() and ds.attrs["parameter"] == "eta"
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    said = capsys.readouterr().out
+    assert said.count("fold") == 2 and "wrote" in said
+
+
+def test_continue_help_has_an_example_and_bad_input_is_one_line(tmp_path, capsys):
+    help_text = build_parser()._subparsers._group_actions[0].choices["continue"].description
+    assert "example:" in help_text and "stickslip continue" in help_text
+    with pytest.raises(SystemExit) as e:
+        main([*LOOP[:-3], "--range", "2.5", "2.6", "-o", str(tmp_path / "x.nc")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("stickslip: error:") and "exclude the start" in err
+    assert len(err.strip().splitlines()) == 1

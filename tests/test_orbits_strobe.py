@@ -1,0 +1,108 @@
+"""Orbits that never stick, by the stroboscopic map P: Den Hartog's exact solution, and P
+against H where the orbit does stick.
+
+Den Hartog (1931): for x_v = 0, lam = 0, x_fs = x_fk = F and the force P cos(r tau), the
+non-stop steady motion has amplitude x0 = P sqrt(V^2 - (F/P)^2 U^2), V = 1/(1 - r^2),
+U = sin(pi/r) / (r (1 + cos(pi/r))).  Where stops begin is checked on the half-cycle
+boundary-value problem solved here with scipy (no stickslip code): at the reversal the
+needed friction |G| = |-x0 - P cos(phi)| reaches F.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+from test_orbits import HYST
+
+from stickslip import Oscillator, continuation, find_orbit, simulate
+from stickslip.analysis.orbits import find_strobe_orbit
+
+P, F = 1.0, 0.6
+
+
+def den_hartog(r):
+    V = 1 / (1 - r * r)
+    U = math.sin(math.pi / r) / (r * (1 + math.cos(math.pi / r)))
+    return P * math.sqrt(V * V - (F / P) ** 2 * U * U)
+
+
+def half_cycle(r):
+    """(x0, phi) of the slip x'' + x = -F + P cos(r t + phi) from x = -x0 to x = x0, at rest
+    at both ends, half a forcing period apart (the non-stop motion's half cycle)."""
+    V, h = 1 / (1 - r * r), math.pi / r
+
+    def eqs(z):
+        x0, phi = z
+        A, B = -x0 + F - P * V * math.cos(phi), P * V * r * math.sin(phi)
+        return [-F + A * math.cos(h) + B * math.sin(h) - P * V * math.cos(phi) - x0,
+                -A * math.sin(h) + B * math.cos(h) + P * V * r * math.sin(phi)]
+    best = None
+    for phi in np.linspace(-3, 3, 13):
+        z, _, ok, _ = fsolve(eqs, [den_hartog(r), phi], full_output=True, xtol=1e-14)
+        if ok == 1 and z[0] > 0 and (best is None or abs(z[0] - den_hartog(r)) <
+                                     abs(best[0] - den_hartog(r))):
+            best = z
+    return best
+
+
+def stop_margin_exact(r):
+    x0, phi = half_cycle(r)
+    return F - abs(-x0 - P * math.cos(phi))       # > 0 would let the mass stop
+
+
+def oscillator(r):
+    return Oscillator.general(r, (P,), (1,), lam=0.0, xfk=F, xfs=F, xv=0.0)
+
+
+@pytest.mark.parametrize("r0, bounds", [(0.8, (0.55, 0.95)), (1.5, (1.05, 2.5))])
+def test_den_hartog_amplitude_and_where_stops_begin(r0, bounds):
+    orb = find_strobe_orbit(oscillator(r0), 1.0, 0.5)
+    assert orb.signature == ("slip+", "reversal", "slip-", "reversal", "slip+")
+    branch = continuation(orb, "eta", bounds, ds=0.01)
+    nonstop = branch.signature.values == " ".join(orb.signature)
+    assert nonstop.sum() > 20 and (branch.residual.values <= 1e-12).all()
+    for r, amp in zip(branch.eta.values[nonstop], branch.x_extreme.values[nonstop]):
+        assert abs(amp - den_hartog(r)) <= 1e-12 * max(1.0, den_hartog(r)), r
+    stops = [sp for sp in branch.special if sp.kind == "stick-reversal"]
+    assert len(stops) == 1
+    r_s = stops[0].value
+    assert stops[0].error <= 1e-10 and "stick" in stops[0].detail
+    # the exact half cycle: |G| = F at the reversal there, and on either side the sign
+    assert abs(stop_margin_exact(r_s)) < 1e-9
+    side = np.sign(r0 - r_s)       # the non-stop side
+    assert stop_margin_exact(r_s + side * 1e-6) < 0 < stop_margin_exact(r_s - side * 1e-6)
+    # and the flow itself: on the stopping side the mass does stick near the old orbit
+    for s, sticks in ((side, False), (-side, True)):
+        osc = oscillator(r_s + s * 1e-4)
+        o = find_strobe_orbit(osc, stops[0].orbit.x, stops[0].orbit.v) if not sticks \
+            else stops[0].orbit
+        tr = simulate(osc, 20 * osc.period, x0=o.x, v0=o.v)
+        assert ("slip-stick" in set(tr.events.kind)) == sticks
+
+
+def test_stroboscopic_multiplier_equals_the_h_multiplier():
+    """For an orbit that sticks DP has rank 1: its eigenvalues are 0 and m of H^p."""
+    T = HYST.period
+    tr = simulate(HYST, 600 * T, dt=T / 4)          # samples at phases 0, pi/2, pi, 3pi/2
+    for j, phase in enumerate((0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)):
+        i = len(tr.t) - 4 + j
+        o = find_strobe_orbit(HYST, tr.x[i], tr.v[i], phase, 1)
+        assert "stick" in o.signature
+        # the same orbit as an orbit of H: from its breakaway
+        _, (kinds, _, rs, _, modes) = o.motion
+        b = int(np.flatnonzero(kinds == 2)[0])           # the stick-slip event
+        orb = find_orbit(HYST, phi=HYST.omega * rs[b], period=1, direction=int(modes[b]))
+        assert orb.forcing_periods == 1
+        lam = sorted(o.multipliers, key=abs)
+        assert abs(lam[0]) < 1e-9
+        assert lam[1] == pytest.approx(orb.multiplier, rel=1e-9, abs=1e-12)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="periods"):
+        find_strobe_orbit(HYST, 0.0, 0.0, periods=0)
+    # exact resonance without friction or damping: the amplitude grows, no periodic orbit
+    resonant = Oscillator.general(1.0, (1.0,), (1,), lam=0.0, xfk=0.0, xfs=0.0, xv=0.0)
+    with pytest.raises(ValueError, match=r"did not converge.*\|P\(u\) - u\|"):
+        find_strobe_orbit(resonant, 1.0, 0.0)
