@@ -215,6 +215,89 @@ def test_newest_request_wins_and_stale_ones_are_not_run():
     assert got[-1].error.startswith("missing fields")
 
 
+# Fig. 3(b): M = 1, N = 3 at eta = 2.46, two stable period-1 orbits and an unstable one
+# between, on one branch that turns at two folds (located by stickslip.continuation; their
+# brute-force check is tests/test_orbits_continuation.py)
+HYST_FIELDS = dict(M="1", N="3", eta="2.46")
+FOLDS = (2.4262527022, 2.4934306840)
+
+
+def _fig3b_orbits(window=C.Window("eta", 2.3, 2.6)):
+    return C.orbits_view(_point(**HYST_FIELDS), window, 1)
+
+
+def test_orbits_overlay_is_continuation_of_each_orbit_once():
+    view = _fig3b_orbits()
+    osc = stickslip.Oscillator(M=1, N=3, eta=2.46)
+    orbits = stickslip.periodic_orbits(osc, period=1)
+    assert [o.phi[0] for o in view.orbits] == [o.phi[0] for o in orbits]
+    assert view.failed == () and -1 not in view.on and view.note == ""
+    # each branch is continuation() of the first orbit on it, over the window
+    firsts = [view.on.index(k) for k in range(len(view.branches))]
+    assert sorted(set(view.on)) == list(range(len(view.branches))) and firsts == sorted(firsts)
+    for k, i in enumerate(firsts):
+        ref = stickslip.continuation(orbits[i], "eta", (2.3, 2.6), max_points=C.ORBIT_POINTS)
+        got = view.branches[k]
+        for var in ("eta", "x_all", "stable", "multiplier"):
+            np.testing.assert_array_equal(got[var].values, ref[var].values)
+        assert [(sp.kind, sp.value) for sp in got.special] == [
+            (sp.kind, sp.value) for sp in ref.special]
+    # the three orbits of the hysteresis loop are one branch: stable, unstable, stable by
+    # phase, and continuing from the unstable one instead finds the same two folds
+    loop = [i for i, o in enumerate(view.orbits) if 0.5 < o.phi[0] < 2.5]
+    assert [view.orbits[i].stable for i in loop] == [True, False, True]
+    assert len({view.on[i] for i in loop}) == 1
+    branch = view.branches[view.on[loop[0]]]
+    folds = sorted(sp.value for sp in branch.special if sp.kind == "fold")
+    assert folds == pytest.approx(FOLDS, abs=1e-9)
+    again = stickslip.continuation(view.orbits[loop[1]], "eta", (2.3, 2.6))
+    assert sorted(sp.value for sp in again.special if sp.kind == "fold") == pytest.approx(
+        folds, abs=1e-10)
+    # the drawn pieces: every point of every branch, stable ones solid, in runs that join
+    lines = C.branch_lines(view)
+    for k, b in enumerate(view.branches):
+        mine = [ln for ln in lines if ln[0] == k]
+        eta, stable = b["eta"].values, b["stable"].values
+        assert np.array_equal(np.unique(np.concatenate([ln[2] for ln in mine])), np.unique(eta))
+        for _, st, mu, x in mine:
+            i = int(np.flatnonzero(eta == mu[0])[0])
+            end = i + len(mu)
+            if end < len(eta):                    # the last point: the next run's first
+                assert np.all(stable[i:end - 1] == st) and stable[end - 1] != st
+            else:
+                assert np.all(stable[i:] == st)
+            np.testing.assert_array_equal(x, b["x_all"].values[i:i + len(mu), 0])
+    marks = C.special_marks(view)
+    assert sorted(m[2] for m in marks if m[1] == "fold" and m[0] == view.on[loop[0]]) == folds
+    assert all(m[1] != "end" for m in marks)
+
+
+def test_orbits_view_refuses_what_it_cannot_do():
+    with pytest.raises(ValueError, match=r"orbit period must be an integer in \[1, 4\]"):
+        C.orbits_view(_point(**HYST_FIELDS), C.Window("eta", 2.3, 2.6), 5)
+    with pytest.raises(ValueError, match="eta = 2.46 is outside the diagram's window"):
+        C.orbits_view(_point(**HYST_FIELDS), C.Window("eta", 2.5, 2.6), 1)
+
+
+def test_basin_view_is_the_api_and_says_when_a_limit_was_hit(monkeypatch):
+    pt = _point(**HYST_FIELDS, n="100", transient="200")
+    view = C.basin_view(pt, 24)
+    # the start box: |x0| <= x_fs + 2 u0 + |lam x_v| = 4.5, |x'0 - x_v| <= 4.5
+    xs, vs = np.linspace(-4.5, 4.5, 24), np.linspace(-3.5, 5.5, 24)
+    ref = stickslip.basins(pt.osc, x0=xs, v0=vs, t0=0.0, n=100, transient=200)
+    np.testing.assert_allclose(view.ds["x0"].values, xs, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(view.ds["v0"].values, vs, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(view.ds["attractor"].values, ref["attractor"].values)
+    assert view.ds.attrs["catalogue"] == ref.attrs["catalogue"]
+    kinds = [(a["kind"], a["period"]) for a in view.attractors]
+    assert kinds.count(("periodic", 1)) == 2
+    assert view.side == 24 and view.note == ""
+    monkeypatch.setattr(C, "LIMITS", C.Limits(work=100 * 300))
+    small = C.basin_view(pt, 24)
+    assert small.side == 10 and small.ds["attractor"].shape == (10, 10)
+    assert "limit hit: basin 10 x 10 instead of 24 x 24" in small.note
+
+
 def test_cli_without_panel_says_how_to_install(monkeypatch, capsys):
     import builtins
     from stickslip.face.cli import main
@@ -318,6 +401,11 @@ RANGES = "() => { const f = Bokeh.documents[0].get_model_by_name('ss-bif'); " \
 def _data(page, name, *images):
     """The columns of the page's model `name` (the values of the image columns `images`)."""
     return page.evaluate(MODEL, [name, list(images)])
+
+
+def _values(column_entry):
+    """An array entry of a model's column (a list, or {shape, values} of an ndarray)."""
+    return column_entry["values"] if isinstance(column_entry, dict) else column_entry
 
 
 def _text(page, css):
@@ -504,6 +592,74 @@ def test_exports_write_correct_files(server, page, tmp_path):
     again = _exec(files["python"].read_text())["ds"]
     np.testing.assert_array_equal(again["x"].values, ds["x"].values)
     assert files["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.browser
+def test_orbits_overlay_and_basin_of_the_picked_point(page, shots):
+    from stickslip.analysis.basins import catalogue_of
+    proc, url = _start_server("--M", "1", "--N", "3", "--eta", "2.46", "--transient", "200")
+    try:
+        try:
+            _open(page, url)
+        except Exception:                 # what the page says, and the server
+            proc.log.seek(0)
+            print("page:", [_text(page, f".ss-{k}") for k in ("message", "bifurcation-info",
+                                                              "orbit-info", "plane-info")],
+                  "\nserver:", proc.log.read()[-3000:])
+            raise
+        pt = _point_of_page(page)
+        lo, hi = page.evaluate(RANGES)[:2]
+        window = C.default_window(pt, "eta")
+        assert (lo, hi) == (window.lo, window.hi) and lo < FOLDS[0] < FOLDS[1] < hi
+        page.locator(".ss-orbits-toggle button").click()
+        page.locator(".ss-orbits-info").filter(has_text="branches over").wait_for(
+            timeout=60_000)
+        ref = C.orbits_view(pt, window, 1)
+        solid, dashed = (_data(page, f"ss-orbits-{k}", "xs", "ys") for k in ("stable",
+                                                                              "unstable"))
+        assert len(set(solid["branch"]) | set(dashed["branch"])) == len(ref.branches)
+        lines = C.branch_lines(ref)
+        for got, stable in ((solid, True), (dashed, False)):
+            mine = [ln for ln in lines if ln[1] == stable]
+            assert got["branch"] == [ln[0] for ln in mine]
+            for xs, ys, ln in zip(got["xs"], got["ys"], mine):
+                np.testing.assert_array_equal(_values(xs), ln[2])
+                np.testing.assert_array_equal(_values(ys), ln[3])
+        special = _data(page, "ss-orbits-special")
+        folds = sorted(v for v, k in zip(special["value"], special["kind"]) if k == "fold")
+        assert special["value"] == [m[2] for m in C.special_marks(ref)]
+        # the hysteresis loop's two stable orbits and the unstable one between: one branch,
+        # through both folds (in this wider window it turns at more folds beyond them)
+        loop = [i for i, o in enumerate(ref.orbits) if 0.5 < o.phi[0] < 2.5]
+        assert [ref.orbits[i].stable for i in loop] == [True, False, True]
+        assert len({ref.on[i] for i in loop}) == 1
+        assert all(any(abs(v - f) < 1e-9 for v in folds) for f in FOLDS)
+        assert dashed["xs"] and solid["xs"]
+        assert "fold 2.426252702" in _text(page, ".ss-orbits-info")
+        page.locator(".ss-bif").screenshot(path=shots / "explore_orbits.png")
+        # the basin of the point, on demand
+        page.locator(".ss-basin-button button").click()
+        page.locator(".ss-basin-info").filter(has_text="attractors over").wait_for(
+            timeout=60_000)
+        got = _data(page, "ss-basin-attractors")
+        xs, vs = C.basin_axes(pt.osc, C.BASIN_SIDE)
+        api = stickslip.basins(pt.osc, x0=xs, v0=vs, t0=pt.t0, n=pt.n,
+                               transient=pt.transient)
+        cat = catalogue_of(api)
+        assert got["name"] == [a["name"] for a in cat]
+        assert [a["kind"] for a in cat].count("periodic") == 2
+        assert all(a["period"] == 1 for a in cat if a["kind"] == "periodic")
+        assert set(a["kind"] for a in cat) <= {"periodic", "permanent slip"}
+        img = _data(page, "ss-basin-image", "image")["image"][0]
+        assert img["shape"] == [C.BASIN_SIDE, C.BASIN_SIDE]
+        np.testing.assert_array_equal(np.reshape(img["values"], img["shape"]),
+                                      api["attractor"].values.T)
+        legend = _text(page, ".ss-basin-legend")
+        assert all(a["name"] in legend for a in cat)
+        assert f"{len(cat)} attractors over 60 x 60" in _text(page, ".ss-basin-info")
+        page.screenshot(path=shots / "explore_basin.png", full_page=True)
+    finally:
+        _stop(proc)
 
 
 @pytest.fixture(scope="module")

@@ -35,3 +35,23 @@ def test_continue_help_has_an_example_and_bad_input_is_one_line(tmp_path, capsys
     err = capsys.readouterr().err
     assert err.startswith("stickslip: error:") and "exclude the start" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_continue_curve_grazing_is_the_api_s_curve(tmp_path, capsys):
+    """--curve grazing: the grazing-stick point of the branch in xv continued in (xv, eta),
+    the same curve as continuation(point, ("xv", "eta"), ...)."""
+    out = tmp_path / "g.nc"
+    box = ((0.65, 1.4), (2.42, 2.48))
+    assert main(["continue", "--M", "1", "--N", "3", "--eta", "2.45", "--parameter", "xv",
+                 "--range", "0.65", "1.4", "--ds-max", "0.05", "--curve", "grazing",
+                 "--parameter2", "eta", "--range2", "2.42", "2.48", "-o", str(out)]) == 0
+    ds = xr.load_dataset(out, engine="scipy")
+    assert list(ds.curve_kind.values) == ["grazing-stick"]
+    branch = continuation(find_orbit(Oscillator(eta=2.45, M=1, N=3), period=1), "xv",
+                          box[0], ds_max=0.05)
+    g = next(sp for sp in branch.special if sp.kind == "grazing-stick")
+    api = continuation(g, ("xv", "eta"), box, max_points=2000)
+    assert ds.xv.values == pytest.approx(api.xv.values, abs=1e-12)
+    assert ds.eta.values == pytest.approx(api.eta.values, abs=1e-12)
+    assert (tmp_path / "g.png").stat().st_size > 5_000
+    assert "grazing-stick curve" in capsys.readouterr().out

@@ -99,9 +99,11 @@ def test_cascade_doublings_by_finite_differences(run):
     assert f"{FEIGENBAUM:.4f}" in text and f"{eta[0]:.11f}" in text
     far = abs(ds.delta.values[-1] - FEIGENBAUM) / FEIGENBAUM > 0.05
     assert ("they do not" in text) == far
-    if far:   # the reason given is in the data: a branch ending at a tangent breakaway
-        assert any(e.startswith("tangent-breakaway") for e in ds.doubling_end.values)
-        assert "not smooth" in text
+    if far:   # a reason is given only where the data hold one: a branch ending at a switch
+        ended = any(e.startswith(("tangent-breakaway", "grazing", "stick-reversal"))
+                    for e in ds.doubling_end.values)
+        assert ("not smooth" in text) == ended
+        assert ("does not explain it" in text) == (not ended)
 
 
 def test_curves_are_folds_and_doublings_by_brute_force(run):

@@ -44,7 +44,7 @@ def draw_branch(branch, diagram=None, title=None, ax=None, values=True):
         ax = new_axes(ax)
     par = _parameter(branch)
     mu, x, stable = branch[par].values, branch.x_all.values, branch.stable.values
-    for lo, hi in _runs(stable):
+    for lo, hi in runs(stable):
         sl = slice(lo, hi + 2)           # on to the next run's first point: no gap
         ax.plot(mu[sl], x[sl], "-" if stable[lo] else "--", color="k", lw=0.9)
     for sp in getattr(branch, "special", ()):
@@ -70,12 +70,10 @@ def draw_branch(branch, diagram=None, title=None, ax=None, values=True):
     return ax
 
 
-def _runs(flags):
+def runs(flags) -> list[tuple[int, int]]:
     """(first, last) index of each run of equal values."""
     edges = np.flatnonzero(flags[1:] != flags[:-1])
-    starts = np.concatenate([[0], edges + 1])
-    ends = np.concatenate([edges + 1, [len(flags) - 1]])
-    return list(zip(starts, ends))
+    return list(zip(np.r_[0, edges + 1], np.r_[edges, len(flags) - 1]))
 
 
 def curve_pieces(curves, xname: str, yname: str) -> list:

@@ -41,11 +41,14 @@ from .special import (
     locate_switch,
 )
 from .strobe import StroboscopicOrbit, continue_strobe
+from .tangent import locate_tangent_breakaway
 
 __all__ = ["continuation", "Branch"]
 
 GROW = 1.5
 MAX_TURN = 0.3            # radians between successive tangents
+Z_CONFIRM = 1e-6          # a grazing function this close to 0 confirms a switching point
+UNCONFIRMED = "the corrector stopped"
 DS_DISCONTINUITY = 1e-7   # a corrector failing below this step: H^p jumps there
 
 
@@ -161,7 +164,7 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
     lo, hi = bounds
     pts, special = [a], []
     limit = int(budget["points"] * share) if share < 1 else budget["points"]
-    reason, end_error = None, 0.0
+    reason, end_error, end_value = None, 0.0, None
     while reason is None:
         if budget["steps"] <= 0:
             reason = "max_steps reached"
@@ -186,9 +189,12 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
                 continue
             # the corrector fails at any step: H^p jumps ahead, the branch ends there
             graze, last = _grazing(problem, a, ds)
-            special.append(graze)
             pts.append(last)
-            end_error = graze.error
+            end_error, end_value = graze.error, graze.value
+            if graze.detail.startswith(UNCONFIRMED):
+                reason = graze.detail
+                break
+            special.append(graze)
             reason = f"H^{problem.p} discontinuous at a {graze.kind} ({GRAZINGS[graze.kind]})"
             break
         else:
@@ -212,8 +218,9 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
         if b.tangent @ a.tangent > math.cos(MAX_TURN / 3):
             ds = min(ds * GROW, ds_max)
         a = b
-    special.append(SpecialPoint("end", problem.parameter, pts[-1].mu, problem.orbit(pts[-1]),
-                                error=end_error, detail=reason))
+    special.append(SpecialPoint("end", problem.parameter,
+                                pts[-1].mu if end_value is None else end_value,
+                                problem.orbit(pts[-1]), error=end_error, detail=reason))
     return pts, special
 
 
@@ -265,8 +272,23 @@ def _grazing(problem, a, s_b):
     what = (f"signature '{' '.join(a.signature)}' -> '{' '.join(bad.signature)}'"
             if bad is not None else f"no period-{problem.p} orbit nearby beyond it")
     problem.tangent(good, a.tangent)
-    return SpecialPoint(kind, problem.parameter, good.mu, problem.orbit(good), error=err,
-                        detail=f"z = {z:.2e}; {what}"), good
+    value, detail = good.mu, f"z = {z:.2e}; {what}"
+    if kind == "tangent-breakaway":
+        # the corrector stops short of it (m ~ 1/G' grows without bound): solve the
+        # smooth defining system G' = 0, E = 0 instead (``tangent``)
+        end = locate_tangent_breakaway(problem, good, (good.mu - a.mu) or good.tangent[1])
+        if end is not None:
+            value, err = end.value, end.error
+            detail += (f"; located on G' = 0, d G = x_fs (breakaway {end.index}, "
+                       f"phi = {end.phi:.12f}); the orbit given is the last converged one")
+        elif bad is None and z > Z_CONFIRM:
+            # no switching condition holds where the corrector stopped: not a grazing
+            detail = (f"{UNCONFIRMED} (|R| <= 1e-12 not reached at any step beyond "
+                      f"{problem.parameter} = {good.mu:.10f}), and no switching condition "
+                      f"holds there: the nearest, a tangent breakaway, is z = {z:.1e} away; "
+                      "the orbit may go on")
+    return SpecialPoint(kind, problem.parameter, value, problem.orbit(good), error=err,
+                        detail=detail), good
 
 
 def _extrapolation_gap(problem, a, good, kind, z) -> float:

@@ -1,4 +1,4 @@
-"""Two-parameter curves of folds and period doublings (codimension one in a plane).
+"""Two-parameter curves of folds, period doublings and grazings (codimension one in a plane).
 
 Unknowns u = (phi, mu1, mu2); equations
 
@@ -8,8 +8,17 @@ c = +1 on a fold curve, -1 on a period-doubling curve.  Pseudo-arclength as for 
 tangent t = the null vector of the 2 x 3 Jacobian (cross product of its rows), predictor
 u + ds t, Newton corrector on (R, m - c, t.(u - u_pred)).  R_phi = m - 1 is analytic; the
 other five entries are central differences (step FD_STEP max(1, |.|)), good to ~1e-9,
-enough for Newton to converge linearly to |R| <= 1e-12, |m - c| <= M_CURVE.  Grazing curves
-(a signature change in the plane) are not continued here.
+enough for Newton to converge linearly to |R| <= 1e-12, |m - c| <= M_CURVE.
+
+A grazing curve ("grazing-stick", "grazing-slip", "stick-reversal") replaces m - c by the
+grazing function z of its kind on the orbit (``special.grazing_functions``: x_fs - the
+interior maximum of |G| over a stick, the interior minimum of |x' - x_v| over a slip, ...),
+and the curve is R = 0, z = 0.  H^p is smooth only on the side of the curve where the orbit
+keeps its signature (z > 0 there; across it a segment appears or H jumps), so there the
+differences are one-sided where the central one would cross, and each Newton step is
+halved until the point keeps the signature, z stays finite and |(R, z, arclength)|
+decreases; Newton aims at z = Z_AIM, just on the valid side (at z = 0 rounding decides
+the side).  Converged points have |R| <= 1e-12, |z - Z_AIM| <= Z_CURVE.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ from .find import TOL
 from .problem import CONTINUOUS, FD_STEP, check_bounds, check_parameter, value_of
 from .residual import iterate
 from .result import SpecialPoint, branch_attrs, make_branch
+from .special import GRAZINGS, grazing_functions
 
 __all__ = ["continue_curve"]
 
@@ -33,13 +43,26 @@ M_CURVE = 1e-11           # |m - c| on the curve
 DS_MIN = 1e-8             # a curve ends where Newton fails at every step down to this
 MAX_NEWTON = 20
 KINDS = {"fold": 1.0, "period-doubling": -1.0}
+#: grazings whose curve is continued on R = 0, z = 0 (a tangent breakaway has no smooth R
+#: at the curve: its z is not a root of R's family, see ``tangent``)
+GRAZING_CURVES = tuple(k for k in GRAZINGS if k != "tangent-breakaway")
+Z_CURVE = 1e-11           # |z - Z_AIM| on a grazing curve
+Z_AIM = 1e-13             # the z a grazing curve's Newton aims at (> 0: the valid side)
+MAX_HALVINGS = 40         # step halvings of one Newton step on a grazing curve
+STEP_FRACTIONS = (1.0, 1 - 1e-3, 0.99, 0.9)
+JUMP = 1e-3               # a change of R this large over a difference step: H^p jumped
+VALID_TRIES = 16          # offsets 1e-10 4^k (in z) of a predictor across a grazing curve
 
 
 class _Curve:
     def __init__(self, point: SpecialPoint, parameters, bounds):
         orb = point.orbit
         self.base, self.p, self.d = orb.osc, orb.period, int(orb.direction[0])
-        self.c = KINDS[point.kind]
+        self.kind = point.kind
+        self.grazing = point.kind in GRAZING_CURVES
+        self.c = KINDS.get(point.kind, 0.0)
+        self.tol = Z_CURVE if self.grazing else M_CURVE
+        self.signature = orb.signature
         self.names = parameters
         self.bounds = bounds
         self.checked = all(n in CONTINUOUS for n in parameters) and all(
@@ -63,26 +86,43 @@ class _Curve:
         return True
 
     def f(self, u):
-        """(R, m - c) at u, or None where no orbit can close."""
+        """(R, m - c) (or (R, z) on a grazing curve) at u, or None where no orbit can
+        close (or, on a grazing curve, where the orbit's signature is not the point's or
+        z is not finite: the far side of the curve)."""
         try:
-            w = iterate(self.osc(u[1:]), u[0], self.d, self.p)
+            osc = self.osc(u[1:])
+            w = iterate(osc, u[0], self.d, self.p)
         except ValueError:
             return None
         if not w.closes:
             return None
-        return np.array([w.residual, w.multiplier - self.c]), w
+        if not self.grazing:
+            return np.array([w.residual, w.multiplier - self.c]), w
+        if w.signature() != self.signature:
+            return None
+        z = grazing_functions(osc, w, only=self.kind)[self.kind]
+        # aimed just inside the valid side: z = 0 itself is where rounding decides the side
+        return (np.array([w.residual, z - Z_AIM]), w) if math.isfinite(z) else None
 
     def jacobian(self, u, f0):
         J = np.empty((2, 3))
-        J[0, 0] = f0[0][1] + self.c - 1.0          # R_phi = m - 1, analytic
+        # R_phi = m - 1, analytic
+        J[0, 0] = f0[1].multiplier - 1.0 if self.grazing else f0[0][1] + self.c - 1.0
         for j in range(3):
             h = FD_STEP * max(1.0, abs(u[j]))
             e = np.zeros(3)
             e[j] = h
             a, b = self.f(u + e), self.f(u - e)
-            if a is None or b is None:
+            if self.grazing:
+                a, b = (None if g is None or abs(g[0][0] - f0[0][0]) > JUMP else g
+                        for g in (a, b))
+            if self.grazing and (a is None) != (b is None):
+                # next to the curve: one-sided, from the side that keeps the signature
+                col = (a[0] - f0[0]) / h if b is None else (f0[0] - b[0]) / h
+            elif a is None or b is None:
                 return None
-            col = (a[0] - b[0]) / (2 * h)
+            else:
+                col = (a[0] - b[0]) / (2 * h)
             J[1, j] = col[1]
             if j > 0:
                 J[0, j] = col[0]
@@ -91,7 +131,8 @@ class _Curve:
 
 def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None,
                    max_points: int = 500, ds_min: float = DS_MIN):
-    """Continue the fold or period-doubling `point` (of a branch) in two parameters.
+    """Continue the fold, period-doubling or grazing `point` (of a branch; grazing kinds:
+    GRAZING_CURVES) in two parameters.
 
     parameters : (name1, name2), the first being the branch's parameter;
     bounds : ((lo1, hi1), (lo2, hi2)) holding the point.  Both ways from the point, until a
@@ -99,9 +140,10 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     Returns a Branch along ``s``
     with both parameters, phi, x (eq. 19) and the multiplier; ``special`` holds the ends.
     """
-    if not isinstance(point, SpecialPoint) or point.kind not in KINDS:
-        raise ValueError(f"a two-parameter curve starts at a 'fold' or 'period-doubling' "
-                         f"SpecialPoint; got {getattr(point, 'kind', point)!r}")
+    if not isinstance(point, SpecialPoint) or point.kind not in (*KINDS, *GRAZING_CURVES):
+        raise ValueError(f"a two-parameter curve starts at a SpecialPoint of kind "
+                         f"{', '.join(map(repr, (*KINDS, *GRAZING_CURVES)))}; got "
+                         f"{getattr(point, 'kind', point)!r}")
     if len(parameters) != 2 or len(bounds) != 2:
         raise ValueError("parameters must be a pair of names and bounds a pair of ranges")
     if point.parameter != parameters[0]:
@@ -119,7 +161,7 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     u0 = np.array([point.orbit.phi[0], *(value_of(osc, n) for n in names)])
     start = _correct(curve, u0, None, u0)
     if start is None:
-        raise ValueError("point: the fold / doubling does not converge in two parameters")
+        raise ValueError(f"point: the {point.kind} does not converge in two parameters")
     halves, special = [], []
     for sense in (-1.0, 1.0):
         pts, reason = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
@@ -136,6 +178,10 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
             "phi": ("s", np.mod(u[:, 0], 2 * math.pi)),
             "multiplier": ("s", np.array([w.multiplier for w in walks])),
             "residual": ("s", np.array([abs(w.residual) for w in walks]))}
+    if curve.grazing:
+        z = [grazing_functions(curve.osc(v[1:]), w, only=curve.kind)[curve.kind]
+             for v, w in zip(u, walks)]
+        data["z"] = ("s", np.array(z))
     attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
                          period=curve.p, curve=point.kind)
     attrs["bounds"] = str(attrs["bounds"])
@@ -166,7 +212,7 @@ def _correct(curve, u, t, pred):
         if f0 is None:
             return None
         F, w = f0
-        if abs(F[0]) <= TOL and abs(F[1]) <= M_CURVE:
+        if abs(F[0]) <= TOL and abs(F[1]) <= curve.tol:
             J = curve.jacobian(u, f0)
             return None if J is None else (u, w, J)
         J = curve.jacobian(u, f0)
@@ -181,7 +227,45 @@ def _correct(curve, u, t, pred):
             du = np.linalg.solve(A, np.concatenate([-F, [-(t @ (u - pred))]]))
         if not np.all(np.isfinite(du)) or np.linalg.norm(du) > 0.5:
             return None
-        u = u + du
+        if not curve.grazing:
+            u = u + du
+            continue
+        u = _damped(curve, u, du, F, t, pred)
+        if u is None:
+            return None
+    return None
+
+
+def _valid_side(curve, pred, J):
+    """A start for the corrector at the predictor pred of a grazing curve: pred itself if
+    the orbit there keeps its signature, else pred moved off the curve to the side where
+    z > 0 (along v with J v = (0, 1), so R and the arclength condition stay as they are),
+    by growing amounts; None if none works."""
+    if curve.f(pred) is not None:
+        return pred
+    v = np.linalg.lstsq(J, np.array([0.0, 1.0]), rcond=None)[0]
+    for k in range(VALID_TRIES):
+        trial = pred + 1e-10 * 4.0 ** k * v
+        if curve.f(trial) is not None:
+            return trial
+    return None
+
+
+def _damped(curve, u, du, F, t, pred):
+    """u + w du for the first fraction w of STEP_FRACTIONS, then halved, at which the point
+    keeps its signature (curve.f not None) and the norm of (R, z[, t.(u - pred)])
+    decreases; None if MAX_HALVINGS do not get there.  A full step aims at z = 0 and its
+    quadratic error lands beyond the curve about half the time: slightly shorter steps
+    stay on the valid side and still cut z by about 1 - w."""
+    def merit(v, Fv):
+        extra = [t @ (v - pred)] if t is not None else []
+        return np.linalg.norm(np.concatenate([Fv, extra]))
+    now = merit(u, F)
+    fractions = [*STEP_FRACTIONS, *(0.5 ** k for k in range(1, MAX_HALVINGS))]
+    for w in fractions:
+        got = curve.f(u + w * du)
+        if got is not None and merit(u + w * du, got[0]) < now:
+            return u + w * du
     return None
 
 
@@ -194,7 +278,8 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
         if len(pts) > limit:
             break
         pred = u + ds * t
-        got = _correct(curve, pred, t, pred)
+        begin = _valid_side(curve, pred, J) if curve.grazing else pred
+        got = None if begin is None else _correct(curve, begin, t, pred)
         if got is None:
             if ds < ds_min:
                 reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
@@ -212,7 +297,7 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
             reason = f"reached {curve.names[j]} = {edge:g}"
             break
         t1 = _tangent(J1, t)
-        u, w, t = u1, w1, t1
+        u, w, t, J = u1, w1, t1, J1
         pts.append((u, w))
         ds = min(ds * 1.5, ds_max)
     return pts, reason

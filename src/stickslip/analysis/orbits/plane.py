@@ -62,15 +62,16 @@ def plane_curves(osc, parameters, bounds, lines, periods=(1, 2, 3), starts: int 
 
 
 def curves_through(special, parameters, bounds, max_points: int = 400,
-                   ds_min: float = 1e-8, curves=None, points=None):
-    """The curve through each fold and period doubling among the special points of a
-    branch, in the plane parameters over bounds, skipping a point on a curve already in
-    ``curves`` (those of other points, or given).  Returns (curves, points), the lists
+                   ds_min: float = 1e-8, curves=None, points=None, kinds=CURVE_KINDS):
+    """The curve through each special point of the given kinds (default: each fold and
+    period doubling; ``curves.GRAZING_CURVES`` for the grazings) among the special points
+    of a branch, in the plane parameters over bounds, skipping a point on a curve already
+    in ``curves`` (those of other points, or given).  Returns (curves, points), the lists
     given extended."""
     curves = [] if curves is None else curves
     points = [] if points is None else points
     for sp in special:
-        if sp.kind in CURVE_KINDS and not _known(curves, points, sp, parameters, bounds):
+        if sp.kind in kinds and not _known(curves, points, sp, parameters, bounds):
             curves.append(continue_curve(sp, parameters, bounds, max_points=max_points,
                                          ds_min=ds_min))
             points.append(sp)

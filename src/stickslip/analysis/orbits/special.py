@@ -152,25 +152,30 @@ def born_orbit(pd):
 
 # -- grazing functions ---------------------------------------------------------------------
 
-def grazing_functions(osc: Oscillator, w: Walk) -> dict:
+def grazing_functions(osc: Oscillator, w: Walk, only: str | None = None) -> dict:
     """The grazing function of each kind (GRAZINGS) on the orbit of walk w: its signed value
-    closest to 0 over the orbit's segments (inf where the orbit has no such segment)."""
+    closest to 0 over the orbit's segments (inf where the orbit has no such segment).
+    only: compute that kind alone (the others are left inf)."""
     start = (w.phi[0] / osc.omega, float(breakaway_x(osc, w.phi[0], w.direction[0])), osc.xv,
              int(w.direction[0]))
-    return segment_grazings(osc, start, w.events)
+    return segment_grazings(osc, start, w.events, only)
 
 
-def segment_grazings(osc: Oscillator, start, events) -> dict:
+def segment_grazings(osc: Oscillator, start, events, only: str | None = None) -> dict:
     """grazing_functions of the motion from start = (r0, x0, v0, mode0) (r0: time within
     the forcing period) through events = (kind, k, r, x, mode after) arrays."""
-    z = {k: math.inf for k in GRAZINGS}
+    z = _All({k: math.inf for k in GRAZINGS})
+    if only is not None:
+        z = _Only(z, only)
     for mode, r0, x0, v0, dur, end_kind, r1, x1, after in _segments(osc, start, events):
         if mode == 0:
-            _keep(z, "grazing-stick", _stick_margin(osc, r0, x0, dur))
+            if z.wants("grazing-stick"):
+                _keep(z, "grazing-stick", _stick_margin(osc, r0, x0, dur))
             if end_kind == STICK_SLIP:
                 _keep(z, "tangent-breakaway", _breakaway_depth(osc, after, r1))
             continue
-        _keep(z, "grazing-slip", _slip_margin(osc, mode, r0, x0, v0, dur))
+        if z.wants("grazing-slip"):
+            _keep(z, "grazing-slip", _slip_margin(osc, mode, r0, x0, v0, dur))
         if end_kind in (SLIP_STICK, REVERSAL):
             G = -osc.lam * osc.xv - x1 + float(osc.forcing(r1))
             _keep(z, "stick-reversal", osc.xfs - abs(G))
@@ -186,8 +191,24 @@ def grazing_kind(osc: Oscillator, w: Walk) -> tuple[str, float]:
 
 
 def _keep(z, kind, value):
-    if abs(value) < abs(z[kind]):
+    if abs(value) < abs(z[kind]) and z.wants(kind):
         z[kind] = value
+
+
+class _All(dict):
+    """Grazing values of every kind."""
+    def wants(self, kind) -> bool:
+        return True
+
+
+class _Only(_All):
+    """Grazing values of one kind (the rest stay inf, not computed)."""
+    def __init__(self, z, only):
+        super().__init__(z)
+        self.only = only
+
+    def wants(self, kind) -> bool:
+        return kind == self.only
 
 
 def _segments(osc, start, events):
@@ -243,8 +264,12 @@ def _slip_margin(osc, mode, r0, x0, v0, dur):
 
 def _stick_margin(osc, r0, x0, dur):
     """x_fs - max over the stick's interior of |G| (> 0; 0 when G touches +-x_fs)."""
+    harmonics = [(a, n * osc.omega, p) for a, n, p in zip(*osc.harmonics())]
+    c = -osc.lam * osc.xv - x0
+
     def neg_abs_g(s):
-        return -abs(-osc.lam * osc.xv - (x0 + osc.xv * s) + float(osc.forcing(r0 + s)))
+        t = r0 + s
+        return -abs(c - osc.xv * s + sum(a * math.cos(om * t + p) for a, om, p in harmonics))
     maxima = _interior_extrema(neg_abs_g, dur)
     return osc.xfs + min(maxima) if maxima else math.inf
 

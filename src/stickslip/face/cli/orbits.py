@@ -25,6 +25,10 @@ EXAMPLES = {
     "continue --curve": "stickslip continue --M 1 --N 3 --eta 2.45 --parameter eta --range "
                         "2.3 2.6 --curve fold --parameter2 u0 --range2 0.2 0.3 -o folds.nc"
                         "   # the folds' curves in (eta, u0); plot-map --curves folds.nc",
+    "continue --curve grazing": "stickslip continue --M 1 --N 3 --eta 2.45 --parameter xv "
+                                "--range 0.65 1.4 --curve grazing --parameter2 eta --range2 "
+                                "2.42 2.48 -o grazings.nc   # where the stick's needed "
+                                "friction touches x_fs, in (xv, eta)",
 }
 
 
@@ -55,15 +59,18 @@ def cmd_continue(args):
 def _curves(args, osc, branch):
     """--curve KIND: the curve of each KIND point of the branch in the plane (--parameter,
     --parameter2), one file (``join_curves``), drawn in the plane's box."""
+    from ...analysis.orbits.curves import GRAZING_CURVES
     from ...analysis.orbits.plane import curves_through, join_curves
     names = (args.parameter, args.parameter2)
     bounds = (tuple(args.range), tuple(args.range2))
-    points = [sp for sp in branch.special if sp.kind == args.curve]
+    kinds = GRAZING_CURVES if args.curve == "grazing" else (args.curve,)
+    points = [sp for sp in branch.special if sp.kind in kinds]
     if not points:
         raise ValueError(f"--curve {args.curve}: the branch has no {args.curve} point in "
                          f"{args.parameter} in {list(args.range)}; its special points: "
                          + (", ".join(sp.kind for sp in branch.special) or "none"))
-    curves, starts = curves_through(points, names, bounds, max_points=args.max_points)
+    curves, starts = curves_through(points, names, bounds, max_points=args.max_points,
+                                    kinds=kinds)
     for c, sp in zip(curves, starts):
         print(f"{sp.kind} curve from {sp.parameter} = {sp.value:.12f}: {c.sizes['s']} "
               f"points; ends: {'; '.join(e.detail for e in c.special)}")
@@ -84,8 +91,8 @@ def _curves(args, osc, branch):
 
 def register(sub) -> None:
     p = subcommand(sub, "continue", "continue a periodic orbit of the map H in one parameter "
-                   "(folds, period doublings, grazings), or its folds or period doublings in "
-                   "two", cmd_continue, "\n  ".join(EXAMPLES.values()))
+                   "(folds, period doublings, grazings), or its folds, period doublings or "
+                   "grazings in two", cmd_continue, "\n  ".join(EXAMPLES.values()))
     add_oscillator_options(p)
     g = p.add_argument_group("the orbit to start from (default: the attractor)")
     g.add_argument("--period", type=int, default=1, help="breakaways per cycle (default 1)")
@@ -103,9 +110,11 @@ def register(sub) -> None:
                    help="largest arclength step in (phi, parameter) (default range/20)")
     p.add_argument("--max-points", type=int, default=2000, help="bound on points (2000)")
     g = p.add_argument_group("two-parameter curves (instead of the branch)")
-    g.add_argument("--curve", choices=("fold", "period-doubling"), default=None,
+    g.add_argument("--curve", choices=("fold", "period-doubling", "grazing"), default=None,
                    help="continue every point of this kind on the branch in the plane "
-                        "(--parameter, --parameter2); writes the curves (plot-map --curves)")
+                        "(--parameter, --parameter2; grazing: every grazing-stick, "
+                        "grazing-slip and stick-reversal point); writes the curves "
+                        "(plot-map --curves)")
     g.add_argument("--parameter2", default="u0",
                    help="the second parameter of the plane (default u0)")
     g.add_argument("--range2", nargs=2, type=float, metavar=("LO", "HI"), default=None,

@@ -5,9 +5,13 @@
     bifurcation       density image of x_n against the chosen parameter; a drag (box zoom)
                       or pan recomputes the new window at full point count; back / reset
                       walk the history; the exponent per value under it (hover: period,
-                      motion)
+                      motion); "periodic orbits" overlays the branches of the period-p
+                      orbits at the point, continued across the window (stable solid,
+                      unstable dashed, special points marked and labelled)
     orbit             Poincare section, convergence of the exponent, time series and phase
-                      portrait (stick samples in orange), period and motion in words
+                      portrait (stick samples in orange), period and motion in words;
+                      "basin" computes the basins of attraction at the point over starts
+                      (x0, x'0), one colour per attractor (hover and legend name them)
     export            the chosen view as PNG, NetCDF and Python snippet
 
 Every computation runs in :mod:`.jobs` workers; results come back to the page through the
@@ -25,12 +29,22 @@ from functools import partial
 import numpy as np
 import panel as pn
 from bokeh.events import RangesUpdate, Tap
-from bokeh.models import (ColorBar, ColumnDataSource, CustomJSHover, FixedTicker, HoverTool,
-                          LinearColorMapper, Range1d, Span)
+from bokeh.models import (
+    ColorBar,
+    ColumnDataSource,
+    CustomJSHover,
+    FixedTicker,
+    HoverTool,
+    LabelSet,
+    LinearColorMapper,
+    Range1d,
+    Span,
+)
 from bokeh.palettes import Category10, RdBu11, Turbo256, Viridis256
 from bokeh.plotting import figure
 
 from ...analysis.classify import MOTIONS
+from ...plots.basins import attractor_colours
 from ...plots.maps import _limit
 from . import compute as C
 from . import export
@@ -42,6 +56,9 @@ MOTION_COLORS = dict(zip(MOTIONS, Category10[10]))
 STICK = "#e67e22"                 # stick samples in the orbit views
 _BLUES = ["#c6dbef", "#9ecae1", "#6baed6", "#4292c6", "#2171b5", "#08519c", "#08306b"]
 _FIG = dict(toolbar_location="above", background_fill_color="#fbfbfb")
+#: colours of the special points of a branch (as stickslip.plots.orbits.SPECIAL_MARKS)
+SPECIAL_COLORS = {"fold": "#d62728", "period-doubling": "#9467bd"}
+GRAZING_COLOR = "#ff7f0e"
 
 
 def _figure(name: str, **kw):
@@ -78,12 +95,14 @@ class Explorer:
         self._plane_key = None
         self._quiet = False
         self.jobs = {k: Latest(pool, partial(self._deliver, k)) for k, pool in
-                     (("bifurcation", HEAVY), ("plane", HEAVY), ("orbit", LIGHT))}
+                     (("bifurcation", HEAVY), ("plane", HEAVY), ("orbit", LIGHT),
+                      ("orbits", HEAVY), ("basin", HEAVY))}
         pn.state.on_session_destroyed(self._closed)
         self._controls(dict(C.DEFAULTS, **(fields or {})))
         self._bifurcation_figures()
         self._plane_figure()
         self._orbit_figures()
+        self._basin_figure()
         self._export_controls()
         self.layout = self._layout()
         self.apply()
@@ -111,6 +130,8 @@ class Explorer:
             if kind == "bifurcation" and self.history:
                 self.window = self.history.pop()     # back to the last good window
                 self._set_ranges(self.window)
+            if kind in ("orbits", "basin"):
+                getattr(self, f"_clear_{kind}")()
             return
         getattr(self, f"_show_{kind}")(outcome.value, outcome.seconds)
         if kind != "plane":                            # (a plane may be one block of it)
@@ -143,7 +164,19 @@ class Explorer:
         self.message = pn.pane.Markdown("", css_classes=["ss-message"], width=900,
                                         styles={"color": "#b03a2e"})
         self.info = {k: pn.pane.Markdown("", css_classes=[f"ss-{k}-info"], width=620)
-                     for k in ("bifurcation", "plane", "orbit")}
+                     for k in ("bifurcation", "plane", "orbit", "orbits", "basin")}
+        self.orbits_on = pn.widgets.Toggle(name="periodic orbits", value=False, width=130,
+                                           css_classes=["ss-orbits-toggle"])
+        self.orbit_period = pn.widgets.TextInput(name="orbit period p", value="1", width=110,
+                                                 css_classes=["ss-field-orbit-period"])
+        self.orbits_on.param.watch(self._request_orbits, "value")
+        self.orbit_period.param.watch(self._request_orbits, "value")
+        self.basin_side = pn.widgets.TextInput(name="basin starts per axis",
+                                               value=str(C.BASIN_SIDE), width=110,
+                                               css_classes=["ss-field-basin-side"])
+        self.basin_button = pn.widgets.Button(name="basin", width=80,
+                                              css_classes=["ss-basin-button"])
+        self.basin_button.on_click(self._request_basin)
         self.back = pn.widgets.Button(name="Back", css_classes=["ss-back"], width=80,
                                       disabled=True)
         self.reset = pn.widgets.Button(name="Reset", css_classes=["ss-reset"], width=80)
@@ -206,6 +239,9 @@ class Explorer:
             self.window = dataclasses.replace(self.window, ylo=None, yhi=None)
         self._request_bifurcation()
         self._request("orbit", C.orbit_view, point)
+        self.jobs["basin"].cancel()                 # the basin is of the old point
+        self.info["basin"].object = "press **basin** to compute the basin of this point"
+        self._later(self._clear_basin)
         self._later(self._mark_point)
 
     def _request(self, kind, fn, *args):
@@ -237,6 +273,7 @@ class Explorer:
         f.add_layout(self.bif_mark)
         f.on_event(RangesUpdate, self._zoomed)
         self.bif_fig = f
+        self._orbits_overlay(f)
         self.sum_src = ColumnDataSource(dict(p=[], lyapunov=[], period=[], motion=[], color=[]),
                                         name="ss-bif-summary")
         g = _figure("ss-exp", width=620, height=170, x_range=self.bif_x, tools="",
@@ -250,6 +287,69 @@ class Explorer:
                           line_dash="dotted"))
         self.exp_fig = g
 
+    def _orbits_overlay(self, f):
+        """Branches of periodic orbits over the diagram: stable solid, unstable dashed (one
+        line per breakaway of each run), special points marked, labelled and hovered."""
+        self.orb_src = {stable: ColumnDataSource(dict(xs=[], ys=[], branch=[]),
+                                                 name=f"ss-orbits-{name}")
+                        for stable, name in ((True, "stable"), (False, "unstable"))}
+        for stable, dash in ((True, "solid"), (False, "dashed")):
+            f.multi_line("xs", "ys", source=self.orb_src[stable], line_color="#111111",
+                         line_width=1.6, line_dash=dash)
+        self.orb_special = ColumnDataSource(dict(x=[], y=[], kind=[], value=[], error=[],
+                                                 detail=[], branch=[], label=[], color=[]),
+                                            name="ss-orbits-special")
+        marks = f.scatter("x", "y", source=self.orb_special, marker="circle", size=9,
+                          fill_alpha=0, line_color="color", line_width=2)
+        f.add_layout(LabelSet(x="x", y="y", text="label", source=self.orb_special,
+                              x_offset=5, y_offset=4, text_font_size="9pt",
+                              text_color="color"))
+        f.add_tools(HoverTool(renderers=[marks], tooltips=[
+            ("special point", "@kind"), ("value", "@value{0.0000000000}"),
+            ("error", "@error{0.0e}"), ("x", "@y{0.000000}"), ("", "@detail")]))
+
+    def _request_orbits(self, *_):
+        """The periodic orbits of the point over the current window, if the toggle is on."""
+        self._later(self._clear_orbits)
+        if not self.orbits_on.value or self.point is None or self.window is None:
+            self.jobs["orbits"].cancel()
+            self.info["orbits"].object = ""
+            return
+        try:
+            p = C.parse_count("orbit period", self.orbit_period.value, 1, C.MAX_ORBIT_PERIOD)
+        except ValueError as e:
+            self.message.object = str(e)
+            self.jobs["orbits"].cancel()
+            return
+        self._request("orbits", C.orbits_view, self.point, self.window, p)
+
+    def _clear_orbits(self):
+        for src in (*self.orb_src.values(), self.orb_special):
+            src.data = {k: [] for k in src.data}
+
+    def _show_orbits(self, view: C.OrbitsView, seconds):
+        lines = C.branch_lines(view)
+        for stable, src in self.orb_src.items():
+            mine = [ln for ln in lines if ln[1] == stable]
+            src.data = dict(xs=[ln[2] for ln in mine], ys=[ln[3] for ln in mine],
+                            branch=[ln[0] for ln in mine])
+        marks = C.special_marks(view)
+        self.orb_special.data = dict(
+            x=[m[2] for m in marks], y=[m[3] for m in marks], kind=[m[1] for m in marks],
+            value=[m[2] for m in marks], error=[m[4] for m in marks],
+            detail=[m[5] for m in marks], branch=[m[0] for m in marks],
+            label=[f"{m[1]} {m[2]:.6g}" for m in marks],
+            color=[SPECIAL_COLORS.get(m[1], GRAZING_COLOR) for m in marks])
+        w, stable = view.window, sum(o.stable for o in view.orbits)
+        seen = sorted({(m[1], m[2]) for m in marks}, key=lambda m: m[1])
+        failed = "".join(f"  \norbit {i}: continuation failed: {e}" for i, e in view.failed)
+        self.info["orbits"].object = (
+            f"period-{view.period} orbits at {_LABELS[w.parameter]} = "
+            f"{view.point.value(w.parameter):.6g}: {len(view.orbits)} ({stable} stable) on "
+            f"{len(view.branches)} branches over [{w.lo:.6g}, {w.hi:.6g}]; "
+            + (", ".join(f"{k} {v:.10g}" for k, v in seen) or "no special points")
+            + f"; {seconds:.2f} s" + failed + (f"  \n**{view.note}**" if view.note else ""))
+
     def _new_parameter(self, event):
         self.window, self.point = None, None       # a new diagram: recompute everything
         self.apply()
@@ -258,6 +358,7 @@ class Explorer:
         self._request("bifurcation", C.bifurcation_view, self.point, self.window,
                       self.n_values)
         self.back.disabled = not self.history
+        self._request_orbits()
 
     def _zoomed(self, event):
         """A box zoom or pan in the diagram: recompute that window (unless it is ours)."""
@@ -533,6 +634,71 @@ class Explorer:
             + f"; Λ = {ex.exponent:.6g} ± {ex.error:.2g} per iterate over {ex.n} iterates"
             f"{stop}; {seconds:.2f} s" + (f"  \n**{view.note}**" if view.note else ""))
 
+    # -- the basin of the point ---------------------------------------------------------
+    def _basin_figure(self):
+        f = _figure("ss-basin-fig", title="basins of attraction", x_axis_label="x0",
+                    y_axis_label="x'0", tools="box_zoom,pan,reset", width=400, height=320)
+        self.basin_src = ColumnDataSource(_empty_image(), name="ss-basin-image")
+        self.basin_cmap = LinearColorMapper(palette=attractor_colours(0), low=-1.5, high=-0.5)
+        img = f.image("image", x="x", y="y", dw="dw", dh="dh", source=self.basin_src,
+                      color_mapper=self.basin_cmap)
+        self.basin_cat = ColumnDataSource(dict(label=[], name=[], share=[], color=[]),
+                                          name="ss-basin-attractors")
+        f.scatter("label", "share", source=self.basin_cat, visible=False)  # (sent to the page)
+        name = CustomJSHover(args=dict(cat=self.basin_cat), code=(
+            "const i = cat.data.label.indexOf(value);"
+            " return i < 0 ? 'unresolved' : cat.data.name[i];"))
+        f.add_tools(HoverTool(renderers=[img], formatters={"@image": name}, tooltips=[
+            ("x0", "$x{0.000}"), ("x'0", "$y{0.000}"), ("attractor", "@image{custom}")]))
+        self.basin_start = ColumnDataSource(dict(x=[], y=[]), name="ss-basin-start")
+        f.scatter("x", "y", source=self.basin_start, marker="circle_cross", size=14,
+                  fill_alpha=0, line_color="#000000", line_width=2)
+        self.basin_fig = f
+        self.basin_legend = pn.pane.HTML("", css_classes=["ss-basin-legend"], width=400)
+        self.info["basin"].width = 400
+
+    def _request_basin(self, *_):
+        try:
+            side = C.parse_count("basin starts per axis", self.basin_side.value, 2,
+                                 C.LIMITS.grid)
+        except ValueError as e:
+            self.message.object = str(e)
+            return
+        if self.point is not None:
+            self._request("basin", C.basin_view, self.point, side)
+
+    def _clear_basin(self):
+        for src in (self.basin_src, self.basin_cat, self.basin_start):
+            src.data = {k: [] for k in src.data}
+        self.basin_legend.object = ""
+
+    def _show_basin(self, view: C.BasinView, seconds):
+        ds, cat = view.ds, view.attractors
+        xs, vs = ds["x0"].values, ds["v0"].values
+        dx, dv = xs[1] - xs[0], vs[1] - vs[0]
+        self.basin_src.data = dict(image=[ds["attractor"].values.T.astype(float)],
+                                   x=[xs[0] - dx / 2], y=[vs[0] - dv / 2],
+                                   dw=[xs[-1] - xs[0] + dx], dh=[vs[-1] - vs[0] + dv])
+        colours = attractor_colours(len(cat))
+        self.basin_cmap.update(palette=colours, low=-1.5, high=len(cat) - 0.5)
+        self.basin_cat.data = dict(label=[a["label"] for a in cat], name=[a["name"] for a in cat],
+                                   share=[a["share"] for a in cat],
+                                   color=[colours[a["label"] + 1] for a in cat])
+        pt = view.point
+        self.basin_start.data = dict(x=[pt.x0], y=[pt.osc.xv if pt.v0 is None else pt.v0])
+        unresolved = float(ds.attrs["unresolved"])
+        rows = [(colours[a["label"] + 1], a["name"], a["share"]) for a in cat]
+        if unresolved > 0:
+            rows.append((colours[0], "unresolved", unresolved))
+        self.basin_legend.object = "<br>".join(
+            f'<span style="color:{c}">&#9632;</span> {n} ({s:.1%})' for c, n, s in rows)
+        entropy = (f"; S_b = {ds.attrs['basin_entropy']:.3f}" if "basin_entropy" in ds.attrs
+                   else "")
+        self.info["basin"].object = (
+            f"{len(cat)} attractors over {view.side} x {view.side} starts (x0, x'0) at "
+            f"τ0 = {pt.t0:g}, n = {pt.n}, transient = {pt.transient}{entropy}; "
+            f"{seconds:.2f} s" + (f"  \n**{view.note}**" if view.note else ""))
+
     # -- export --------------------------------------------------------------------------
     def _export_controls(self):
         self.export_view = pn.widgets.Select(name="export", options=["bifurcation", "orbit",
@@ -574,10 +740,14 @@ class Explorer:
                          *([] if self.store else [*self.map_axes, *self.map_range]),
                          width=140, css_classes=["ss-controls"])
         bif = pn.Column(pn.pane.Bokeh(self.bif_fig), pn.pane.Bokeh(self.exp_fig),
-                        pn.Row(self.back, self.reset), self.info["bifurcation"])
+                        pn.Row(self.back, self.reset, self.orbits_on, self.orbit_period),
+                        self.info["bifurcation"], self.info["orbits"])
         plane = pn.Column(pn.pane.Bokeh(self.map_fig), self.info["plane"])
+        basin = pn.Row(pn.pane.Bokeh(self.basin_fig),
+                       pn.Column(pn.Row(self.basin_button, self.basin_side),
+                                 self.basin_legend, self.info["basin"], width=420))
         orbit = pn.Column(pn.Row(*(pn.pane.Bokeh(f) for f in self.orbit_figs)),
-                          self.info["orbit"])
+                          self.info["orbit"], basin)
         export_row = pn.Column(pn.Row(self.export_view, *self.downloads.values()), self.code)
         main = pn.Column(self.message, pn.Row(plane, bif), orbit, export_row)
         header = pn.pane.Markdown("## stickslip explore: dry-friction oscillator "

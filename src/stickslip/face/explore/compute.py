@@ -17,6 +17,11 @@ and the phase of the Poincare section.  The views:
     plane         lyapunov / period / motion over two parameters: a sweep store
                   (:func:`stickslip.sweeps.open_sweep`) or a live grid, row by row with
                   :func:`stickslip.bifurcation` (same numbers as the diagram).
+    orbits        the period-p orbits of H at the point (:func:`stickslip.periodic_orbits`),
+                  each continued over the diagram's window (:func:`stickslip.continuation`):
+                  the branches drawn over the diagram, with their special points;
+    basin         the basins of attraction at the point (:func:`stickslip.basins`) over a
+                  small grid of starts (x0, v0) at the point's t0.
 
 Bounds (LIMITS): text fields are short, n and transient are capped, and each request does
 at most ``work`` breakaways; a view that would do more is computed at fewer values (or a
@@ -31,12 +36,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...analysis.attractors import start_box
+from ...analysis.basins import basins, catalogue_of
 from ...analysis.bifurcation import bifurcation
 from ...analysis.exponents import lyapunov
+from ...analysis.orbits import continuation, periodic_orbits
+from ...analysis.orbits.residual import wrap
 from ...analysis.sections import poincare_section
 from ...core import _runner as R
 from ...core.model import Oscillator
 from ...core.simulate import simulate
+from ...plots.orbits import runs
 from ...core.solution import LyapunovResult, PoincareSection, Trajectory
 
 __all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABLES", "Point",
@@ -44,7 +54,8 @@ __all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABL
            "check_parameter", "default_window", "bifurcation_view", "raster", "orbit_view",
            "time_series_window", "parse_count", "parse_range", "grid_levels", "plane_view",
            "plane_blocks", "join_planes", "store_fields",
-           "store_plane_view"]
+           "store_plane_view", "MAX_ORBIT_PERIOD", "OrbitsView", "orbits_view",
+           "branch_lines", "special_marks", "BasinView", "basin_axes", "basin_view"]
 
 
 @dataclass(frozen=True)
@@ -451,3 +462,176 @@ def store_plane_view(store, largest: int = 1024) -> PlaneView:
             if step > 1 else "")
     ds = ds[["lyapunov", "lyapunov_error", "period", "motion", "last_x"]].load()
     return PlaneView(ds.assign_attrs(stride=step), str(store), note)
+
+
+# -- periodic orbits over the diagram ----------------------------------------------------
+MAX_ORBIT_PERIOD = 4      # p the page looks for (periodic_orbits scans 2048 phases x p)
+ORBIT_POINTS = 400        # continuation's max_points for one branch
+MAX_BRANCHES = 8          # branches continued in one request
+CROSS_TOL = 0.05          # rad: a branch passing an orbit's value this close holds it
+
+
+@dataclass(frozen=True, repr=False)
+class OrbitsView:
+    """Periodic orbits over a diagram window.
+
+    orbits : every period-p orbit of H at the point's value v of the window's parameter
+        (:func:`stickslip.periodic_orbits`), stable and unstable;
+    branches : :func:`stickslip.continuation` over [window.lo, window.hi] of each orbit
+        that no earlier branch passes through (at most MAX_BRANCHES, ORBIT_POINTS each);
+    on : per orbit, the index of the branch through it (-1: not continued);
+    failed : (orbit index, message) of each orbit whose continuation raised;
+    note : the limits that were hit (or "")."""
+    point: Point
+    window: Window
+    period: int
+    orbits: tuple
+    branches: tuple
+    on: tuple
+    failed: tuple
+    note: str
+
+    def __repr__(self):
+        w = self.window
+        return (f"OrbitsView(period {self.period} at {w.parameter}="
+                f"{self.point.value(w.parameter):.6g}: {len(self.orbits)} orbits on "
+                f"{len(self.branches)} branches over [{w.lo:.6g}, {w.hi:.6g}])")
+
+
+def orbits_view(point: Point, window: Window, period: int = 1,
+                max_points: int = ORBIT_POINTS) -> OrbitsView:
+    """The period-p orbits at the point, each continued across the window.
+
+    The orbits are found at v = the point's value of window.parameter (which must lie in
+    [lo, hi]); the first is continued, every other orbit the branch passes through at v is
+    marked as on it (:func:`_passes`), the next orbit not on a branch is continued, and so
+    on (bounded by the number of orbits and MAX_BRANCHES)."""
+    p = R.check_count("orbit period", period, lo=1, hi=MAX_ORBIT_PERIOD)
+    par, v = window.parameter, point.value(window.parameter)
+    if not window.lo <= v <= window.hi:
+        raise ValueError(f"periodic orbits: the point's {par} = {v:.6g} is outside the "
+                         f"diagram's window [{window.lo:.6g}, {window.hi:.6g}]; they are "
+                         "found at the point and continued across the window (Back, "
+                         "Reset, or pick a point in it)")
+    orbits = tuple(periodic_orbits(point.osc, period=p))
+    on, branches, failed, notes = [-1] * len(orbits), [], [], []
+    for i, orb in enumerate(orbits):
+        if on[i] >= 0:
+            continue
+        if len(branches) == MAX_BRANCHES:
+            notes.append(f"limit hit: {MAX_BRANCHES} branches continued, "
+                         f"{on.count(-1)} orbits not")
+            break
+        try:
+            b = continuation(orb, par, (window.lo, window.hi), max_points=max_points,
+                             progress=False)
+        except ValueError as e:
+            failed.append((i, str(e)))
+            continue
+        for j in _passes(b, v, orbits) | {i}:
+            if on[j] < 0:
+                on[j] = len(branches)
+        branches.append(b)
+    capped = sum(sp.kind == "end" and "max_" in sp.detail for b in branches for sp in b.special)
+    if capped:
+        notes.append(f"limit hit: {capped} branch ends at {max_points} points")
+    return OrbitsView(point, window, p, orbits, tuple(branches), tuple(on), tuple(failed),
+                      "; ".join(notes))
+
+
+def _passes(branch, value: float, orbits) -> set:
+    """Indices of the orbits the branch passes through at parameter `value`: where the
+    branch crosses `value`, its breakaway phases linearly interpolated between the two
+    points (on the circle), each matched to the nearest orbit phase of the same slip
+    direction within CROSS_TOL."""
+    mu = branch[_variable(branch)].values
+    phi, d = branch["phi_all"].values, branch["direction_all"].values
+    refs = [(k, o.phi[j], o.direction[j]) for k, o in enumerate(orbits)
+            for j in range(o.period)]
+    side = np.sign(mu - value)
+    found = set()
+    for c in np.flatnonzero(side[1:] != side[:-1]):
+        w = (value - mu[c]) / (mu[c + 1] - mu[c])
+        at = phi[c] + w * wrap(phi[c + 1] - phi[c])
+        dirs = d[c] if w < 0.5 else d[c + 1]
+        for a, di in zip(at, dirs):
+            gap = [abs(wrap(a - ph)) if dd == di else math.inf for _, ph, dd in refs]
+            best = int(np.argmin(gap))
+            if gap[best] < CROSS_TOL:
+                found.add(refs[best][0])
+    return found
+
+
+def _variable(branch) -> str:
+    return branch.attrs["parameter"].replace("[", "_").replace("]", "")
+
+
+def branch_lines(view: OrbitsView) -> list[tuple]:
+    """(branch, stable, values, x) for each piece of the overlay: per branch and breakaway
+    (x_all[:, k]), each run of equal stability (|m| < 1) going on to the next run's first
+    point, so that the pieces join (as :func:`stickslip.plots.orbits.draw_branch`)."""
+    out = []
+    for b, branch in enumerate(view.branches):
+        mu, x = branch[_variable(branch)].values, branch["x_all"].values
+        stable = branch["stable"].values
+        for lo, hi in runs(stable):
+            sl = slice(lo, hi + 2)           # on to the next run's first point
+            for k in range(x.shape[1]):
+                out.append((b, bool(stable[lo]), mu[sl], x[sl, k]))
+    return out
+
+
+def special_marks(view: OrbitsView) -> list[tuple]:
+    """(branch, kind, value, x, error, detail) of each breakaway of the orbit at each special
+    point (fold, period doubling, grazing; not the branches' ends) of every branch."""
+    return [(b, sp.kind, sp.value, float(x), sp.error, sp.detail)
+            for b, branch in enumerate(view.branches) for sp in branch.special
+            if sp.kind != "end" and sp.orbit is not None for x in sp.orbit.x]
+
+
+# -- the basin of the point --------------------------------------------------------------
+BASIN_SIDE = 60           # starts per axis of the basin plane
+
+
+@dataclass(frozen=True, repr=False)
+class BasinView:
+    """The basins of attraction at the point: ds is :func:`stickslip.basins` over the starts
+    (x0, v0) of :func:`basin_axes` at t0 = point.t0, with the point's n and transient;
+    side x side starts (``requested`` asked for; fewer when LIMITS.work was hit, see note)."""
+    point: Point
+    ds: object
+    side: int
+    requested: int
+    note: str
+
+    @property
+    def attractors(self) -> list[dict]:
+        """The catalogue: label, name, kind, period, share, ... of each attractor."""
+        return catalogue_of(self.ds)
+
+    def __repr__(self):
+        names = ", ".join(a["name"] for a in self.attractors)
+        return f"BasinView({self.side} x {self.side} starts: {names})"
+
+
+def basin_axes(osc: Oscillator, side: int) -> tuple[np.ndarray, np.ndarray]:
+    """x0 in [-X, X] and v0 in x_v + [-V, V], `side` values each: the box of
+    :func:`stickslip.analysis.attractors.start_box` (every position where the mass can stay
+    stuck, and the speeds of a free oscillation that large)."""
+    X, V = start_box(osc)
+    return np.linspace(-X, X, side), np.linspace(osc.xv - V, osc.xv + V, side)
+
+
+def basin_view(point: Point, side: int = BASIN_SIDE) -> BasinView:
+    """The basins over side x side starts, or the largest square grid within LIMITS.work
+    breakaways (side^2 (n + transient))."""
+    requested = R.check_count("basin starts per axis", side, lo=2, hi=LIMITS.grid)
+    fit = max(2, math.isqrt(LIMITS.work // (point.n + point.transient)))
+    side, note = min(requested, fit), ""
+    if side < requested:
+        note = (f"limit hit: basin {side} x {side} instead of {requested} x {requested} "
+                f"(at most {LIMITS.work:,} breakaways per view; lower n or transient)")
+    xs, vs = basin_axes(point.osc, side)
+    ds = basins(point.osc, x0=xs, v0=vs, t0=point.t0, n=point.n, transient=point.transient,
+                progress=False)
+    return BasinView(point, ds, side, requested, note)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...analysis.orbits.continuation import UNCONFIRMED
 from ...analysis.orbits.paper import FEIGENBAUM
 from .figures import ORBITS
 from .orbits import cascade_end, doubling_of
@@ -102,12 +103,21 @@ def _cascade(rep, c) -> list:
            "|---|---|---|---|---|---|---|"]
     for k, ((p, e, err), b) in enumerate(zip(c.doublings, c.branches), 1):
         d = c.deltas[k - 2] if 2 <= k <= len(c.deltas) + 1 else None
-        end = cascade_end(b) or "at its bounds"
+        end = cascade_end(b) or _plain_end(b)
         out.append(f"| k = {k} | {p} -> {2 * p} | {e:.11f} | {err:.1e} | "
                    f"{doubling_of(b).orbit.multiplier:.12f} | "
                    f"{'' if d is None else f'{d:.3f}'} | {end} |")
     out += ["", _feigenbaum_text(c, eta), ""]
     return out
+
+
+def _plain_end(branch) -> str:
+    """How a branch ends that does not end at a switching point: its bounds, or where the
+    corrector stopped (with the parameter value)."""
+    last = [sp for sp in branch.special if sp.kind == "end"][-1:]
+    if last and last[0].detail.startswith(UNCONFIRMED):
+        return f"the corrector stopped at eta = {last[0].value:.10f} (no switch there)"
+    return "at its bounds"
 
 
 def _feigenbaum_text(c, eta) -> str:
@@ -141,6 +151,12 @@ def _feigenbaum_text(c, eta) -> str:
                    "tangent (G' = 0) and H' is unbounded, so the later doublings lie next "
                    "to a nonsmooth point of H, where the universality of smooth maps does "
                    "not hold.")
+    else:
+        text += ("This run does not explain it: no branch of the cascade ends at a "
+                 "switching point (a grazing or a tangent breakaway) between the doublings. "
+                 "The period-40 and period-80 branches stop where the corrector can no "
+                 "longer bring |R| below 1e-12 (|m| grows along them), not at a "
+                 "discontinuity of H.")
     return text
 
 

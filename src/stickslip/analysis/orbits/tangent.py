@@ -1,0 +1,230 @@
+"""A branch end at a tangent breakaway, located on its defining system.
+
+A breakaway in direction d at time tau_b is where the needed friction of a stick,
+
+    G(tau) = -lam x_v - x(tau) + F(tau),   x(tau) = x_s + x_v (tau - tau_s)  (stuck since tau_s),
+
+first reaches d G = x_fs.  It is tangent when d G'(tau_b) = d (F'(tau_b) - x_v) = 0 (with
+d F''(tau_b) < 0: d G has a maximum there).  There H' ~ 1/G' is unbounded, so R(phi) =
+wrap(H^p(phi) - phi) has a square-root branch point and the branch ends without m passing
++-1 (shared/notes/orbits-and-grazing.md, case 4).  Newton on R cannot converge next to it
+(|R| <= 1e-12 would need phi to 1e-12 / |m|), so the end is not a root of R there.
+
+The defining system, smooth in (phi, mu):
+
+    G'(phi_c / omega) = 0                        the breakaway phase phi_c is the forcing's
+                                                 tangency phase (F' = x_v), a function of mu;
+    E(mu) = d G(tau_c + K T) - x_fs = 0          the orbit from the breakaway (phi_c, d),
+                                                 after its other p - 1 breakaways, sticks
+                                                 with G touching d x_fs at the return time.
+
+E uses the stick's closed form (x linear in time), not the engine's breakaway search, so it
+stays smooth through the tangency: it is solved in mu alone (phi_c(mu) by Newton on
+F' - x_v) by secant steps, then regula falsi (Illinois) on a bracket of sign change down
+to a width of WIDTH max(1, |mu|).  Error bound: that width plus the shift that the rounding
+of E allows, E_ROUND p (1 + |E_phi|) / |E_mu| (E_phi, E_mu its slopes in phi_c and mu).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..._kernels.engine import SLIP_STICK, STICK_SLIP
+from ..._kernels.layout import PER_HI
+from .residual import iterate, segments
+from .special import _forcing_derivative
+
+__all__ = ["TangentEnd", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
+
+MAX_TANGENT = 30          # Newton iterations for the tangency phase F'(tau) = x_v
+MAX_SECANT = 20           # secant steps looking for a sign change of E
+MAX_ILLINOIS = 100        # regula falsi iterations on the bracket
+WIDTH = 1e-13             # final bracket width in mu (relative to max(1, |mu|))
+FD_MU = 1e-7              # relative step of the slopes E_mu, E_phi
+E_ROUND = 1e-15           # rounding of E per breakaway of the orbit (a friction, ~x_fs eps)
+REACH = 1e-3              # the root is searched within REACH max(1, |mu|) of the start
+
+
+@dataclass(frozen=True)
+class TangentEnd:
+    """The tangent breakaway ending a branch.
+
+    value : the parameter there;  error : bound on |value - true value|;
+    index : which breakaway of the orbit (0 .. p-1, from its phi[0]) becomes tangent;
+    phi : its phase (F' = x_v there);  direction : its slip direction d;
+    excess : E at value (d G - x_fs at the return time, ~0);  bracket : (lo, hi) of mu
+    with E of opposite signs at the two ends."""
+    value: float
+    error: float
+    index: int
+    phi: float
+    direction: int
+    excess: float
+    bracket: tuple
+
+    def __repr__(self) -> str:
+        return (f"TangentEnd(value={self.value:.13g}, error={self.error:.1e}, "
+                f"index={self.index}, phi={self.phi:.12g}, direction={self.direction:+d})")
+
+
+def tangent_phase(osc, phi: float, d: int) -> float | None:
+    """The phase phi_c near phi where d G' = d (F' - x_v) = 0 with d G'' = d F'' < 0 (a
+    maximum of d G): Newton on F'(tau) - x_v in tau; None if it does not converge or the
+    extremum is a minimum."""
+    om = osc.omega
+    tau = phi / om
+    for _ in range(MAX_TANGENT):
+        f1 = _forcing_derivative(osc, tau, 1) - osc.xv
+        f2 = _forcing_derivative(osc, tau, 2)
+        if f2 == 0.0 or not math.isfinite(f1 / f2):
+            return None
+        step = f1 / f2
+        tau -= step
+        if abs(step) <= 4e-16 * max(1.0, abs(tau)):
+            break
+    else:
+        return None
+    if d * _forcing_derivative(osc, tau, 2) >= 0.0 or abs(om * tau - phi) > 0.5:
+        return None
+    return om * tau
+
+
+def stick_excess(osc, phi_c: float, d: int, p: int, K: int):
+    """(E, signature up to the last stick) for the walk from the breakaway (phi_c, d): the
+    stick that follows its (p - 1)-th further breakaway, continued in closed form to the
+    time K forcing periods after the start, gives E = d G - x_fs there; None if the walk
+    does not reach that stick or the stick starts after that time."""
+    w = iterate(osc, phi_c, d, p)
+    kinds, ks, rs, xs, modes = w.events
+    breaks = np.flatnonzero(kinds == STICK_SLIP)
+    if len(breaks) < p - 1:
+        return None
+    after = int(breaks[p - 2]) + 1 if p > 1 else 0
+    sticks = np.flatnonzero(kinds[after:] == SLIP_STICK)
+    if len(sticks) == 0:
+        return None
+    i = after + int(sticks[0])
+    r_c = float(w.phi[0]) / osc.omega        # the start's time within the period (wrapped)
+    dur = (K - ks[i]) * osc._row[PER_HI] + (r_c - rs[i])
+    if dur <= 0.0:
+        return None
+    G = -osc.lam * osc.xv - (xs[i] + osc.xv * dur) + float(osc.forcing(r_c))
+    return d * G - osc.xfs, segments(d, kinds[:i + 1], modes[:i + 1])
+
+
+def _critical(osc, w) -> int:
+    """The breakaway of the walk closest to tangency: smallest G'^2 / (2 |G''|)."""
+    depth = []
+    for phi, d in zip(w.phi[:-1], w.direction[:-1]):
+        tau = phi / osc.omega
+        g1 = d * (_forcing_derivative(osc, tau, 1) - osc.xv)
+        g2 = d * _forcing_derivative(osc, tau, 2)
+        depth.append(g1 * g1 / (-2.0 * g2) if g2 < 0 else math.inf)
+    return int(np.argmin(depth))
+
+
+def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
+    """Solve the defining system (module docstring) next to the converged branch point
+    `good` (the branch heading towards sign(sense) in mu).  None where it does not apply:
+    no breakaway of the orbit is close to tangency, the walk from the tangency phase
+    changes signature, or no sign change of E lies within REACH."""
+    p, w = problem.p, good.walk
+    osc = problem.oscillator(good.mu)
+    j = _critical(osc, w)
+    d, K = int(w.direction[j]), w.forcing_periods
+    guess = float(w.phi[j])
+    rotated = iterate(osc, guess, d, p).signature()
+
+    def excess(mu, shift=0.0):
+        try:
+            o = problem.oscillator(mu)
+        except ValueError:
+            return None
+        phi_c = tangent_phase(o, guess * osc.omega / o.omega, d)
+        if phi_c is None:
+            return None
+        got = stick_excess(o, phi_c + shift, d, p, K)
+        if got is None or got[1] != rotated:
+            return None
+        return got[0], phi_c
+
+    mu0 = good.mu
+    first = excess(mu0)
+    if first is None:
+        return None
+    scale = max(1.0, abs(mu0))
+    h = FD_MU * scale * (1.0 if sense >= 0 else -1.0)
+    nxt = excess(mu0 + h)
+    if nxt is None:
+        return None
+    slope = (nxt[0] - first[0]) / h
+    found = _bracket(excess, (mu0, first[0]), (mu0 + h, nxt[0]), mu0, REACH * scale)
+    if found is None:
+        return None
+    (lo, e_lo), (hi, e_hi) = found
+    (lo, e_lo), (hi, e_hi) = _illinois(excess, (lo, e_lo), (hi, e_hi), WIDTH * scale)
+    mu, e = (lo, e_lo) if abs(e_lo) <= abs(e_hi) else (hi, e_hi)
+    at = excess(mu)
+    if at is None:
+        return None
+    phi_c = at[1]
+    side = excess(mu, FD_MU)
+    e_phi = (side[0] - at[0]) / FD_MU if side is not None else 0.0
+    if mu != mu0:
+        # E is close to linear: its slope over the distance from the start (the values at
+        # the bracket's ends are within the rounding of E of each other)
+        slope = (first[0] - e) / (mu0 - mu)
+    error = abs(hi - lo) + E_ROUND * p * (1.0 + abs(e_phi)) / abs(slope) if slope else math.inf
+    return TangentEnd(value=float(mu), error=float(error), index=j,
+                      phi=float(np.mod(phi_c, 2 * math.pi)), direction=d, excess=float(e),
+                      bracket=(float(min(lo, hi)), float(max(lo, hi))))
+
+
+def _bracket(excess, a, b, mu0, reach):
+    """Secant steps from the two points a, b = (mu, E) until E changes sign; the pair of
+    opposite signs, or None (E undefined, no sign change within reach of mu0)."""
+    for _ in range(MAX_SECANT):
+        if np.sign(a[1]) != np.sign(b[1]):
+            return a, b
+        if b[1] == a[1]:
+            return None
+        mu = b[0] - b[1] * (b[0] - a[0]) / (b[1] - a[1])
+        # overshoot a little: the sign change is then caught by the next point
+        mu = b[0] + 1.01 * (mu - b[0])
+        if not abs(mu - mu0) <= reach:
+            return None
+        got = excess(mu)
+        if got is None:
+            return None
+        a, b = b, (mu, got[0])
+    return None
+
+
+def _illinois(excess, a, b, width):
+    """Regula falsi with the Illinois modification on the bracket a, b = (mu, E), E of
+    opposite signs, until it is narrower than width (or E = 0, or MAX_ILLINOIS).  Returns
+    the final bracket with the true values of E (the modification only weights them)."""
+    (ma, ea), (mb, eb) = a, b
+    fa, fb = ea, eb                         # the weighted values the steps use
+    side = 0
+    for _ in range(MAX_ILLINOIS):
+        if abs(mb - ma) <= width or ea == 0.0 or eb == 0.0:
+            break
+        mu = mb - fb * (mb - ma) / (fb - fa)
+        if not min(ma, mb) < mu < max(ma, mb):
+            mu = 0.5 * (ma + mb)
+        got = excess(mu)
+        if got is None:
+            break
+        if np.sign(got[0]) == np.sign(ea):
+            ma, ea, fa = mu, got[0], got[0]
+            fb = 0.5 * fb if side == -1 else fb
+            side = -1
+        else:
+            mb, eb, fb = mu, got[0], got[0]
+            fa = 0.5 * fa if side == 1 else fa
+            side = 1
+    return (ma, ea), (mb, eb)
