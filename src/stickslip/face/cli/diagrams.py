@@ -6,9 +6,9 @@ import numpy as np
 
 from ... import plots
 from ...core.metadata import describe
-from .options import (Interrupted, add_backend_option, add_oscillator_options,
-                      add_output_options, finish, interrupt_said_once, oscillator_from,
-                      start_kwargs, subcommand)
+from .options import (Interrupted, add_backend_option, add_length_options,
+                      add_oscillator_options, add_output_options, finish, interrupt_said_once,
+                      oscillator_from, start_kwargs, subcommand)
 
 __all__ = ["register"]
 
@@ -53,8 +53,8 @@ def register(sub) -> None:
     p.add_argument("--range", nargs=2, type=float, metavar=("LO", "HI"), required=True,
                    help="parameter values from LO to HI")
     p.add_argument("--num", type=int, default=500, help="number of values (default 500)")
-    p.add_argument("--n", type=int, default=200, help="breakaways kept per value (200)")
-    p.add_argument("--transient", type=int, default=500, help="discarded per value (500)")
+    add_length_options(p, 200, "breakaways kept per value",
+                       dropped="breakaways discarded per value")
     p.add_argument("--follow", choices=("no", "forward", "backward", "both"), default="no",
                    help="carry each value's final state to the next (default no)")
     p.add_argument("--lyapunov-iterates", type=int, default=None,

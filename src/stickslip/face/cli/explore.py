@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from .options import add_oscillator_options, fail, oscillator_from, subcommand
+from .options import (add_length_options, add_oscillator_options, fail, oscillator_from,
+                      subcommand)
 
 __all__ = ["register"]
 
@@ -41,8 +42,8 @@ def register(sub) -> None:
                    "zoomable bifurcation diagram, orbit views)", cmd_explore,
                    EXAMPLES["explore"])
     add_oscillator_options(p)
-    p.add_argument("--n", type=int, default=200, help="breakaways kept per value (200)")
-    p.add_argument("--transient", type=int, default=500, help="discarded per value (500)")
+    add_length_options(p, 200, "breakaways kept per value",
+                       dropped="breakaways discarded per value")
     p.add_argument("--store", default=None, metavar="MAP.zarr",
                    help="a sweep store for the parameter plane (default: a live map)")
     p.add_argument("--port", type=int, default=5006, help="port (default 5006)")

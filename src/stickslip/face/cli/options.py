@@ -18,7 +18,8 @@ from . import interrupt
 from ...core.backend import BACKENDS, BackendUnavailable
 from ...core.model import Oscillator
 
-__all__ = ["add_oscillator_options", "add_output_options", "oscillator_from", "write_data",
+__all__ = ["add_oscillator_options", "add_output_options", "add_length_options",
+           "oscillator_from", "write_data",
            "subcommand", "fail", "Parser", "start_kwargs", "dataset_attrs", "finish",
            "Interrupted", "check_output", "check_outputs", "figure_path", "DATA_SUFFIXES",
            "FIGURE_SUFFIXES", "CREATES_FOLDERS", "run", "interrupt_said_once",
@@ -177,6 +178,15 @@ def add_oscillator_options(p):
     s.add_argument("--x0", type=float, default=0.0)
     s.add_argument("--v0", type=float, default=None, help="default: belt speed x_v (stuck)")
     s.add_argument("--t0", type=float, default=0.0)
+
+
+def add_length_options(p, n: int, kept: str, transient: int = 500,
+                       dropped: str = "breakaways discarded first"):
+    """--n (what is kept) and --transient (breakaways run first and dropped): an orbit's
+    length, one pair for every command that iterates the map H."""
+    p.add_argument("--n", type=int, default=n, help=f"{kept} (default {n})")
+    p.add_argument("--transient", type=int, default=transient,
+                   help=f"{dropped} (default {transient})")
 
 
 def add_backend_option(p):

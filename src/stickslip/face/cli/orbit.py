@@ -6,8 +6,8 @@ import numpy as np
 
 from ... import plots
 from ...core.metadata import describe, start_attrs
-from .options import (add_oscillator_options, add_output_options, dataset_attrs, finish,
-                      oscillator_from, start_kwargs, subcommand)
+from .options import (add_length_options, add_oscillator_options, add_output_options,
+                      dataset_attrs, finish, oscillator_from, start_kwargs, subcommand)
 
 __all__ = ["register"]
 
@@ -124,17 +124,13 @@ def register(sub) -> None:
     p = subcommand(sub, "map", "iterate the stick-to-slip map H (eq. 20)",
                    cmd_map, EXAMPLES["map"])
     add_oscillator_options(p)
-    p.add_argument("--n", type=int, default=1000, help="breakaways kept (default 1000)")
-    p.add_argument("--transient", type=int, default=500,
-                   help="breakaways discarded first (default 500)")
+    add_length_options(p, 1000, "breakaways kept")
     add_output_options(p, "map")
 
     p = subcommand(sub, "lyapunov", "Lyapunov exponent of H (eq. 21) and its convergence",
                    cmd_lyapunov, EXAMPLES["lyapunov"])
     add_oscillator_options(p)
-    p.add_argument("--n", type=int, default=10_000, help="iterates (default 10000)")
-    p.add_argument("--transient", type=int, default=500,
-                   help="breakaways discarded first (default 500)")
+    add_length_options(p, 10_000, "iterates")
     add_output_options(p, "lyapunov")
 
     p = subcommand(sub, "poincare", "Poincare section at phase phi (eq. 18)",
