@@ -138,8 +138,8 @@ def _feigenbaum_text(c, eta) -> str:
              "settle (" + " -> ".join(f"{d:.2f}" for d in deltas) + "; the limit is "
              "asymptotic, so early ratios may differ even for a smooth map, but the later "
              "ones should then draw closer). ")
-    ends = [(b.attrs["period"], cascade_end(b), e) for b, e in zip(c.branches, eta)
-            if cascade_end(b)]
+    ends = [(b.attrs["period"], end, e) for b, e in zip(c.branches, eta)
+            if (end := cascade_end(b))]
     if ends:
         last_gap = eta[-1] - eta[-2]
         text += ("Why: H is not smooth along this cascade: "
