@@ -10,7 +10,9 @@ at t0 = 0, in one process:
      keep=1 (the kernel alone), in breakaways per second;
   2. basins() on the whole grid (kernel, classification, matching, convergence times,
      fractality), in breakaways per second = points x (n + transient) / wall time;
-  3. the engine again (the machine is shared: contention shows as a change between 1 and 3).
+  3. the engine again (the machine is shared: contention shows as a change between 1 and 3);
+  4. interleaved: the engine and basins() on the same strips of the grid, in turn, round
+     after round (--rounds, --strip), so that a change of load falls on both.
 Reports basins / engine (the issue asks >= 0.9) and peak memory (flat in the number of
 starts: batches of at most attractors.BATCH_BYTES of orbits).
 """
@@ -48,6 +50,37 @@ def engine_rate(osc, x0, v0, n, transient, sample, seed=1) -> tuple[float, float
     return work / (time.perf_counter() - t), work / (time.process_time() - c)
 
 
+def interleaved(osc, x0, v0, n, transient, rounds, strip):
+    """The engine and basins() side by side on the same strips of the grid (strip rows of
+    x0, all of v0), in alternating order, round after round: a load change on the shared
+    machine then falls on both.  (ratio of the summed rates, the per-round ratios)."""
+    per = []
+    step = max(1, (len(x0) - strip) // max(rounds - 1, 1))
+    for k in range(rounds):
+        xs = x0[k * step:k * step + strip]
+        a, b = np.meshgrid(xs, v0, indexing="ij")
+        pts = np.stack([a.ravel(), b.ravel(), np.zeros(a.size)], axis=1)
+        rows = np.repeat(osc._row[None], len(pts), axis=0)
+
+        def engine():
+            map_batch(rows, n + transient, 0, engine_states(osc, *pts.T), keep=1,
+                      s_cap=R.s_cap(osc))
+
+        def basin():
+            ss.basins(osc, x0=xs, v0=v0, t0=0.0, n=n, transient=transient)
+
+        took = {}
+        for name, f in (("engine", engine), ("basins", basin))[::1 if k % 2 == 0 else -1]:
+            t = time.perf_counter()
+            f()
+            took[name] = time.perf_counter() - t
+        per.append(took)
+        print(f"  round {k}: engine {took['engine']:.2f} s, basins {took['basins']:.2f} s, "
+              f"ratio {took['engine'] / took['basins']:.3f}", flush=True)
+    total = sum(t["engine"] for t in per) / sum(t["basins"] for t in per)
+    return total, [t["engine"] / t["basins"] for t in per]
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -56,6 +89,10 @@ def main(argv=None):
     p.add_argument("--transient", type=int, default=300)
     p.add_argument("--sample", type=int, default=0,
                    help="starts for the engine rate (0: all the grid's starts)")
+    p.add_argument("--rounds", type=int, default=6,
+                   help="rounds of the interleaved comparison (0: none)")
+    p.add_argument("--strip", type=int, default=20,
+                   help="grid rows (x0 values) per strip of the interleaved comparison")
     p.add_argument("--out", default="/tmp/bench_basins.json")
     args = p.parse_args(argv)
 
@@ -96,6 +133,15 @@ def main(argv=None):
     print(f"{rec['n_attractors']} attractors, unresolved {rec['unresolved']:.3g}, S_b = "
           f"{rec['basin_entropy']}, S_bb = {rec['boundary_basin_entropy']}, alpha = "
           f"{rec['uncertainty_exponent']}; load after {rec['loadavg_after']}")
+    if args.rounds:
+        print(f"interleaved: {args.rounds} strips of {args.strip} x {args.size} starts, the "
+              "engine and basins() in turn", flush=True)
+        total, ratios = interleaved(osc, x0, v0, args.n, args.transient, args.rounds,
+                                    args.strip)
+        rec.update(interleaved_ratio=total, interleaved_ratios=ratios, strip=args.strip,
+                   loadavg_end=os.getloadavg())
+        print(f"interleaved: basins / engine = {100 * total:.1f} % (rounds "
+              f"{', '.join(f'{100 * r:.1f}' for r in ratios)} %)")
     with open(args.out, "w") as f:
         json.dump(rec, f, indent=1)
     print(f"record: {args.out}")

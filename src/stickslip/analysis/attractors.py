@@ -53,7 +53,7 @@ import numpy as np
 from numba import njit
 
 from ..core import _runner as R
-from ..core.maps import BatchRun
+from ..core.maps import BatchRun, TailStats
 from ..core.metadata import describe
 from ..core.model import Oscillator
 from ..core.periods import MAX_PERIOD, circle_distance
@@ -331,21 +331,16 @@ class _Runner:
         return BatchRun(rows, self.length, 0, states, keep=None, s_cap=self.s_cap,
                         out=self._out[slot])
 
+    def compute(self, run: BatchRun) -> BatchRun:
+        """The kernel on one batch, each tail's period and exponent taken on the way."""
+        return run.compute(TailStats(self.n, self.max_period))
+
     def tails(self, run: BatchRun) -> _Tails:
         """Period, exponent and kind of each tail of a computed batch."""
-        orb = run.orbits()
-        tail = slice(self.transient, None)
-        # the exponent over the tail alone: its sum and count, for BatchOrbits' estimate
-        der = orb.derivative[:, tail]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sum_log = np.sum(np.log(np.abs(der)), axis=1)
-        count = np.clip(orb.count - self.transient, 0, None)
-        ok = orb.status == 0
-        tail_orb = type(orb)(t=orb.t[:, tail], phi=orb.phi[:, tail], x=orb.x[:, tail],
-                             direction=orb.direction[:, tail], derivative=der, count=count,
-                             status=orb.status, sum_log=np.where(ok, sum_log, np.nan),
-                             final_states=orb.final_states)
-        return tails_of(orb, tail_orb, self.n, self.max_period)
+        period, tail_sum, spread = run.tail_stats
+        A = tail_sum / self.n
+        return classified(run.orbits(), period, A, np.where(np.isfinite(A), spread, np.nan),
+                          self.n)
 
 
 def tails_of(orb, tail_orb, n: int, max_period: int) -> _Tails:
@@ -353,7 +348,12 @@ def tails_of(orb, tail_orb, n: int, max_period: int) -> _Tails:
     over the last 2 max_period + 1 of them, the exponent and its error from tail_orb (the
     BatchOrbits of the n tail iterates), the kind of motion (classify)."""
     period = detect_period(orb.phi[:, -min(n, 2 * max_period + 1):], max_period)
-    A, err = tail_orb.exponents_with_error(n)
+    return classified(orb, period, *tail_orb.exponents_with_error(n), n)
+
+
+def classified(orb, period, A, err, n) -> _Tails:
+    """_Tails of orb (BatchOrbits, the last n points of each row its tail) with the tails'
+    periods, exponents and their errors: their kinds of motion (classify)."""
     kind = classify_motion(period, A, err, orb.reasons())
     return _Tails(t=orb.t, phi=orb.phi, x=orb.x, direction=orb.direction,
                   derivative=orb.derivative, period=period, exponent=A, kind=kind,
@@ -582,31 +582,45 @@ def _cycle_convergence(tails, rows, cycle, cycle_dir) -> np.ndarray:
     """Breakaways before each orbit (these rows of the tails) stays within MATCH_TOL of the
     cycle (the nearest cycle points, same slip direction)."""
     order = np.argsort(cycle)
+    place = np.empty(len(cycle), np.int64)
+    place[order] = np.arange(len(cycle))
+    before = np.empty(len(cycle), np.int64)      # sorted place of the time predecessor
+    before[place] = place[(np.arange(len(cycle)) - 1) % len(cycle)]
     out = np.empty(len(rows), np.int64)
     _settled_on_cycle(tails.phi, tails.direction, rows, cycle[order].astype(float),
-                      cycle_dir[order].astype(float), MATCH_TOL, out)
+                      cycle_dir[order].astype(float), before, MATCH_TOL, out)
     return out
 
 
 @njit(cache=True, _nrt=False)
-def _settled_on_cycle(phi, direction, rows, cyc, cyc_dir, tol, out):
+def _settled_on_cycle(phi, direction, rows, cyc, cyc_dir, before, tol, out):
     """out[i] = 1 + the last j at which breakaway j of row rows[i] is farther than tol from
     the cycle points of its slip direction next to it (cyc sorted, phases in [0, 2 pi)), 0
-    if none.  Compiled: it looks at every breakaway of every start (numpy temporaries of
-    that size cost ~10 % of the kernel's time)."""
+    if none.  Walking back from the end, the point before one near cycle point k is first
+    tried against k's predecessor on the cycle, before[k] (an orbit on the cycle is there:
+    one comparison instead of a search).  Compiled: it looks at every breakaway of every
+    start (numpy temporaries of that size cost ~10 % of the kernel's time)."""
     p = cyc.shape[0]
     for i in range(rows.shape[0]):
         r = rows[i]
         out[i] = 0
+        k = -1                                          # cycle point the last one was near
         for j in range(phi.shape[1] - 1, -1, -1):      # back from the end: stops at the answer
             f = phi[r, j]
+            if k >= 0:
+                q = before[k]
+                d = abs(f - cyc[q])
+                if min(d, 2.0 * math.pi - d) <= tol and direction[r, j] == cyc_dir[q]:
+                    k = q
+                    continue
             hi = np.searchsorted(cyc, f)
-            near = False
+            k = -1
             for q in (hi - 1, hi):
-                k = q % p
-                d = abs(f - cyc[k])
-                near |= min(d, 2.0 * math.pi - d) <= tol and direction[r, j] == cyc_dir[k]
-            if not near:
+                q = q % p
+                d = abs(f - cyc[q])
+                if min(d, 2.0 * math.pi - d) <= tol and direction[r, j] == cyc_dir[q]:
+                    k = q
+            if k < 0:
                 out[i] = j + 1
                 break
 
@@ -642,7 +656,7 @@ def collect(osc, starts_of, m, n, transient, max_period, progress, what, sink):
     def launch(k):
         pts = starts_of(*bounds[k])
         run = runner.start(engine_states(osc, *pts.T), k % 2)
-        return pool.submit(run.compute), pts
+        return pool.submit(runner.compute, run), pts
 
     bar = progress_bar(progress, m, runner.length, what)
     pool = ThreadPoolExecutor(max_workers=1)

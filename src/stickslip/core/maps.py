@@ -10,10 +10,12 @@ from numba import parallel_chunksize
 from . import _runner as R
 from .backend import check_backend, run_map_batch_cuda
 from .._kernels.engine import run_map, run_map_batch
+from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
 from .model import Oscillator
+from .periods import PERIOD_TOL
 from .solution import MapOrbit, stop_reason
 
-__all__ = ["stick_slip_map", "map_batch", "BatchRun", "BatchOrbits", "pack_rows",
+__all__ = ["stick_slip_map", "map_batch", "BatchRun", "BatchOrbits", "TailStats", "pack_rows",
            "start_states"]
 
 
@@ -79,30 +81,18 @@ class BatchOrbits:
         ok = (self.count == n) & (self.status == 0)
         return np.where(ok, self.sum_log / n, np.nan)
 
-    def exponents_with_error(self, n_lyap: int, block: int = 64):
+    def exponents_with_error(self, n_lyap: int):
         """Exponent over L = n_lyap iterates and its error, as stickslip.lyapunov: half the
         spread of the running mean R_j = (1/j) sum_{i<j} ln|H'(phi_i)| over j in (L/2, L].
 
         Only the last `keep` terms are stored; R_j = (S - sum_{i>=j} ln|H'|)/j with S the full sum
         gives R_j for j >= L - keep (so the window is the last min(keep, L/2) iterates).
-        Computed `block` rows at a time: temporaries of the whole batch would be page-faulted
-        in at every call (the rows never mix, so the numbers are the same).
+        Compiled, row by row (:func:`stickslip._kernels.orbit_stats.row_spreads`).
         """
         A = self.exponents(n_lyap)
-        err = np.concatenate([self._spread(n_lyap, slice(i, i + block))
-                              for i in range(0, max(len(A), 1), block)])
+        err = np.empty(len(A))
+        row_spreads(self.derivative, np.asarray(self.sum_log, dtype=float), n_lyap, err)
         return A, np.where(np.isfinite(A), err, np.nan)
-
-    def _spread(self, n_lyap: int, rows: slice) -> np.ndarray:
-        logs = np.log(np.abs(self.derivative[rows]))[:, ::-1]   # newest first
-        w = max(0, min(logs.shape[1], n_lyap - n_lyap // 2 - 1))
-        suffix = np.cumsum(logs[:, :w], axis=1)                  # sum of the last q+1 terms
-        j = n_lyap - 1 - np.arange(w)
-        sum_log = self.sum_log[rows]
-        running = np.concatenate([(sum_log / n_lyap)[:, None],
-                                  (sum_log[:, None] - suffix) / j], axis=1)
-        with np.errstate(invalid="ignore"):
-            return 0.5 * (running.max(axis=1) - running.min(axis=1))
 
     def reasons(self) -> list:
         return [stop_reason(s) for s in self.status]
@@ -119,6 +109,30 @@ def map_batch(rows: np.ndarray, n: int, transient: int, states: np.ndarray, keep
     (default n; less keeps memory flat for long runs, the exponent still uses all n).
     """
     return BatchRun(rows, n, transient, states, keep, s_cap, backend=backend).compute().orbits()
+
+
+@dataclass(frozen=True)
+class TailStats:
+    """What :meth:`BatchRun.compute` is to take from each row's last ``tail`` points while
+    the row is in cache (:func:`stickslip._kernels.orbit_stats.run_map_batch_tails`): its
+    period (:func:`stickslip.core.periods.detect_period` over the last min(tail, 2 max_period
+    + 1) points), the sum of ln|H'| over the tail in time order and the exponent's spread
+    (:meth:`BatchOrbits.exponents_with_error`)."""
+    tail: int
+    max_period: int
+    tol: float = PERIOD_TOL
+
+    def run(self, args, keep, n):
+        """Run the fused kernel on BatchRun's kernel arguments; (period, tail_sum, spread)."""
+        if keep != n or not 1 <= self.tail <= n:
+            raise ValueError(f"tail statistics need every point kept and 1 <= tail <= n; got "
+                             f"keep={keep}, n={n}, tail={self.tail}")
+        window = min(self.tail, 2 * self.max_period + 1)
+        max_p = min(self.max_period, (window - 1) // 2)
+        m = args[0].shape[0]
+        out = (np.zeros(m, np.int64), np.empty(m), np.empty(m))
+        run_map_batch_tails(*args, self.tail, window, max_p, self.tol, *out)
+        return out
 
 
 class BatchRun:
@@ -140,24 +154,30 @@ class BatchRun:
         if out is None:
             out = [np.empty((m, self.keep)) for _ in range(5)]
         self.out = [o[:m] for o in out]
-        for o in self.out:
-            o.fill(np.nan)
         self.count = np.zeros(m, np.int64)
         self.status = np.zeros(m, np.int64)
         self.sum_log = np.zeros(m)
 
-    def compute(self) -> BatchRun:
+    def compute(self, tails: TailStats | None = None) -> BatchRun:
+        """Run the kernel.  ``tails``: also take each row's tail statistics on the way (CPU,
+        every point kept: keep = n), into self.tail_stats = (period, tail_sum, spread)."""
         args = (self.rows, self.n, self.transient, self.states, *self.out, self.count,
                 self.status, self.sum_log, R.MAX_STEPS, self.s_cap,
                 R.event_budget(self.n, self.transient))
         if self.backend == "cuda":
+            if tails is not None:
+                raise ValueError("tail statistics are taken on the CPU backend only")
             run_map_batch_cuda(*args)
-            return self
-        # rows go to the threads one at a time as they finish (dynamic scheduling): their
-        # costs differ across a sweep, and with a static split the threads wait for the
-        # slowest half (docs/benchmarks.md measures both)
-        with parallel_chunksize(1):
-            run_map_batch(*args)
+        else:
+            # rows go to the threads one at a time as they finish (dynamic scheduling): their
+            # costs differ across a sweep, and with a static split the threads wait for the
+            # slowest half (docs/benchmarks.md measures both)
+            with parallel_chunksize(1):
+                if tails is None:
+                    run_map_batch(*args)
+                else:
+                    self.tail_stats = tails.run(args, self.keep, self.n)
+        _blank_unwritten(self.out, self.count, self.keep)
         return self
 
     def orbits(self) -> BatchOrbits:
@@ -168,6 +188,17 @@ class BatchRun:
         return BatchOrbits(t=t, phi=phi, x=x, direction=direction, derivative=der,
                            count=self.count, status=self.status, sum_log=self.sum_log,
                            final_states=self.states)
+
+
+def _blank_unwritten(arrays, count, keep):
+    """nan past the last point of each row that stopped before filling its `keep` slots
+    (the kernel writes only the points it finds; blanking after the run touches just those
+    rows, where a fill of the whole output before it wrote every slot once more)."""
+    short = np.nonzero(count < keep)[0]
+    if len(short):
+        unwritten = np.arange(keep)[None, :] >= count[short, None]
+        for o in arrays:
+            o[short] = np.where(unwritten, np.nan, o[short])
 
 
 def _in_time_order(arrays, count, keep, block=64):

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernels.orbit_stats import row_periods
+
 __all__ = ["detect_period", "circle_distance", "PERIOD_TOL", "MAX_PERIOD"]
 
 PERIOD_TOL = 1e-6        # rad: returns of the map closer than this count as the same point
@@ -25,20 +27,12 @@ def detect_period(phi: np.ndarray, max_period: int | None = None,
                   tol: float = PERIOD_TOL) -> np.ndarray:
     """Period of each orbit (rows of phi, time order, nan = missing); 0 when none.
 
-    phi : (m, L) or (L,) phases of consecutive breakaways.  The loop over p stops at
-    max_period (at most (L - 1) // 2) or once every row has its period.
+    phi : (m, L) or (L,) phases of consecutive breakaways; p goes up to max_period (at most
+    (L - 1) // 2).  Compiled (:func:`stickslip._kernels.orbit_stats.row_periods`).
     """
     phi = np.atleast_2d(np.asarray(phi, dtype=float))
     m, L = phi.shape
     max_period = (L - 1) // 2 if max_period is None else min(max_period, (L - 1) // 2)
     period = np.zeros(m, dtype=np.int64)
-    undecided = np.all(np.isfinite(phi), axis=1)
-    for p in range(1, max_period + 1):
-        if not undecided.any():
-            break
-        rows = np.nonzero(undecided)[0]
-        w = phi[rows]
-        ok = np.all(circle_distance(w[:, p:] - w[:, :-p]) <= tol, axis=1)
-        period[rows[ok]] = p
-        undecided[rows[ok]] = False
+    row_periods(phi, max_period, float(tol), period)
     return period

@@ -1,0 +1,101 @@
+"""Statistics of map orbits, compiled: a row's period, its sum of ln|H'| and the exponent's
+convergence error; batch forms of each, and a batch run of the map that takes them from each
+row as soon as it is computed.
+
+They look at every kept breakaway of every row; as numpy expressions their temporaries, the
+size of the whole batch, cost as much as a tenth of the kernel's own time (a basin grid's
+batches), so each row is walked once here instead.  The batch forms are serial (``nogil``):
+they run beside a kernel call that already holds every core.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .engine import run_map_row
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, _nrt=False)
+def period_of(phi, max_p, tol):
+    """The smallest p <= max_p with |phi[j+p] - phi[j]| (on the circle) <= tol for every j of
+    the row phi, 0 if none or if it holds a non-finite phase."""
+    L = phi.shape[0]
+    for j in range(L):
+        if not math.isfinite(phi[j]):
+            return 0
+    for p in range(1, max_p + 1):
+        ok = True
+        for j in range(L - p):
+            d = phi[j + p] - phi[j]
+            if not abs((d + math.pi) % _TWO_PI - math.pi) <= tol:
+                ok = False
+                break
+        if ok:
+            return p
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def log_sum(der, lo):
+    """sum of ln|der[j]| over j >= lo, in time order (as the kernel sums it)."""
+    s = 0.0
+    for j in range(lo, der.shape[0]):
+        s += math.log(abs(der[j]))
+    return s
+
+
+@njit(cache=True, _nrt=False)
+def spread(der, S, n_lyap):
+    """Half the spread of the running mean R_j = (1/j) sum_{q<j} ln|H'(phi_q)| over j = n_lyap
+    and the last w = min(L, n_lyap - n_lyap // 2 - 1) values below it, from the row's last L
+    derivatives der and the full sum S: R_{n-1-q} = (S - (the last q + 1 terms)) / (n-1-q).
+    nan propagates (an incomplete row has no spread)."""
+    L = der.shape[0]
+    w = max(0, min(L, n_lyap - n_lyap // 2 - 1))
+    lo = hi = S / n_lyap
+    bad = math.isnan(lo)
+    suffix = 0.0
+    for q in range(w):
+        suffix += math.log(abs(der[L - 1 - q]))
+        r = (S - suffix) / (n_lyap - 1 - q)
+        bad |= math.isnan(r)
+        lo = min(lo, r)
+        hi = max(hi, r)
+    return math.nan if bad else 0.5 * (hi - lo)
+
+
+@njit(cache=True, nogil=True)
+def row_periods(phi, max_p, tol, out):
+    """out[i] = period_of(phi[i], max_p, tol) for every row."""
+    for i in range(phi.shape[0]):
+        out[i] = period_of(phi[i], max_p, tol)
+
+
+@njit(cache=True, nogil=True)
+def row_spreads(der, sum_log, n_lyap, out):
+    """out[i] = spread(der[i], sum_log[i], n_lyap) for every row."""
+    for i in range(der.shape[0]):
+        out[i] = spread(der[i], sum_log[i], n_lyap)
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def run_map_batch_tails(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
+                        out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                        tail, window, max_p, tol, out_period, out_tail_sum, out_spread):
+    """run_map_batch (all cores, dynamic chunks), and for each row, while its orbit is still
+    in cache, the statistics of its last ``tail`` points: the period over the last ``window``
+    of them (0 unless all n points were found), the sum of ln|H'| over the tail and the
+    exponent's spread (nan unless, besides, the run ended normally: status 0)."""
+    for i in prange(prms.shape[0]):
+        run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
+                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
+        out_period[i], out_tail_sum[i], out_spread[i] = 0, np.nan, np.nan
+        if out_count[i] == n:
+            out_period[i] = period_of(out_phi[i, n - window:], max_p, tol)
+            if out_status[i] == 0:
+                S = log_sum(out_der[i], n - tail)
+                out_tail_sum[i] = S
+                out_spread[i] = spread(out_der[i, n - tail:], S, tail)
