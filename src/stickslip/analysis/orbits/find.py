@@ -25,6 +25,7 @@ from .residual import (
     wrap,
 )
 from .result import PeriodicOrbit
+from .shooting import STALL, shoot
 
 __all__ = ["find_orbit", "periodic_orbits", "orbit_of"]
 
@@ -71,10 +72,22 @@ def newton(osc: Oscillator, phi: float, d: int, p: int, tol: float = TOL,
             step *= 0.5
         else:
             break
+    shot = _shot(osc, w, tol)
+    if shot is not None:
+        return shot
     raise ValueError(f"phi: Newton on R(phi) = wrap(H^{p}(phi) - phi) from phi={phi!r} "
                      f"(direction {d:+d}) did not converge: |R| = {abs(w.residual):.3g} "
                      f"> {tol:g} at phi={w.phi[0]:.12g}"
                      + (f" ({w.reason})" if w.reason else ""))
+
+
+def _shot(osc, w: Walk, tol: float) -> Walk | None:
+    """The closed walk by multiple shooting from w, where single shooting stalled at the
+    rounding floor of a long orbit (|R| < STALL, :mod:`.shooting`), else None."""
+    if not (w.ok and abs(w.residual) < STALL):
+        return None
+    got = shoot(w, lambda mu: osc, 0.0, tol)
+    return got[0] if got is not None and got[0].closes else None
 
 
 def _newton_step(w: Walk) -> float:

@@ -65,7 +65,7 @@ def _on_branch(branch, orb, tol=5e-3) -> bool:
     return bool(np.any(np.abs(np.angle(np.exp(1j * (phi[cross] + w * d - orb.phi[0])))) < tol))
 
 
-def fig6_cascade(levels: int = 5) -> Cascade:
+def fig6_cascade(levels: int = 7) -> Cascade:
     """The first `levels` doublings of the period-5 orbit of M = N = 1 near eta = 1.956."""
     osc = Oscillator(eta=1.956, M=1, N=1)
     branch = continuation(find_orbit(osc, period=5, transient=3000), "eta", (1.95, 1.962),

@@ -19,7 +19,8 @@ import numpy as np
 from ...core.model import Oscillator
 from ..parameters import PARAMETERS, oscillators_along, values_of
 from .find import MAX_HALVINGS, TOL, newton, orbit_of
-from .residual import Walk, iterate
+from .residual import Walk, iterate, wrap
+from .shooting import STALL, images, shoot
 
 FD_STEP = 1e-6
 FD_AGREE = 1e-2           # one-sided differences agreeing this well: no jump in between
@@ -28,6 +29,7 @@ FD_TRIES = 2
 MAX_CORRECTOR = 12        # Newton iterations of the corrector
 POLISH = 3                # further iterations of a tight correction
 CONTINUOUS = tuple(p for p in PARAMETERS if p not in ("M", "N"))
+SECANT_DR = 1e-9          # a change of R this small says nothing of R_mu (rounding 1e-15 p)
 CACHE = 8                 # oscillators kept (the corrector and R_mu reuse a few values)
 
 
@@ -66,6 +68,19 @@ def value_of(osc: Oscillator, parameter: str) -> float:
         # oscillators_along gives the full message
         oscillators_along(osc, parameter, [0.0])
         raise
+
+
+def _secant_r_mu(r_mu, du, w, trial) -> float:
+    """R_mu updated from a corrector step du between the walks w and trial (Broyden on the
+    R row, R_phi = m - 1 known at both ends): where R_mu changes fast along the branch
+    (R_mu'' ~ 1e8 on the period-80 branch of Fig. 6) the base point's value stalls the
+    chord iteration.  Kept where the step is mostly in phi or R changed by too little
+    to measure (SECANT_DR)."""
+    dr = trial.residual - w.residual
+    if abs(du[1]) < 0.1 * np.hypot(*du) or abs(dr) < SECANT_DR:
+        return r_mu
+    slope = (dr - 0.5 * (w.multiplier + trial.multiplier - 2.0) * du[0]) / du[1]
+    return float(slope) if math.isfinite(slope) else r_mu
 
 
 @dataclass
@@ -122,13 +137,18 @@ class Problem:
         w = iterate(osc, phi, self.d, self.p)
         return w if w.ok else None
 
-    def r_mu(self, phi: float, mu: float, r0: float) -> float:
-        """dR/dmu by central differences (module docstring), r0 = R(phi, mu).
+    def r_mu(self, phi: float, mu: float, r0: float, walk: Walk | None = None) -> float:
+        """dR/dmu, r0 = R(phi, mu).  With the walk at (phi, mu) and p >= 2, by the chain rule
+        along the orbit (:meth:`r_mu_chain`) where its one-step differences are smooth;
+        else by central differences of R itself (module docstring).
 
         Where H jumps within h of mu (an orbit close to a discontinuity), the two one-sided
         differences disagree: the step is cut by FD_SHRINK (up to FD_TRIES times), and
         then the one-sided difference of smaller size is taken (the other spans the jump).
         One-sided also where mu - h or mu + h is outside the parameter's range."""
+        chain = self.r_mu_chain(walk, mu) if walk is not None and self.p >= 2 else None
+        if chain is not None:
+            return chain
         h = FD_STEP * max(1.0, abs(mu))
         for _ in range(FD_TRIES):
             a, b = self.walk(phi, mu + h), self.walk(phi, mu - h)
@@ -143,10 +163,36 @@ class Problem:
             h /= FD_SHRINK
         return up if abs(up) < abs(down) else down
 
+    def r_mu_chain(self, walk: Walk, mu: float) -> float | None:
+        """dR/dmu = sum_i H_mu(phi_i) prod_{j>i} H'(phi_j) (d phi_{i+1}/d mu = H_mu(phi_i) +
+        H'(phi_i) d phi_i/d mu, d phi_0/d mu = 0), with H' analytic and each one-step H_mu a
+        central difference.  A difference of H^p itself is too coarse on a long orbit:
+        R_mu'' grows like the partial products of H' (the period-80 branch of Fig. 6: R_mu
+        = 3.68, its central difference at h = 2e-6 gives 31, the one-sided ones 146 and
+        -83).  The steps are cut by FD_SHRINK while the one-sided differences of some
+        step disagree (FD_AGREE; a jump of H within h); None if they still do, or a step
+        cannot be taken (the parameter's range edge)."""
+        p = self.p
+        phis, dirs = walk.phi[:p], walk.direction[:p]
+        here = walk.phi[1:p + 1]               # H(phi_i) = phi_{i+1}, to the rounding
+        h = FD_STEP * max(1.0, abs(mu))
+        for _ in range(FD_TRIES):
+            up, down = (images(self.oscillator, phis, dirs, m) for m in (mu + h, mu - h))
+            if up is None or down is None:
+                return None
+            a, b = wrap(up - here) / h, wrap(here - down) / h
+            if np.all(np.abs(a - b) <= FD_AGREE * np.maximum(np.maximum(abs(a), abs(b)), 1.0)):
+                g = 0.0
+                for h_mu, d in zip(0.5 * (a + b), walk.derivative):
+                    g = h_mu + d * g
+                return float(g)
+            h /= FD_SHRINK
+        return None
+
     def tangent(self, pt: Point, previous: np.ndarray | None, sense: float = 1.0) -> bool:
         """Fill pt.r_mu and the unit tangent t ⟂ (R_phi, R_mu), oriented along `previous`
         (or with t_mu of sign `sense` at the start).  False if R_mu cannot be evaluated."""
-        pt.r_mu = self.r_mu(pt.u[0], pt.mu, pt.walk.residual)
+        pt.r_mu = self.r_mu(pt.u[0], pt.mu, pt.walk.residual, pt.walk)
         if not math.isfinite(pt.r_mu):
             return False
         t = np.array([-pt.r_mu, pt.multiplier - 1.0])
@@ -167,6 +213,7 @@ class Problem:
         if w is None or not w.closes:
             return None
         best, extra = None, 0
+        r_mu = base.r_mu
         for _ in range(MAX_CORRECTOR + POLISH):
             r = w.residual
             if abs(r) <= TOL:
@@ -174,7 +221,7 @@ class Problem:
                 extra += 1
                 if not tight or r == 0.0 or extra > POLISH:
                     break
-            J = np.array([[w.multiplier - 1.0, base.r_mu], [t[0], t[1]]])
+            J = np.array([[w.multiplier - 1.0, r_mu], [t[0], t[1]]])
             try:
                 du = np.linalg.solve(J, [-r, s - t @ (u - base.u)])
             except np.linalg.LinAlgError:
@@ -189,7 +236,16 @@ class Problem:
                 du *= 0.5
             else:
                 break
+            r_mu = _secant_r_mu(r_mu, du, w, trial)
             u, w = u + du, trial
+        if best is None and w.ok and abs(w.residual) < STALL:
+            # stalled at the rounding floor of a long orbit: close it one breakaway at a time
+            lift = u[0] - w.phi[0]               # the walk's phases are taken in [0, 2 pi)
+            got = shoot(w, self.oscillator, float(u[1]), TOL, row=t,
+                        target=s + t @ base.u - t[0] * lift)
+            if got is not None and got[0].closes:
+                best = Point(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
+                             walk=got[0])
         return best
 
     def at_value(self, base: Point, mu: float) -> Point | None:

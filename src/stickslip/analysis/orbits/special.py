@@ -46,8 +46,10 @@ M_ROUND = 1e-14           # rounding allowance of m, per breakaway of the orbit
 R_ROUND = 1e-15           # rounding allowance of R (a difference of two phases < 2 pi)
 SAMPLES = 256             # samples per segment when searching the grazing extrema
 GOLDEN = 60               # golden-section steps refining one extremum (to ~1e-12 relative)
-BORN_EPS = (1e-6, 1e-5, 1e-4)                # parameter offsets (relative) from a doubling
-BORN_DELTA = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)  # phase offsets of the Newton guesses
+BORN_EPS = (2e-2, 5e-2, 1e-1)   # offsets from a doubling, in units of 1 / |dm/dmu| there
+BORN_DELTA = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1)  # phase offsets of the guesses
+BORN_M = 0.5              # the born orbit's multiplier is this close to +1
+BORN_H = 1e-10            # relative step of dm/dmu at a doubling
 BORN_NEAR = 0.2           # the born orbit's point lies this close (rad) to the doubling's
 
 
@@ -129,25 +131,50 @@ def born_orbit(pd):
     for larger / smaller parameter values).
 
     Near the doubling at (phi*, mu*) the new orbit's points sit at phi* +- delta with
-    delta ~ sqrt(|mu - mu*|): Newton on R^{2p} from phi* +- delta at mu* +- eps, for the
-    offsets BORN_EPS and BORN_DELTA in turn; the first solution of minimal period 2p within
-    BORN_NEAR of phi* (not the period-p orbit itself, also a root of R^{2p}) is it."""
+    delta ~ sqrt(|mu - mu*|), and its multiplier m_2p leaves +1 at the rate 4 |dm/dmu| of the
+    period-p orbit's multiplier.  So the offsets in mu are taken in units of that orbit's
+    own scale 1 / |dm/dmu| (``_doubling_scale``: it shrinks like Feigenbaum's delta^-k down
+    a cascade, 2e-6 at the fifth doubling of Fig. 6), BORN_EPS of it: Newton on R^{2p} from
+    phi* +- delta at mu* +- eps for the offsets BORN_DELTA in turn.  The first solution of
+    minimal period 2p within BORN_NEAR of phi* (not the period-p orbit itself, also a root
+    of R^{2p}) with |m_2p - 1| < BORN_M is it."""
     o, mu = pd.orbit, pd.value
     p, d = 2 * o.period, int(o.direction[0])
+    scale = _doubling_scale(pd)
     for eps in BORN_EPS:
         for side in (1, -1):
-            osc = oscillators_along(o.osc, pd.parameter, [mu + side * eps * max(1.0, abs(mu))])
-            osc = osc[1][0]
+            osc = oscillators_along(o.osc, pd.parameter, [mu + side * eps * scale])[1][0]
             for delta in BORN_DELTA:
                 for sgn in (1, -1):
                     try:
                         w = newton(osc, o.phi[0] + sgn * delta, d, p)
                     except ValueError:
                         continue
-                    if _minimal_period(w) == p and abs(wrap(w.phi[0] - o.phi[0])) < BORN_NEAR:
+                    if (_minimal_period(w) == p and abs(wrap(w.phi[0] - o.phi[0])) < BORN_NEAR
+                            and abs(w.multiplier - 1.0) < BORN_M):
                         return orbit_of(osc, w), side
     raise ValueError(f"at: no period-{p} orbit found next to the period doubling at "
                      f"{pd.parameter} = {mu!r}")
+
+
+def _doubling_scale(pd) -> float:
+    """1 / |dm/dmu| of the period-p orbit at its doubling (central difference of m along
+    it, each side's orbit by Newton from the doubling's phase), or 1e-6 max(1, |mu|) where
+    that cannot be evaluated."""
+    o, mu = pd.orbit, pd.value
+    h = BORN_H * max(1.0, abs(mu))
+    ms = []
+    for v in (mu + h, mu - h):
+        try:
+            osc = oscillators_along(o.osc, pd.parameter, [v])[1][0]
+            ms.append(newton(osc, o.phi[0], int(o.direction[0]), o.period).multiplier)
+        except ValueError:
+            return 1e-6 * max(1.0, abs(mu))
+    slope = abs(ms[0] - ms[1]) / (2.0 * h)
+    near = all(abs(m + 1.0) < 0.1 for m in ms)       # both on the doubling's orbit
+    if not (near and math.isfinite(slope) and slope * h > BORN_H):
+        return 1e-6 * max(1.0, abs(mu))
+    return min(1.0 / slope, 1e-2 * max(1.0, abs(mu)))
 
 
 # -- grazing functions ---------------------------------------------------------------------

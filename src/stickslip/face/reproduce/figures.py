@@ -106,7 +106,7 @@ ORBITS = (
     OrbitStudy("3b_loop", "Fig. 3(b): the hysteresis loop explained (M = 1, N = 3)",
                dict(eta_mid=2.46), dict(eta_mid=2.46)),
     OrbitStudy("6_cascade", "Fig. 6: the period-doubling cascade located (M = N = 1)",
-               dict(levels=5), dict(levels=5)),
+               dict(levels=7), dict(levels=5)),
     # lines: u0 of the lines searched for orbits; starts: eta values per line; the map:
     # grid (eta values, u0 values), n iterates after a transient
     OrbitStudy("curves", "Fold and period-doubling curves over the (eta, u0) map, M = 3, "
