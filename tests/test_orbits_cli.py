@@ -55,3 +55,24 @@ def test_continue_curve_grazing_is_the_api_s_curve(tmp_path, capsys):
     assert ds.eta.values == pytest.approx(api.eta.values, abs=1e-12)
     assert (tmp_path / "g.png").stat().st_size > 5_000
     assert "grazing-stick curve" in capsys.readouterr().out
+
+
+def test_continue_curve_tangent_breakaway_is_the_api_s_curve(tmp_path, capsys):
+    """--curve tangent-breakaway: the branch's tangent-breakaway end continued in (eta,
+    u0), the same curve as continuation(end, ("eta", "u0"), ...), drawn."""
+    out = tmp_path / "t.nc"
+    box = ((2.3, 3.0), (0.05, 0.6))
+    assert main(["continue", "--M", "1", "--N", "1", "--eta", "2.5", "--phi", "1.09",
+                 "--direction", "-1", "--parameter", "eta", "--range", "2.3", "3.0",
+                 "--curve", "tangent-breakaway", "--range2", "0.05", "0.6",
+                 "-o", str(out)]) == 0
+    ds = xr.load_dataset(out, engine="scipy")
+    assert list(ds.curve_kind.values) == ["tangent-breakaway"]
+    orb = find_orbit(Oscillator(eta=2.5, M=1, N=1), phi=1.09, period=1, direction=-1)
+    end = next(sp for sp in continuation(orb, "eta", box[0]).special
+               if sp.kind == "tangent-breakaway")
+    api = continuation(end, ("eta", "u0"), box)
+    assert ds.eta.values == pytest.approx(api.eta.values, abs=1e-12)
+    assert ds.u0.values == pytest.approx(api.u0.values, abs=1e-12)
+    assert (tmp_path / "t.png").stat().st_size > 5_000
+    assert "tangent-breakaway curve" in capsys.readouterr().out

@@ -42,6 +42,7 @@ from .special import (
 )
 from .strobe import StroboscopicOrbit, continue_strobe
 from .tangent import locate_tangent_breakaway
+from .tangent_curve import continue_tangent_curve
 
 __all__ = ["continuation", "Branch"]
 
@@ -74,9 +75,10 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
         (``born_orbit``) and continued away from it, in the branch's parameter and bounds
         unless others are given.
 
-    A "fold" or "period-doubling" SpecialPoint with two parameters, e.g.
+    A "fold", "period-doubling" or grazing SpecialPoint with two parameters, e.g.
     ``continuation(fold, ("eta", "u0"), ((2.3, 2.6), (0.2, 0.3)))``, gives the curve of
-    such points in that plane (``curves.continue_curve``).
+    such points in that plane (``curves.continue_curve``); a "tangent-breakaway" one, the
+    curve of tangent breakaways (``tangent_curve.continue_tangent_curve``).
 
     An orbit that never sticks (a StroboscopicOrbit, fixed point of the stroboscopic map)
     is continued by natural continuation instead (``strobe.continue_strobe``; ds is then
@@ -92,6 +94,8 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
                     progress=progress)
     if at is not None:
         return _switch(orb, at, parameter, bounds, settings)
+    if isinstance(orb, SpecialPoint) and orb.kind == "tangent-breakaway":
+        return continue_tangent_curve(orb, parameter, bounds, max_points=max_points)
     if isinstance(orb, SpecialPoint):
         return continue_curve(orb, parameter, bounds, ds=ds, ds_max=ds_max,
                               max_points=max_points)

@@ -24,6 +24,7 @@ from .curves import _Curve, _on_edge, continue_curve
 from .find import periodic_orbits
 from .problem import value_of
 from .result import branch_attrs
+from .tangent_curve import continue_tangent_curve
 
 __all__ = ["plane_curves", "curves_through", "join_curves", "CURVE_KINDS"]
 
@@ -72,8 +73,12 @@ def curves_through(special, parameters, bounds, max_points: int = 400,
     points = [] if points is None else points
     for sp in special:
         if sp.kind in kinds and not _known(curves, points, sp, parameters, bounds):
-            curves.append(continue_curve(sp, parameters, bounds, max_points=max_points,
-                                         ds_min=ds_min))
+            if sp.kind == "tangent-breakaway":
+                curves.append(continue_tangent_curve(sp, parameters, bounds,
+                                                     max_points=max_points))
+            else:
+                curves.append(continue_curve(sp, parameters, bounds, max_points=max_points,
+                                             ds_min=ds_min))
             points.append(sp)
     return curves, points
 

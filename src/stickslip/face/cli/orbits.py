@@ -110,11 +110,13 @@ def register(sub) -> None:
                    help="largest arclength step in (phi, parameter) (default range/20)")
     p.add_argument("--max-points", type=int, default=2000, help="bound on points (2000)")
     g = p.add_argument_group("two-parameter curves (instead of the branch)")
-    g.add_argument("--curve", choices=("fold", "period-doubling", "grazing"), default=None,
+    g.add_argument("--curve", choices=("fold", "period-doubling", "grazing",
+                                        "tangent-breakaway"), default=None,
                    help="continue every point of this kind on the branch in the plane "
                         "(--parameter, --parameter2; grazing: every grazing-stick, "
-                        "grazing-slip and stick-reversal point); writes the curves "
-                        "(plot-map --curves)")
+                        "grazing-slip and stick-reversal point; tangent-breakaway: the "
+                        "curve where the branch's end at a tangent breakaway moves); writes "
+                        "the curves (plot-map --curves)")
     g.add_argument("--parameter2", default="u0",
                    help="the second parameter of the plane (default u0)")
     g.add_argument("--range2", nargs=2, type=float, metavar=("LO", "HI"), default=None,
