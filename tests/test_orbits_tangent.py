@@ -108,3 +108,19 @@ def test_the_orbit_exists_on_one_side_only(end, delta):
         phi_b = closing_breakaway(osc, float(o.phi[j]), d, p, K)
         rising[side] = d * (forcing_slope(osc, phi_b / osc.omega) - osc.xv)
     assert rising[inside] > 0 > rising[-inside], rising
+
+
+def test_a_branch_ends_where_the_tangency_is_born_analytic():
+    """M = N = 1: F = 2 u0 cos(eta tau), so F' - x_v has a double root (G' = G'' = 0) at
+    u0 = x_v / (2 eta) and eta tau = 3 pi / 2; below it no tangency exists.  The unstable
+    period-1 branch of eta = 1.5 (m grows without bound) ends exactly there: u0 = 1/3."""
+    osc = Oscillator(eta=1.5, M=1, N=1)
+    orb = max(periodic_orbits(osc, period=1), key=lambda o: abs(o.multiplier))
+    assert not orb.stable
+    branch = continuation(orb, "u0", (0.05, 2.0))
+    ends = [sp for sp in branch.special if sp.kind == "tangent-breakaway"]
+    assert len(ends) == 1
+    exact = osc.xv / (2 * osc.eta)
+    assert abs(ends[0].value - exact) <= max(ends[0].error, 1e-12) and ends[0].error < 1e-10
+    assert "tangency itself is born" in ends[0].detail
+    assert f"phi = {1.5 * math.pi:.9f}" in ends[0].detail

@@ -283,8 +283,10 @@ def _grazing(problem, a, s_b):
         end = locate_tangent_breakaway(problem, good, (good.mu - a.mu) or good.tangent[1])
         if end is not None:
             value, err = end.value, end.error
-            detail += (f"; located on G' = 0, d G = x_fs (breakaway {end.index}, "
-                       f"phi = {end.phi:.12f}); the orbit given is the last converged one")
+            system = ("G' = 0, d G = x_fs" if math.isfinite(end.excess) else
+                      "G' = 0, G'' = 0: the tangency itself is born at the breakaway")
+            detail += (f"; located on {system} (breakaway {end.index}, phi = "
+                       f"{end.phi:.12f}); the orbit given is the last converged one")
         elif bad is None and z > Z_CONFIRM:
             # no switching condition holds where the corrector stopped: not a grazing
             detail = (f"{UNCONFIRMED} (|R| <= 1e-12 not reached at any step beyond "

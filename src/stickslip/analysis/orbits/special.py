@@ -323,11 +323,12 @@ def _breakaway_depth(osc, d, tau):
 
 
 def _forcing_derivative(osc, tau, k):
-    """d^k F / d tau^k (k = 1, 2)."""
+    """d^k F / d tau^k (k = 1, 2, 3)."""
     amps, mults, phases = osc.harmonics()
     total = 0.0
     for a, n, p in zip(amps, mults, phases):
         om = n * osc.omega
         arg = om * tau + p
-        total += a * om ** k * (-math.sin(arg) if k == 1 else -math.cos(arg))
+        total += a * om ** k * (-math.sin(arg) if k == 1 else -math.cos(arg) if k == 2
+                                else math.sin(arg))
     return total

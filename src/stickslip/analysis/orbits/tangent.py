@@ -46,6 +46,7 @@ WIDTH = 1e-13             # final bracket width in mu (relative to max(1, |mu|))
 FD_MU = 1e-7              # relative step of the slopes E_mu, E_phi
 E_ROUND = 1e-15           # rounding of E per breakaway of the orbit (a friction, ~x_fs eps)
 REACH = 1e-3              # the root is searched within REACH max(1, |mu|) of the start
+CUSP_NEAR = 0.05          # rad: a breakaway this close to a double root of F' - x_v
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,7 @@ def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     mu0 = good.mu
     first = excess(mu0)
     if first is None:
-        return None
+        return _cusp(problem, osc, j, d, guess, mu0)
     scale = max(1.0, abs(mu0))
     h = FD_MU * scale * (1.0 if sense >= 0 else -1.0)
     nxt = excess(mu0 + h)
@@ -181,6 +182,57 @@ def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     return TangentEnd(value=float(mu), error=float(error), index=j,
                       phi=float(np.mod(phi_c, 2 * math.pi)), direction=d, excess=float(e),
                       bracket=(float(min(lo, hi)), float(max(lo, hi))))
+
+
+def _cusp(problem, osc, j, d, phi, mu0) -> TangentEnd | None:
+    """The end where the tangency itself is born: d F' reaches d x_v at a maximum of d F'
+    (F' - x_v = 0 and F'' = 0, a double root), so that G' and G'' vanish together at the
+    breakaway and no tangency phase exists on one side (``tangent_phase`` finds none).
+    Newton on (F'(tau; mu) - x_v(mu), F''(tau; mu)) in (tau, mu) from the breakaway j of the
+    last converged orbit (phase phi); mu-derivatives by central differences.  Accepted
+    within REACH of mu0 with the breakaway within CUSP_NEAR of the double root.  For
+    F = 2 u0 cos(eta tau) (M = N = 1) it is u0 = x_v / (2 eta), exactly."""
+    om = osc.omega
+    tau, mu = phi / om, mu0
+    scale = max(1.0, abs(mu0))
+    step = np.array([math.inf, math.inf])
+    for _ in range(MAX_TANGENT):
+        f, J = _cusp_system(problem, tau, mu, scale)
+        if f is None:
+            return None
+        try:
+            step = np.linalg.solve(J, -f)
+        except np.linalg.LinAlgError:
+            return None
+        tau, mu = tau + step[0], mu + step[1]
+        if abs(step[1]) <= WIDTH * scale and abs(step[0]) <= 4e-16 * max(1.0, abs(tau)):
+            break
+    else:
+        return None
+    at = problem.oscillator(mu)
+    phi_c = float(np.mod(at.omega * tau, 2 * math.pi))
+    near = abs(math.remainder(phi_c - phi * at.omega / om, 2 * math.pi))
+    if not (abs(mu - mu0) <= REACH * scale and near <= CUSP_NEAR):
+        return None
+    error = abs(step[1]) + FD_MU ** 2 * scale + WIDTH * scale
+    return TangentEnd(value=float(mu), error=float(error), index=j, phi=phi_c, direction=d,
+                      excess=math.nan, bracket=(float(mu), float(mu)))
+
+
+def _cusp_system(problem, tau, mu, scale):
+    """((F' - x_v, F''), its Jacobian in (tau, mu)) at (tau, mu), or (None, None)."""
+    def f(m):
+        o = problem.oscillator(m)
+        return np.array([_forcing_derivative(o, tau, 1) - o.xv,
+                         _forcing_derivative(o, tau, 2)]), o
+    h = FD_MU * scale
+    try:
+        (f0, o), (fp, _), (fm, _) = f(mu), f(mu + h), f(mu - h)
+    except ValueError:
+        return None, None
+    J = np.array([[f0[1], (fp[0] - fm[0]) / (2 * h)],
+                  [_forcing_derivative(o, tau, 3), (fp[1] - fm[1]) / (2 * h)]])
+    return f0, J
 
 
 def _bracket(excess, a, b, mu0, reach):
