@@ -38,6 +38,11 @@ def test_curve_passes_through_the_branch_end_and_solves_E(curve):
     err = c.error.values
     assert np.all(np.isfinite(err)) and np.median(err) < 1e-12 and np.mean(err < 1e-9) > 0.85
     assert [sp.kind for sp in c.special] == ["end", "end"]
+    # its low end meets the curve where the tangency is born: for F = 2 u0 cos(eta tau)
+    # that is u0 = x_v / (2 eta), analytic
+    low = c.isel(s=0)
+    assert "tangency itself is born" in c.special[0].detail
+    assert float(low.u0) == pytest.approx(1.0 / (2 * float(low.eta)), abs=1e-6)
     # the curve passes a turn in u0 (its minimum near u0 = 0.1962): parameter switching
     u0 = c.u0.values
     assert u0.min() < u0[0] and u0.min() < u0[-1]

@@ -16,7 +16,9 @@ extrapolated along the curve; h grows by GROW after a success and halves after a
 down to H_MIN.
 The orbit structure (which breakaway is tangent, its direction, the forcing periods K and
 the signature) is carried from point to point, so the curve ends, with a reason, where
-that structure changes (another switching condition reaches the orbit) or at the box.
+that structure changes (another switching condition reaches the orbit), where it meets the
+curve on which the tangency itself is born (F' = x_v at a maximum of F': there the
+branches end at G' = G'' = 0 instead, ``tangent._cusp``) or at the box.
 """
 
 from __future__ import annotations
@@ -95,6 +97,7 @@ class _Tracer:
         self.base, self.p = orb.osc, orb.period
         self.names, self.box = names, box
         self.span = np.array([hi - lo for lo, hi in box])
+        self.cusp = None          # (mu1, mu2) of the last double root met (``solve``)
 
     def template(self, orb):
         """A walk of the orbit's structure: from its first breakaway."""
@@ -112,6 +115,11 @@ class _Tracer:
             return None
         good = Point(u=np.array([walk.phi[0], guess]), walk=walk)
         end = locate_tangent_breakaway(problem, good, 1.0)
+        if end is not None and not math.isfinite(end.excess):
+            # the tangency itself is born here (G' = G'' = 0): the end of a branch, but on
+            # another curve (F' = x_v at a maximum of F'); this one ends at it
+            self.cusp = (float(mu2), end.value) if free == 1 else (end.value, float(mu2))
+            return None
         if end is None or not math.isfinite(end.value):
             return None
         try:
@@ -133,6 +141,7 @@ class _Tracer:
         solves for the other, so that the curve's turns in either are passed."""
         lo, hi = np.array(self.box).T
         pts = [first]
+        self.cusp = None
         t = np.array([0.0, sense])                 # unit tangent, in box-scaled units
         h = H_FIRST
         reason = "max_points reached"
@@ -153,6 +162,11 @@ class _Tracer:
             moved = None if got is None else (np.array([got["mu1"], got["mu2"]]) - here)
             if moved is None or np.linalg.norm(moved / self.span) > 4 * h:
                 h *= 0.5
+                if h < H_MIN and self.cusp is not None:
+                    reason = (f"meets the curve where the tangency itself is born (F' = x_v "
+                              f"at a maximum of F', G' = G'' = 0) at ({self.names[0]}, "
+                              f"{self.names[1]}) = ({a['mu1']:.10g}, {a['mu2']:.10g})")
+                    break
                 if h < H_MIN:
                     reason = (f"no tangent breakaway of this orbit's structure beyond "
                               f"({self.names[0]}, {self.names[1]}) = ({a['mu1']:.10g}, "
