@@ -10,12 +10,12 @@ from test_orbits import brute_residual, brute_roots
 from test_orbits_continuation import sign_changes
 
 from stickslip import Oscillator, continuation, find_orbit, sweep
-from stickslip.analysis.orbits.paper import FEIGENBAUM
+from stickslip.analysis.orbits.paper import FEIGENBAUM, Cascade
 from stickslip.face.cli import main
 from stickslip.face.reproduce import reproduce
 from stickslip.face.reproduce.orbits import doubling_of
 from stickslip.plots import new_axes
-from stickslip.plots.orbits import curve_pieces, draw_curves
+from stickslip.plots.orbits import cascade_zoom, curve_pieces, draw_cascade, draw_curves
 
 STUDIES = ("3b_loop", "6_cascade", "curves")
 LOOP = Oscillator(M=1, N=3, eta=2.45)
@@ -36,7 +36,7 @@ def fd_multiplier(osc, phi, d, p, h=1e-6):
 
 def test_files_pictures_and_cf(run):
     out, rep, _ = run
-    for stem in ("fig3b_loop", "figcurves"):
+    for stem in ("fig3b_loop", "fig6_cascade", "figcurves"):
         assert 5_000 < (out / f"{stem}.png").stat().st_size < 400_000
     for name in ("fig3b_loop", "fig6_cascade", "figcurves", "figcurves_map"):
         ds = xr.load_dataset(out / f"{name}.nc", engine="scipy")
@@ -104,6 +104,42 @@ def test_cascade_doublings_by_finite_differences(run):
                     for e in ds.doubling_end.values)
         assert ("not smooth" in text) == ended
         assert ("does not explain it" in text) == (not ended)
+
+
+@pytest.mark.parametrize("levels", [5, 3])
+def test_cascade_figure_draws_the_file_s_doublings(run, levels):
+    """fig6_cascade is written and in the report; what draw_cascade draws is the file's
+    doublings: one vertical line per eta_k, one point per gap eta_(k+1) - eta_k, each
+    delta_k written beside its point.  levels=3: the study's cascade cut to its first three
+    levels (no second computation)."""
+    out, rep, text = run
+    png = out / "fig6_cascade.png"
+    assert png in rep.files and 5_000 < png.stat().st_size < 400_000
+    assert "![fig6_cascade](fig6_cascade.png)" in text and "Drawn in fig6_cascade" in text
+    full = rep.orbits["6_cascade"]
+    casc = Cascade(full.doublings[:levels], full.deltas[:levels - 2], full.branches[:levels])
+    eta = xr.load_dataset(out / "fig6_cascade.nc", engine="scipy").doubling_eta.values[:levels]
+    fig = draw_cascade(casc)
+    panel, conv = fig.axes
+
+    def lines(ax, gid):
+        return [ln for ln in ax.get_lines() if ln.get_gid() == gid]
+
+    assert [ln.get_xdata()[0] for ln in lines(panel, "doubling")] == list(eta)
+    (gaps,), (slope,) = lines(conv, "gaps"), lines(conv, "feigenbaum")
+    k, y = gaps.get_xydata().T
+    assert list(k) == list(range(1, levels)) and y.size == levels - 1
+    assert 10.0 ** y == pytest.approx(np.diff(eta), rel=1e-12)
+    ys = slope.get_ydata()
+    assert ys[0] == y[0] and np.diff(ys) == pytest.approx(-np.log10(FEIGENBAUM), rel=1e-12)
+    said = [t.get_text() for t in conv.texts]
+    assert len(said) == levels - 2
+    assert all(f"= {d:.3f}" in s for d, s in zip(casc.deltas, said))
+    # the inset magnifies eta_2 ... eta_K
+    (inset,) = panel.child_axes
+    assert inset.get_xlim() == pytest.approx(cascade_zoom(casc.doublings))
+    lo, hi = inset.get_xlim()
+    assert lo < eta[1] and eta[-1] < hi and eta[0] < lo
 
 
 def test_curves_are_folds_and_doublings_by_brute_force(run):

@@ -1,10 +1,14 @@
 """Pictures of periodic orbits as objects (issue 12): a branch over the brute-force
-bifurcation diagram, and bifurcation curves over a parameter-plane map.
+bifurcation diagram, a period-doubling cascade, and bifurcation curves over a
+parameter-plane map.
 
 draw_branch   x of every breakaway of a continued branch (``stickslip.continuation``)
               against its parameter: stable |m| < 1 solid, unstable dashed; each special
               point (fold m = +1, period doubling m = -1, grazing) marked and labelled with
               its kind and parameter value, over the diagram if one is given.
+draw_cascade  the branches of a period-doubling cascade (``fig6_cascade``) over a diagram,
+              with an inset on the crowded doublings, beside the convergence of the gaps
+              eta_(k+1) - eta_k against Feigenbaum's rate.
 draw_curves   fold and period-doubling curves in a plane (two-parameter continuation, one
               file from ``stickslip continue --curve`` or from ``reproduce``) on an Axes,
               e.g. the one ``plot_map`` drew (``plot-map --curves``).
@@ -13,11 +17,14 @@ draw_curves   fold and period-doubling curves in a plane (two-parameter continua
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.figure import Figure
 
-from .figures import STYLE, label, new_axes, plot_bifurcation
+from ..analysis.orbits.paper import FEIGENBAUM
+from .figures import STYLE, _finish, label, new_axes, plot_bifurcation
 
-__all__ = ["draw_branch", "draw_curves", "curve_pieces", "check_same_oscillator",
-           "SPECIAL_MARKS", "CURVE_STYLE", "PERIOD_STYLE"]
+__all__ = ["draw_branch", "draw_curves", "draw_cascade", "cascade_zoom", "curve_pieces",
+           "check_same_oscillator", "SPECIAL_MARKS", "CURVE_STYLE", "PERIOD_STYLE",
+           "CASCADE_COLOURS"]
 
 #: (marker, colour) of each kind of special point; a grazing kind not listed: a diamond
 SPECIAL_MARKS = {"fold": ("o", "tab:red"), "period-doubling": ("s", "tab:purple"),
@@ -43,10 +50,7 @@ def draw_branch(branch, diagram=None, title=None, ax=None, values=True):
     else:
         ax = new_axes(ax)
     par = _parameter(branch)
-    mu, x, stable = branch[par].values, branch.x_all.values, branch.stable.values
-    for lo, hi in runs(stable):
-        sl = slice(lo, hi + 2)           # on to the next run's first point: no gap
-        ax.plot(mu[sl], x[sl], "-" if stable[lo] else "--", color="k", lw=0.9)
+    _draw_runs(ax, branch[par].values, branch.x_all.values, branch.stable.values)
     for sp in getattr(branch, "special", ()):
         if sp.orbit is None:
             continue
@@ -68,6 +72,19 @@ def draw_branch(branch, diagram=None, title=None, ax=None, values=True):
     if title and diagram is None:
         ax.set_title(title, fontsize=STYLE["font"] + 1, wrap=True)
     return ax
+
+
+def _draw_runs(ax, mu, x, stable, color="k", lw=0.9) -> None:
+    """x (one column per breakaway) against mu: runs of stable points solid, unstable
+    dashed, each run drawn on to the next run's first point (no gap); one Line2D a run, its
+    columns apart by NaN (a period-320 branch: not 320 lines a run)."""
+    x = np.reshape(x, (len(mu), -1))
+    for lo, hi in runs(stable) if len(mu) else ():
+        sl = slice(lo, hi + 2)
+        m, xs = mu[sl], x[sl]
+        gap = np.full((1, xs.shape[1]), np.nan)
+        ax.plot(np.tile(np.r_[m, np.nan], xs.shape[1]), np.vstack([xs, gap]).T.ravel(),
+                "-" if stable[lo] else "--", color=color, lw=lw)
 
 
 def runs(flags) -> list[tuple[int, int]]:
@@ -137,3 +154,183 @@ def draw_curves(curves, ax, xname: str, yname: str, legend: bool = True):
                          loc="outside lower center", ncols=min(len(names), 3),
                          frameon=False)
     return ax
+
+
+#: colour of each level of a cascade (period 5, 10, 20, ...), and of the diagram under it
+CASCADE_COLOURS = ("black", "tab:red", "tab:green", "tab:blue", "tab:purple", "tab:orange",
+                   "tab:brown")
+_DIAGRAM_GREY = "0.72"
+
+
+def cascade_zoom(doublings) -> tuple[float, float] | None:
+    """The eta window of :func:`draw_cascade`'s inset: the doublings after the first
+    (eta_2 ... eta_K, ``doublings`` as ``fig6_cascade``'s [(p, eta, error)]), with room on
+    either side; None with fewer than three doublings (nothing crowds)."""
+    eta = np.array([e for _, e, _ in doublings], float)
+    if eta.size < 3:
+        return None
+    span = eta[-1] - eta[1]
+    return float(eta[1] - 0.5 * span), float(eta[-1] + 0.25 * span)
+
+
+def draw_cascade(cascade, diagram=None, zoom=None, title=None):
+    """A period-doubling cascade (``fig6_cascade``: ``cascade.branches``, the branch of each
+    level, period 5, 10, 20, ...; ``cascade.doublings``, [(p, eta_k, error)]) in two panels;
+    returns the Figure.
+
+    (a) x of every breakaway of each branch against eta (x rather than phi: it is the
+        diagram's axis, so branch and brute force are read on one scale), one colour per
+        period, stable solid, unstable dashed; the orbit at each doubling marked (squares)
+        and each eta_k a dotted vertical line (gid "doubling") labelled above the axes;
+        under them the brute-force diagram in grey, if given.  For a readable picture:
+        - a branch born at eta_(k-1) is drawn from there to as far past its own doubling
+          eta_k as its stable stretch was long (to eta_k + (eta_k - eta_(k-1))), up to where
+          it first leaves that range: the unstable orbits of high period continued on into
+          the chaotic band (|m| up to 1e4) would cover it with zigzags.  The period-p branch
+          the cascade starts from is drawn whole;
+        - the doublings after the first crowd together (eta_K - eta_2 is ~1e-4 of a window
+          of ~1e-2), so lines closer than 3 % of the axes' width share one label
+          ("eta_2-eta_5"), and an inset above the data magnifies eta_2 ... eta_K
+          (:func:`cascade_zoom`) on one cluster of x: the descendants of one breakaway of
+          the orbit at eta_2, the cluster that spreads most among those holding their share
+          of the last orbit's points (not two clusters crossing), over ``zoom``, a diagram of
+          the inset's window, if given.
+        Where a solid branch runs through the dots, continuation and brute force agree; a
+        dashed branch has no dots (unstable).
+    (b) The convergence: log10(eta_(k+1) - eta_k) against k, one point per gap (line gid
+        "gaps"), delta_k = (eta_k - eta_(k-1)) / (eta_(k+1) - eta_k) written beside point
+        k >= 2, and the line of slope -log10(4.6692...) (Feigenbaum's delta, gid
+        "feigenbaum") through the first gap: the gaps of a cascade of a smooth unimodal map
+        fall parallel to it as k grows.
+    """
+    fig = Figure(figsize=(10.0, 5.2), dpi=STYLE["dpi"], layout="constrained")
+    ax, conv = fig.subplots(1, 2, width_ratios=(3, 2))
+    for a in (ax, conv):
+        a.tick_params(labelsize=STYLE["font"], direction="in", top=True, right=True)
+    eta = np.array([e for _, e, _ in cascade.doublings], float)
+    _cascade_panel(ax, cascade, eta, diagram)
+    window = cascade_zoom(cascade.doublings)
+    if window is not None:              # above the data: the top 45 % of the axes
+        from matplotlib.ticker import FormatStrFormatter, MaxNLocator
+
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.85 * (hi - lo))
+        inset = ax.inset_axes((0.1, 0.58, 0.56, 0.38))
+        inset.tick_params(labelsize=STYLE["font"] - 2, direction="in")
+        _cascade_panel(inset, cascade, eta, zoom, main=False)
+        inset.set_xlim(window)
+        inset.set_ylim(_cluster(cascade, eta, window))
+        inset.xaxis.set_major_locator(MaxNLocator(3))
+        inset.xaxis.set_major_formatter(FormatStrFormatter("%.5f"))
+        _label_doublings(inset, eta)
+        ax.indicate_inset_zoom(inset, edgecolor="0.3")
+    gaps = np.diff(eta)
+    k = np.arange(1, gaps.size + 1)
+    conv.plot(k, np.log10(gaps), "o-", color="k", ms=5, lw=0.9, gid="gaps",
+              label=r"$\eta_{k+1} - \eta_k$ (continuation)")
+    if gaps.size:
+        conv.plot(k, np.log10(gaps[0]) - (k - 1) * np.log10(FEIGENBAUM), "--", color="0.5",
+                  lw=0.9, gid="feigenbaum", label=f"slope $-\\log_{{10}}\\,\\delta$, "
+                                                  f"$\\delta$ = {FEIGENBAUM:.4f}")
+    for j in range(1, gaps.size):
+        conv.annotate(f"$\\delta_{{{j + 1}}}$ = {gaps[j - 1] / gaps[j]:.3f}",
+                      (k[j], np.log10(gaps[j])), textcoords="offset points", xytext=(6, 4),
+                      fontsize=STYLE["font"] - 1)
+    conv.set_xticks(k)
+    conv.set_xlim(0.6, gaps.size + 0.9)
+    conv.legend(fontsize=STYLE["font"] - 1, loc="lower left")
+    _finish(conv, "$k$", r"$\log_{10}(\eta_{k+1} - \eta_k)$", None)
+    conv.set_title("convergence of the cascade", fontsize=STYLE["font"] + 1)
+    if title:
+        fig.suptitle(title, fontsize=STYLE["font"] + 1)
+    return fig
+
+
+def _cascade_panel(ax, cascade, eta, diagram, main: bool = True) -> None:
+    """Panel (a) of :func:`draw_cascade` on ax: the diagram (grey), the branches, the
+    doublings as vertical lines; on the main panel (not the inset) the labels eta_k at the
+    top, the legend and the axis labels."""
+    if diagram is not None:
+        plot_bifurcation(diagram, ax=ax)
+        for line in ax.get_lines():
+            line.set_color(_DIAGRAM_GREY)
+    handles = []
+    for i, (b, mu, x, stable) in enumerate(_shown(cascade, eta)):
+        colour = CASCADE_COLOURS[i % len(CASCADE_COLOURS)]
+        _draw_runs(ax, mu, x, stable, colour)
+        handles.append(ax.plot([], [], "-", color=colour, lw=0.9,
+                               label=f"period {b.attrs['period']}")[0])
+        pd = _doubling(b, eta)
+        if pd is not None:
+            ax.plot([pd.value] * pd.orbit.period, pd.orbit.x, "s", color=colour, ms=3.5,
+                    mfc="none", mew=0.8)
+    for e in eta:
+        ax.axvline(e, ls=":", color="0.3", lw=0.8, gid="doubling")
+    ax.set_xlabel(None)
+    ax.set_ylabel(None)
+    if main:
+        _label_doublings(ax, eta)
+        handles.append(ax.plot([], [], "--", color="k", lw=0.9, label="unstable")[0])
+        ax.legend(handles=handles, fontsize=STYLE["font"] - 1, loc="upper right")
+        _finish(ax, label("eta"), "$x$", None)
+
+
+def _shown(cascade, eta) -> list:
+    """[(branch, mu, x_all, stable)] of what :func:`draw_cascade` draws of each branch: the
+    first whole; one born at eta_(k-1) from its start while it stays between there and
+    eta_k + (eta_k - eta_(k-1)) (whole when it has no doubling of the cascade)."""
+    shown = []
+    for i, b in enumerate(cascade.branches):
+        mu = b[_parameter(b)].values
+        n = mu.size
+        if 0 < i < eta.size:
+            born, twice = eta[i - 1], 2 * eta[i] - eta[i - 1]
+            slack = 1e-3 * abs(twice - born)
+            inside = (mu >= min(born, twice) - slack) & (mu <= max(born, twice) + slack)
+            n = int(np.argmin(inside)) if not inside.all() else n
+        shown.append((b, mu[:n], b.x_all.values[:n], b.stable.values[:n]))
+    return shown
+
+
+def _doubling(branch, eta):
+    """The branch's period doubling that is one of the cascade's eta_k, or None."""
+    return next((sp for sp in branch.special
+                 if sp.kind == "period-doubling" and sp.value in eta), None)
+
+
+def _label_doublings(ax, eta, close=0.03) -> None:
+    """eta_k above each doubling's line inside the axes' limits, lines closer than
+    ``close`` of the axes width as one label "eta_first-eta_last"."""
+    lo, hi = ax.get_xlim()
+    k = np.flatnonzero((eta >= lo) & (eta <= hi))
+    groups = np.split(k, np.flatnonzero(np.diff(eta[k]) > close * (hi - lo)) + 1)
+    for g in (g for g in groups if g.size):
+        text = f"$\\eta_{{{g[0] + 1}}}$" + (f"–$\\eta_{{{g[-1] + 1}}}$" if g.size > 1 else "")
+        ax.annotate(text, (eta[g].mean(), 1.0), xycoords=("data", "axes fraction"),
+                    xytext=(0, 2), textcoords="offset points", ha="center", va="bottom",
+                    fontsize=STYLE["font"] - 1)
+
+
+def _cluster(cascade, eta, window) -> tuple[float, float]:
+    """The x range of the inset: the breakaways of the orbit at eta_2 split x into
+    clusters, each point of the last doubling orbit joining the nearest; the cluster whose
+    points spread most, widened to every point near it of the branches born in the cascade
+    (period 2p and up) inside the window, padded."""
+    first, last = (_doubling(cascade.branches[k], eta).orbit.x for k in (1, eta.size - 1))
+
+    def nearest(x):
+        return np.argmin(np.abs(np.asarray(x)[..., None] - first), axis=-1)
+
+    near = nearest(last)
+    # a cluster that holds its share of the points (one point's descendants, not two
+    # clusters crossing), of those the one that spreads most
+    share = [j for j in set(near) if np.sum(near == j) == last.size // first.size]
+    c = max(share or set(near), key=lambda j: np.ptp(last[near == j]))
+    lo, hi = last[near == c].min(), last[near == c].max()
+    for _, mu, x, _ in _shown(cascade, eta)[1:]:
+        x = x[(mu >= window[0]) & (mu <= window[1])]
+        x = x[nearest(x) == c]
+        if x.size:
+            lo, hi = min(lo, x.min()), max(hi, x.max())
+    pad = 0.08 * (hi - lo)
+    return float(lo - pad), float(hi + pad)

@@ -5,8 +5,9 @@
            attractors, the unstable orbit between them and the folds bounding the loop
            (``analysis.orbits.paper.fig3b_loop``)                  -> fig3b_loop.nc / .png
 6_cascade  the period doublings 5 -> 10 -> ... of Fig. 6 located by continuation and
-           branch switching, with the ratios delta_k (``paper.fig6_cascade``)
-                                                                    -> fig6_cascade.nc
+           branch switching, with the ratios delta_k (``paper.fig6_cascade``), drawn over
+           a brute-force diagram of M = N = 1 beside the gaps between doublings
+           (``plots.orbits.draw_cascade``)                     -> fig6_cascade.nc / .png
 curves     the fold and period-doubling curves of the period-1 to 3 orbits of M/N = 3/5 in
            (eta, u0) (``analysis.orbits.plane``) over a coarse period map of the same plane
            (``sweep``)                               -> figcurves.nc, figcurves_map.nc / .png
@@ -26,7 +27,7 @@ from ...analysis.orbits.plane import join_curves, plane_curves
 from ...core.metadata import describe
 from ...core.model import Oscillator
 from ...plots import new_axes, plot_map
-from ...plots.orbits import draw_branch, draw_curves
+from ...plots.orbits import cascade_zoom, draw_branch, draw_cascade, draw_curves
 from ...sweeps import sweep
 from .figures import CURVES_PLANE, DIAGRAMS
 
@@ -34,6 +35,12 @@ __all__ = ["run_orbits"]
 
 CURVE_POINTS = 400        # bound on the points of each branch and curve of the plane
 CURVE_DS_MIN = 1e-6       # a curve ends where Newton fails down to this step (arclength)
+# the diagrams under fig6_cascade: Fig. 6(a) zoomed to the cascade, and the inset's window
+# on eta_2 ... eta_K (plots.orbits.cascade_zoom, ~2e-4 wide; slow near the doublings: a
+# longer transient); (values, kept iterates, transient); together ~1 s
+CASCADE_WINDOW = (1.955, 1.9615)
+CASCADE_GRID = (400, 100, 1500)
+CASCADE_ZOOM = (240, 100, 3000)
 
 
 def run_orbits(rep, study) -> None:
@@ -98,7 +105,20 @@ def _cascade(rep, study, settings):
                  "continuation and branch switching", figure=study.title)
     path = rep.out / "fig6_cascade.nc"
     ds.to_netcdf(path, engine="scipy")
-    rep.files.append(path)
+    window = cascade_zoom(c.doublings)
+    fig = draw_cascade(c, cascade_diagram(CASCADE_WINDOW),
+                       None if window is None else cascade_diagram(window, CASCADE_ZOOM),
+                       title=f"{study.title}: the branches over brute force, and the gaps "
+                             "between doublings")
+    rep.files += [path, *rep.save(fig, "fig6_cascade")]
+
+
+def cascade_diagram(window, grid=None):
+    """The brute-force diagram of M = N = 1 under the cascade's figure, over eta in
+    window: grid (values, kept iterates, transient), default CASCADE_GRID."""
+    values, n, transient = grid or CASCADE_GRID
+    return bifurcation(Oscillator(M=1, N=1), "eta", np.linspace(*window, values), n=n,
+                       transient=transient, lyapunov=False, progress=False)
 
 
 def doubling_of(branch):

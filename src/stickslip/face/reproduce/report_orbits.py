@@ -8,7 +8,7 @@ import numpy as np
 from ...analysis.orbits.continuation import UNCONFIRMED
 from ...analysis.orbits.paper import FEIGENBAUM
 from .figures import ORBITS
-from .orbits import cascade_end, doubling_of
+from .orbits import CASCADE_GRID, CASCADE_WINDOW, CASCADE_ZOOM, cascade_end, doubling_of
 from .report import jumps, step
 
 __all__ = ["orbit_sections", "CONVERGED"]
@@ -97,7 +97,13 @@ def _cascade(rep, c) -> list:
     out = ["### Fig. 6: the period-doubling cascade located", "",
            "The period-5 orbit of M = N = 1 from eta = 1.956, continued in eta over "
            "[1.95, 1.962]; at each period doubling the period-2p branch born there is "
-           "switched to (`continuation(branch, at=pd)`) and continued in turn.", "",
+           "switched to (`continuation(branch, at=pd)`) and continued in turn. Drawn in "
+           f"fig6_cascade: the branches over a brute-force diagram of eta in "
+           f"[{CASCADE_WINDOW[0]:g}, {CASCADE_WINDOW[1]:g}] ({_grid(CASCADE_GRID)})"
+           + (f", with an inset on eta_2 ... eta_{len(eta)} ({_grid(CASCADE_ZOOM)})"
+              if len(eta) >= 3 else "")
+           + ", and log10(eta_(k+1) - eta_k) against k beside the slope -log10 of "
+             "Feigenbaum's delta.", "",
            "| doubling | period p -> 2p | eta_k | error bound | m at the point | delta_k | "
            "the period-p branch ends |",
            "|---|---|---|---|---|---|---|"]
@@ -109,6 +115,11 @@ def _cascade(rep, c) -> list:
                    f"{'' if d is None else f'{d:.3f}'} | {end} |")
     out += ["", _feigenbaum_text(c, eta), ""]
     return out
+
+
+def _grid(grid) -> str:
+    values, n, transient = grid
+    return f"{values} values, n = {n}, transient {transient}"
 
 
 def _plain_end(branch) -> str:
