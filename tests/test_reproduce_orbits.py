@@ -156,7 +156,11 @@ def test_curves_are_folds_and_doublings_by_brute_force(run):
         c = 1.0 if kind == "fold" else -1.0
         assert np.all(np.abs(ds.multiplier.values[sel] - c) <= 1e-10)
         assert f"| curve {k + 1} | {kind} | {p} |" in text
-        for i in sel[1:-1:max(1, len(sel) // 3)][:3]:       # interior points
+        # interior points, away from the curve's ends (where a curve ends at a grazing, a
+        # codimension-two point, the orbit count on either side is not the fold's)
+        xy = np.stack([ds.eta.values[sel], ds.u0.values[sel]], axis=1)
+        inner = sel[np.minimum(np.hypot(*(xy - xy[0]).T), np.hypot(*(xy - xy[-1]).T)) > 1e-3]
+        for i in inner[::max(1, len(inner) // 3)][:3]:
             eta, u0, phi = (float(ds[v].values[i]) for v in ("eta", "u0", "phi"))
             if kind == "fold":
                 counts = sorted(sign_changes(osc.replace(eta=eta + s * 1e-8, u0=u0), phi,

@@ -19,6 +19,17 @@ differences are one-sided where the central one would cross, and each Newton ste
 halved until the point keeps the signature, z stays finite and |(R, z, arclength)|
 decreases; Newton aims at z = Z_AIM, just on the valid side (at z = 0 rounding decides
 the side).  Converged points have |R| <= 1e-12, |z - Z_AIM| <= Z_CURVE.
+
+Where a fold or period-doubling curve ends.  Its system is smooth only while the orbit
+keeps its signature; where the corrector fails at every step down to ds_min the curve
+typically meets a grazing (a codimension-two point: R = 0, m = c, z = 0).  ``_end`` brackets
+the switch by bisection in arclength from the last point, each trial corrected onto the
+curve at fixed arclength by chord Newton (the last point's Jacobian, one-sided on the side
+of its signature), to a width END_WIDTH; the grazing function closest to 0 there names it
+(|z| <= END_Z; a factor |H'| >= TANGENT_H: a tangent breakaway).  The end point is added to
+the curve, its "end" entry names the grazing, and the grazing is added to ``special`` as a
+SpecialPoint of its kind.  Where no grazing function is near 0 the reason stays a Newton
+failure, with the place located.
 """
 
 from __future__ import annotations
@@ -31,11 +42,12 @@ import numpy as np
 from ...core import _runner as R
 from ...core.model import _real
 from ..parameters import oscillators_along
-from .find import TOL
+from .find import TOL, newton, orbit_of
 from .problem import CONTINUOUS, FD_STEP, check_bounds, check_parameter, value_of
-from .residual import iterate
+from .residual import iterate, wrap
 from .result import SpecialPoint, branch_attrs, make_branch
 from .special import GRAZINGS, grazing_functions
+from .tangent import _critical, tangent_phase
 
 __all__ = ["continue_curve"]
 
@@ -52,6 +64,15 @@ MAX_HALVINGS = 40         # step halvings of one Newton step on a grazing curve
 STEP_FRACTIONS = (1.0, 1 - 1e-3, 0.99, 0.9)
 JUMP = 1e-3               # a change of R this large over a difference step: H^p jumped
 VALID_TRIES = 16          # offsets 1e-10 4^k (in z) of a predictor across a grazing curve
+# where a fold or period-doubling curve ends (``_end``)
+END_PROBES = 1e-4         # trials at ds, 2 ds, 4 ds, ... beyond the last point, up to this
+END_WIDTH = 1e-10         # the end is bracketed to this width in arclength
+END_REACH = 10.0          # a trial converging farther than this times its step: not good
+END_Z = 1e-8              # a grazing function this close to 0 at the end names it
+TANGENT_H = 1e6           # a factor |H'| this large: a breakaway becomes tangent
+MAX_CHORD = 30            # chord-Newton iterations of one trial
+BEYOND = 1e-6             # arclength past the end at which the orbit there is described
+BEYOND_PHI = 1e-3         # rad: an orbit there this close to the end's phase is its own
 
 
 class _Curve:
@@ -138,7 +159,11 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     bounds : ((lo1, hi1), (lo2, hi2)) holding the point.  Both ways from the point, until a
     bound, a Newton failure at every step down to ds_min (reason given) or max_points.
     Returns a Branch along ``s``
-    with both parameters, phi, x (eq. 19) and the multiplier; ``special`` holds the ends.
+    with both parameters, phi, x (eq. 19) and the multiplier; ``special`` holds the two
+    ends (kind "end", the lower then the upper one in s; value: name1 there, error: its
+    bound, detail: the reason) and then, for a fold or period-doubling curve, the grazing
+    at each end where it meets one (kind: the grazing kind, value: name1, detail: name2
+    and what happens beyond; module docstring).
     """
     if not isinstance(point, SpecialPoint) or point.kind not in (*KINDS, *GRAZING_CURVES):
         raise ValueError(f"a two-parameter curve starts at a SpecialPoint of kind "
@@ -162,13 +187,17 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     start = _correct(curve, u0, None, u0)
     if start is None:
         raise ValueError(f"point: the {point.kind} does not converge in two parameters")
-    halves, special = [], []
+    halves, special, met = [], [], []
     for sense in (-1.0, 1.0):
-        pts, reason = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
-                             ds_min)
+        pts, reason, end = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
+                                  ds_min)
         halves.append(pts)
         special.append(SpecialPoint("end", f"{names[0]},{names[1]}", float(pts[-1][0][1]),
-                                    None, detail=reason))
+                                    None, error=0.0 if end is None else end.error,
+                                    detail=reason))
+        if end is not None and end.kind != "end":
+            met.append(end)
+    special += met             # the codimension-two points where the curve ends
     pts = halves[0][::-1] + halves[1][1:]
     u = np.array([p[0] for p in pts])
     walks = [p[1] for p in pts]
@@ -273,7 +302,7 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
     u, w, J = start
     t = sense * _tangent(J, None)
     pts = [(u, w)]
-    reason = "max_points reached"
+    reason, end = "max_points reached", None
     for _ in range(4 * limit):
         if len(pts) > limit:
             break
@@ -283,6 +312,12 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
         if got is None:
             if ds < ds_min:
                 reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
+                if not curve.grazing:
+                    found = _end(curve, pts, t, ds, box)
+                    if found is not None:
+                        last, reason, end = found
+                        if last is not None:
+                            pts.append(last)
                 break
             ds *= 0.5
             continue
@@ -300,7 +335,210 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
         u, w, t, J = u1, w1, t1, J1
         pts.append((u, w))
         ds = min(ds * 1.5, ds_max)
-    return pts, reason
+    return pts, reason, end
+
+
+# -- where a fold or period-doubling curve ends ---------------------------------------------
+
+def _end(curve, pts, t, ds, box):
+    """Where and why the curve ends beyond its last point, the corrector having failed at
+    every step down to ds.  Returns (the located end point or None, reason, the grazing
+    met there as a SpecialPoint or None where it is not located: ``_unreached``), or None
+    where the trials leave the box (the reason stays "Newton failed").
+
+    Trial points on the hyperplanes t.(u - u_last) = s are corrected by chord Newton
+    (``_chord``) with the Jacobian of the last point taken from the side that keeps its
+    signature (``_end_jacobian``; the corrector's central differences span the switch
+    once within FD_STEP of it).  A trial is good where it converges near its predictor with
+    the last point's signature.  Trials at s = ds, 2 ds, 4 ds, ... <= END_PROBES find a bad
+    one; bisection in s between the last good and the first bad one narrows the switch to
+    END_WIDTH in arclength (so in each parameter).  Its kind: the grazing function closest
+    to 0 on the last good orbit (|z| <= END_Z), or a tangent breakaway where a factor H'
+    exceeds TANGENT_H."""
+    u0, w0 = pts[-1]
+    sig = w0.signature()
+    f0 = curve.f(u0)
+    J = None if f0 is None else _end_jacobian(curve, u0, f0, sig)
+    if J is None:
+        return None
+    # the trace's tangent came from central differences, which may span the switch
+    t = _tangent(J, t)
+
+    def good_at(s, base):
+        """(good, (u, walk) or None, out of the box) of the trial at s, corrected from the
+        good point base at s_base: good where it converges with the signature sig."""
+        (ub, _), s_base = base
+        got = _chord(curve, J, t, u0, s, ub + (s - s_base) * t,
+                     END_REACH * (s - s_base) + 1e-9)
+        inside = got is not None and all(lo <= v <= hi for v, (lo, hi) in zip(got[0][1:], box))
+        return inside and got[1].signature() == sig, got, got is not None and not inside
+
+    good, bad, s_bad = ((u0, w0), 0.0), None, None
+    for k in range(1 + max(0, int(math.log2(END_PROBES / ds)))):
+        s = ds * 2.0 ** k
+        ok, got, out = good_at(s, good)
+        if out:
+            return None         # the curve leaves the box there: not an end of its own
+        if not ok:
+            bad, s_bad = got, s
+            break
+        good = (got, s)
+    n1, n2 = curve.names
+    if s_bad is None:
+        return _unreached(curve, pts, t, ds, J, good[1])
+    while s_bad - good[1] > END_WIDTH:
+        s = 0.5 * (good[1] + s_bad)
+        if not good[1] < s < s_bad:
+            break
+        ok, got, _ = good_at(s, good)
+        if ok:
+            good = (got, s)
+        else:
+            bad, s_bad = got, s
+    (ug, wg), sg = good
+    osc = curve.osc(ug[1:])
+    z = {k: v for k, v in grazing_functions(osc, wg).items() if math.isfinite(v)}
+    kind = min(z, key=lambda k: abs(z[k])) if z else None
+    h_max = float(np.max(np.abs(wg.derivative)))
+    if h_max >= TANGENT_H or (kind == "tangent-breakaway" and abs(z[kind]) <= END_Z):
+        kind = "tangent-breakaway"
+    elif kind is not None and abs(z[kind]) > END_Z:
+        kind = None
+    if kind is None:
+        # no switching condition holds where the trials stop: not located
+        return _unreached(curve, pts, t, ds, J, None)
+    zk = z.get(kind, math.inf)
+    # error: the bracket, the shift the residuals left allow, and (where z is not yet 0
+    # at the last good point) the distance to z = 0 extrapolated from the point before
+    F = np.array([wg.residual, wg.multiplier - curve.c])
+    error = (s_bad - sg) + float(np.linalg.norm(np.linalg.pinv(J) @ F))
+    if math.isfinite(zk) and len(pts) > 1:
+        (up, wp) = pts[-2]
+        zp = grazing_functions(curve.osc(up[1:]), wp, only=kind)[kind]
+        slope = (zk - zp) / np.linalg.norm(ug - up)
+        if math.isfinite(slope) and slope * zk < 0:
+            error += abs(zk / slope)
+    last = (ug, wg) if sg > 0 else None
+    where = f"{n1} = {ug[1]:.10f}, {n2} = {ug[2]:.10f} (error {error:.0e})"
+    what = _beyond(curve, ug, wg, t, bad)
+    if kind == "tangent-breakaway":
+        j = _critical(osc, wg)
+        phi_j, d_j = float(wg.phi[j]), int(wg.direction[j])
+        phi_c = tangent_phase(osc, phi_j, d_j)
+        gap = f", {abs(phi_c - phi_j):.1e} rad from its tangency" if phi_c is not None else ""
+        detail = (f"breakaway {j} (phi = {np.mod(phi_j, 2 * math.pi):.10f}{gap}) becomes "
+                  f"tangent, largest |H'| = {h_max:.1e}")
+    else:
+        detail = f"z = {zk:.1e}"
+    orbit = f"orbit '{' '.join(wg.signature())}'"
+    reason = (f"the {curve.kind} curve meets a {kind} ({GRAZINGS[kind]}) at {where}: "
+              f"{detail}, {orbit}; beyond, {what}")
+    point = SpecialPoint(kind, f"{n1},{n2}", float(ug[1]), orbit_of(osc, wg), error=error,
+                         detail=(f"where the {curve.kind} curve ends: {n2} = {ug[2]:.12g}; "
+                                 f"{detail}, {orbit}; beyond, {what}"))
+    return last, reason, point
+
+
+def _unreached(curve, pts, t, ds, J, further):
+    """The reason of an end whose switch could not be located: the corrector (and the
+    chord trials) fail at the last point pts[-1] without any grazing function at 0 there.
+    Named is the grazing function closest to 0 and, where it falls towards 0 from the
+    point before, where it would reach 0 along the tangent t (linear extrapolation in
+    arclength: an estimate, not a location); |grad m| (J's second row) says how steep
+    H^p is.  further: the arclength beyond pts[-1] at which a chord trial still converged
+    with the orbit's signature (None: none did).  Returns (None, reason, None)."""
+    (u, w), (n1, n2) = pts[-1], curve.names
+    head = f"Newton failed (step {ds:.1e}) at {n1} = {u[1]:.10f}, {n2} = {u[2]:.10f}"
+    z = {k: v for k, v in grazing_functions(curve.osc(u[1:]), w).items()
+         if math.isfinite(v)}
+    steep = float(np.linalg.norm(J[1]))
+    goes = (f"; the orbit goes on at least {further:.0e} further (chord trials converge)"
+            if further else "")
+    if not z:
+        return None, f"{head}: no grazing function on the orbit{goes}", None
+    kind = min(z, key=lambda k: abs(z[k]))
+    text = f"{head}: nearest switch a {kind} (z = {z[kind]:.1e}"
+    if len(pts) > 1:
+        up, wp = pts[-2]
+        zp = grazing_functions(curve.osc(up[1:]), wp, only=kind)[kind]
+        slope = (z[kind] - zp) / np.linalg.norm(u - up)
+        if math.isfinite(slope) and slope * z[kind] < 0:
+            gap = abs(z[kind] / slope)
+            at = u + gap * t
+            text += (f", falling: 0 about {gap:.0e} further, near {n1} = {at[1]:.6f}, "
+                     f"{n2} = {at[2]:.6f}, extrapolated")
+    return None, (f"{text}); H^p is steep there (|grad m| = {steep:.0e}), the corrector "
+                  f"fails before it, not located{goes}"), None
+
+
+def _end_jacobian(curve, u, f0, sig):
+    """The curve's Jacobian at u (as ``_Curve.jacobian``) with one-sided differences where
+    the other side changes the signature sig, H^p jumps or no orbit closes; None if both
+    sides do."""
+    J = np.empty((2, 3))
+    J[0, 0] = f0[0][1] + curve.c - 1.0
+    for j in range(3):
+        h = FD_STEP * max(1.0, abs(u[j]))
+        e = np.zeros(3)
+        e[j] = h
+        a, b = (None if g is None or g[1].signature() != sig
+                or abs(g[0][0] - f0[0][0]) > JUMP else g
+                for g in (curve.f(u + e), curve.f(u - e)))
+        if a is None and b is None:
+            return None
+        if a is None or b is None:
+            col = (a[0] - f0[0]) / h if b is None else (f0[0] - b[0]) / h
+        else:
+            col = (a[0] - b[0]) / (2 * h)
+        J[1, j] = col[1]
+        if j > 0:
+            J[0, j] = col[0]
+    return J
+
+
+def _chord(curve, J, t, base, s, guess, reach):
+    """The curve point on the hyperplane t.(u - base) = s: chord Newton from guess on
+    (R, m - c, t.(u - base) - s) with the Jacobian J (its R_phi = m - 1 updated at each
+    iterate); (u, walk), or None where it does not converge to |R| <= 1e-12,
+    |m - c| <= M_CURVE in MAX_CHORD iterations within reach of guess."""
+    A = np.vstack([J, t])
+    v = guess.copy()
+    for _ in range(MAX_CHORD):
+        got = curve.f(v)
+        if got is None:
+            return None
+        F, w = got
+        if abs(F[0]) <= TOL and abs(F[1]) <= curve.tol:
+            return v, w
+        A[0, 0] = w.multiplier - 1.0
+        try:
+            dv = np.linalg.solve(A, np.concatenate([-F, [s - t @ (v - base)]]))
+        except np.linalg.LinAlgError:
+            return None
+        v = v + dv
+        if not np.all(np.isfinite(v)) or np.linalg.norm(v - guess) > reach:
+            return None
+    return None
+
+
+def _beyond(curve, u, w, t, bad) -> str:
+    """What the orbit is just beyond the end u: the bad trial's signature where it
+    converged on the curve's system, else the period-p orbit at the parameters BEYOND
+    further along t (Newton in phi alone, within BEYOND_PHI of the phase there): its
+    signature and multiplier, or none."""
+    sig = " ".join(w.signature())
+    if bad is not None and bad[1].signature() != w.signature():
+        return f"the curve's orbit has signature '{' '.join(bad[1].signature())}'"
+    v = u + BEYOND * t
+    try:
+        got = newton(curve.osc(v[1:]), float(v[0]), curve.d, curve.p)
+    except ValueError:
+        got = None
+    if got is None or abs(wrap(got.phi[0] - v[0])) > BEYOND_PHI:
+        return f"no period-{curve.p} orbit near its phase {BEYOND:g} further"
+    other = " ".join(got.signature())
+    return (f"the period-{curve.p} orbit {BEYOND:g} further has m = {got.multiplier:.6g} "
+            f"and signature '{other}'" + ("" if other != sig else " (the same)"))
 
 
 def _arclength(pts):

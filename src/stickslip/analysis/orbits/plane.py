@@ -140,8 +140,8 @@ def join_curves(curves, points, osc, parameters, bounds) -> xr.Dataset:
     ``s`` (all points, curve after curve): mu1, mu2, phi, multiplier, residual and
     ``curve_index`` (the point's curve); along ``curve``: curve_kind, curve_period,
     curve_direction (slip direction after the breakaway phi), curve_start and curve_line
-    (mu1 and mu2 of the special point) and curve_ends (``plots.orbits.curve_pieces``
-    reads it)."""
+    (mu1 and mu2 of the special point) and curve_ends (why each of its two ends is
+    there, one line each)."""
     n1, n2 = (_var(n) for n in parameters)
     cat = {v: np.concatenate([c[v].values for c in curves] or [np.zeros(0)])
            for v in (n1, n2, "phi", "multiplier", "residual")}
@@ -161,6 +161,7 @@ def join_curves(curves, points, osc, parameters, bounds) -> xr.Dataset:
          "curve_start": ("curve", np.array([sp.value for sp in points], float)),
          "curve_line": ("curve", np.array([value_of(sp.orbit.osc, parameters[1])
                                            for sp in points], float)),
-         "curve_ends": ("curve", np.array(["; ".join(sp.detail for sp in c.special)
+         "curve_ends": ("curve", np.array(["\n".join(sp.detail for sp in c.special
+                                                     if sp.kind == "end")
                                            for c in curves], dtype=str))},
         attrs=attrs)

@@ -29,6 +29,7 @@ FD_TRIES = 2
 MAX_CORRECTOR = 12        # Newton iterations of the corrector
 POLISH = 3                # further iterations of a tight correction
 CONTINUOUS = tuple(p for p in PARAMETERS if p not in ("M", "N"))
+DRIFT = 1.0               # a corrected point lies within DRIFT |s| of its predictor
 SECANT_DR = 1e-9          # a change of R this small says nothing of R_mu (rounding 1e-15 p)
 CACHE = 8                 # oscillators kept (the corrector and R_mu reuse a few values)
 
@@ -206,7 +207,9 @@ class Problem:
         Newton on (R, t.(u - pred)) with R_mu from base, each step halved until |R|
         decreases (R jumps where H does: a full step could land across); None if |R| <=
         1e-12 is not reached in MAX_CORRECTOR iterations.  tight: iterate on while |R|
-        halves (up to POLISH more times), for special points."""
+        halves (up to POLISH more times), for special points.  None as well where the
+        point found lies farther than DRIFT |s| from the predictor (not the next point of
+        the branch: the curve there bends more than a step this long allows)."""
         t = base.tangent
         u = base.u + s * t
         w = self.walk(u[0], u[1])
@@ -246,6 +249,10 @@ class Problem:
             if got is not None and got[0].closes:
                 best = Point(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
                              walk=got[0])
+        if best is not None and np.hypot(*(best.u - base.u - s * t)) > DRIFT * abs(s):
+            # the hyperplane meets the solution set again far away (the branch beyond a
+            # jump of H, another branch): not the point next to base; a smaller step
+            return None
         return best
 
     def at_value(self, base: Point, mu: float) -> Point | None:

@@ -42,6 +42,7 @@ MAX_ROOT = 100            # regula falsi iterations
 MAX_BISECT = 80           # bisections of a grazing bracket
 S_BRACKET = 5e-12         # final width in s of a grazing bracket
 M_TOL = 1e-13             # |m -+ 1| accepted as a root
+F_FAIL = 1e-6             # |m -+ 1| left this large: f has no root between the points
 M_ROUND = 1e-14           # rounding allowance of m, per breakaway of the orbit
 R_ROUND = 1e-15           # rounding allowance of R (a difference of two phases < 2 pi)
 SAMPLES = 256             # samples per segment when searching the grazing extrema
@@ -90,7 +91,8 @@ def locate_root(problem, a, s_b, f):
             side = 1
         if abs(fs) <= M_TOL or hi - lo < 1e-10:
             break
-    if not problem.tangent(best, a.tangent):
+    if not problem.tangent(best, a.tangent) or abs(f(best)) > F_FAIL:
+        # no root there after all (f jumped between a and b without passing 0)
         return None
     # f itself is known to ~p M_ROUND (rounding of the product of the p factors H')
     ds = (abs(f(best)) + problem.p * M_ROUND) / abs(slope) if slope else hi - lo

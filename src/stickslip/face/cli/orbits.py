@@ -73,7 +73,7 @@ def _curves(args, osc, branch):
                                     kinds=kinds)
     for c, sp in zip(curves, starts):
         print(f"{sp.kind} curve from {sp.parameter} = {sp.value:.12f}: {c.sizes['s']} "
-              f"points; ends: {'; '.join(e.detail for e in c.special)}")
+              f"points; ends: {'; '.join(e.detail for e in c.special if e.kind == 'end')}")
     ds = describe(join_curves(curves, starts, osc, names, bounds),
                   f"stickslip continue --curve {args.curve}: {args.curve} curves of the "
                   f"period-{args.period} orbit in ({names[0]}, {names[1]})")

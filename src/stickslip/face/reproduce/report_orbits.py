@@ -3,6 +3,8 @@ cascade and the curves over the map, every number from this run (:mod:`.orbits`)
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ...analysis.orbits.continuation import UNCONFIRMED
@@ -144,7 +146,11 @@ def _feigenbaum_text(c, eta) -> str:
     errors = np.abs(deltas - FEIGENBAUM) / FEIGENBAUM
     approach = errors[-1] < CONVERGED and (deltas.size < 2 or errors[-1] <= errors[-2])
     if approach:
-        return text + f"Here the last ratio is within {100 * errors[-1]:.1f} % of it."
+        close = [f"{100 * e:.1f} %" for e in errors[-2:]]
+        return text + (f"Here they approach it: the last {'two are' if len(close) == 2 else 'is'} "
+                       f"{' and '.join(close)} off (" + " -> ".join(f"{d:.2f}" for d in deltas)
+                       + "). The early ratios are far from it, as they may be: the limit is "
+                       "asymptotic, reached as the doublings accumulate.")
     text += (f"Here they do not: the last is {100 * errors[-1]:.0f} % off and they do not "
              "settle (" + " -> ".join(f"{d:.2f}" for d in deltas) + "; the limit is "
              "asymptotic, so early ratios may differ even for a smooth map, but the later "
@@ -164,16 +170,28 @@ def _feigenbaum_text(c, eta) -> str:
                    "not hold.")
     else:
         text += ("This run does not explain it: no branch of the cascade ends at a "
-                 "switching point (a grazing or a tangent breakaway) between the doublings. "
-                 "The period-40 and period-80 branches stop where the corrector can no "
-                 "longer bring |R| below 1e-12 (|m| grows along them), not at a "
-                 "discontinuity of H.")
+                 "switching point (a grazing or a tangent breakaway) between the doublings.")
     return text
 
 
+_MEETS = re.compile(r"meets a (\S+) .*\) at (\S+ = [^,]+, \S+ = \S+ \(error [^)]+\))")
+_SHORT_OF = re.compile(r"Newton failed \(step [^)]+\) at (\S+ = [^,]+, \S+ = [^:]+): "
+                       r"nearest switch a (\S+) \(z = ([^,)]+)")
+
+
 def _short(ends: str) -> str:
-    """A curve's ends without the repeated explanation (given once below the table)."""
-    return ends.replace(": a cusp, a grazing or the range edge", "")
+    """A curve's two ends (one line each, ``plane.join_curves``) for the table: where it
+    meets a grazing (kind, place, error), or where Newton fails short of one, not located;
+    other reasons as they are."""
+    out = []
+    for end in ends.split("\n"):
+        if m := _MEETS.search(end):
+            out.append(f"meets a {m[1]} at {m[2]}")
+        elif m := _SHORT_OF.search(end):
+            out.append(f"Newton failed at {m[1]}, short of a {m[2]} (z = {m[3]}): not located")
+        else:
+            out.append(end.replace(": a cusp, a grazing or the range edge", ""))
+    return "; ".join(out)
 
 
 def _curves(rep, data) -> list:
@@ -210,7 +228,11 @@ def _curves(rep, data) -> list:
         ones = float(np.mean(plane.period.values == 1))
         text += ("No period-1 curve: no period-1 orbit was found on the lines searched; "
                  f"{100 * ones:.0f} % of the map's points are of period 1. ")
-    text += ("A curve ends at the plane's edge or where Newton fails at every step down to "
-             "the step given (a cusp of a fold curve, or a grazing, where H^p stops being "
-             "smooth; grazing curves are not continued here).")
+    text += ("A curve ends at the plane's edge, or where it meets a grazing: a "
+             "codimension-two point (R = 0, m = c and the grazing function z = 0), located "
+             "by bisection along the curve to 1e-10 and named by the grazing function that "
+             "vanishes there. 'Not located' marks an end where Newton fails short of a "
+             "switch; the nearest one and its z are given. These are mostly slips that "
+             "reach belt speed almost tangentially, where H^p jumps within the difference "
+             "step of the orbit. Grazing curves themselves are not continued here.")
     return out + ["", text, ""]
