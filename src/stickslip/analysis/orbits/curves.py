@@ -125,23 +125,29 @@ class _Curve:
         # aimed just inside the valid side: z = 0 itself is where rounding decides the side
         return (np.array([w.residual, z - Z_AIM]), w) if math.isfinite(z) else None
 
-    def jacobian(self, u, f0):
+    def jacobian(self, u, f0, valid=None):
+        """J of (R, m - c) (or (R, z)) at u: R_phi = m - 1 analytic, the rest central
+        differences.  valid(g): which difference points count; where it rejects one side
+        (it keeps another signature, H^p jumped), that column is one-sided from the other.
+        None where a column has no side (valid None: where either side is missing).  On a
+        grazing curve, valid defaults to 'H^p did not jump' (R changes by < JUMP)."""
+        if valid is None and self.grazing:
+            def valid(g):
+                return abs(g[0][0] - f0[0][0]) <= JUMP
         J = np.empty((2, 3))
-        # R_phi = m - 1, analytic
         J[0, 0] = f0[1].multiplier - 1.0 if self.grazing else f0[0][1] + self.c - 1.0
         for j in range(3):
             h = FD_STEP * max(1.0, abs(u[j]))
             e = np.zeros(3)
             e[j] = h
             a, b = self.f(u + e), self.f(u - e)
-            if self.grazing:
-                a, b = (None if g is None or abs(g[0][0] - f0[0][0]) > JUMP else g
-                        for g in (a, b))
-            if self.grazing and (a is None) != (b is None):
-                # next to the curve: one-sided, from the side that keeps the signature
-                col = (a[0] - f0[0]) / h if b is None else (f0[0] - b[0]) / h
-            elif a is None or b is None:
+            if valid is not None:
+                a, b = (g if g is not None and valid(g) else None for g in (a, b))
+            if a is None and b is None or (valid is None and (a is None or b is None)):
                 return None
+            if a is None or b is None:
+                # next to the curve's end: one-sided, from the side that keeps the orbit
+                col = (a[0] - f0[0]) / h if b is None else (f0[0] - b[0]) / h
             else:
                 col = (a[0] - b[0]) / (2 * h)
             J[1, j] = col[1]
@@ -472,28 +478,10 @@ def _unreached(curve, pts, t, ds, J, further):
 
 
 def _end_jacobian(curve, u, f0, sig):
-    """The curve's Jacobian at u (as ``_Curve.jacobian``) with one-sided differences where
-    the other side changes the signature sig, H^p jumps or no orbit closes; None if both
-    sides do."""
-    J = np.empty((2, 3))
-    J[0, 0] = f0[0][1] + curve.c - 1.0
-    for j in range(3):
-        h = FD_STEP * max(1.0, abs(u[j]))
-        e = np.zeros(3)
-        e[j] = h
-        a, b = (None if g is None or g[1].signature() != sig
-                or abs(g[0][0] - f0[0][0]) > JUMP else g
-                for g in (curve.f(u + e), curve.f(u - e)))
-        if a is None and b is None:
-            return None
-        if a is None or b is None:
-            col = (a[0] - f0[0]) / h if b is None else (f0[0] - b[0]) / h
-        else:
-            col = (a[0] - b[0]) / (2 * h)
-        J[1, j] = col[1]
-        if j > 0:
-            J[0, j] = col[0]
-    return J
+    """The curve's Jacobian at u with one-sided differences where the other side changes
+    the signature sig, H^p jumps or no orbit closes; None if both sides do."""
+    return curve.jacobian(u, f0, valid=lambda g: g[1].signature() == sig
+                          and abs(g[0][0] - f0[0][0]) <= JUMP)
 
 
 def _chord(curve, J, t, base, s, guess, reach):
