@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import stickslip as ss
-from stickslip.core import _runner as R
 from stickslip.analysis.attractors import engine_states
+from stickslip.core import _runner as R
 from stickslip.core.maps import BatchRun, TailStats, map_batch, pack_rows
 from stickslip.core.periods import PERIOD_TOL, detect_period
 
@@ -60,7 +60,7 @@ def test_exponent_error_matches_numpy_and_propagates_nan():
     osc = ss.Oscillator(eta=1.8, M=1, N=3)
     rows = np.repeat(osc._row[None], 6, axis=0)
     orb = map_batch(rows, 400, 100, engine_states(osc, rng.uniform(-1, 1, 6), np.full(6, osc.xv),
-                                                  np.zeros(m := 6)))
+                                                  np.zeros(6)))
     A, err = orb.exponents_with_error(400)
     assert np.all(np.isfinite(err))
     assert np.allclose(err, numpy_spread(orb.derivative, orb.sum_log, 400), rtol=1e-12,

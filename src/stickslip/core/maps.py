@@ -7,10 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import parallel_chunksize
 
-from . import _runner as R
-from .backend import check_backend, run_map_batch_cuda
 from .._kernels.engine import run_map, run_map_batch
 from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
+from . import _runner as R
+from .backend import check_backend, run_map_batch_cuda
 from .model import Oscillator
 from .periods import PERIOD_TOL
 from .solution import MapOrbit, stop_reason

@@ -26,7 +26,7 @@ typically meets a grazing (a codimension-two point: R = 0, m = c, z = 0).  ``_en
 the switch by bisection in arclength from the last point, each trial corrected onto the
 curve at fixed arclength by chord Newton (the last point's Jacobian, one-sided on the side
 of its signature), to a width END_WIDTH; the grazing function closest to 0 there names it
-(|z| <= END_Z; a factor |H'| >= TANGENT_H: a tangent breakaway).  The end point is added to
+(|z| <= END_Z).  The end point is added to
 the curve, its "end" entry names the grazing, and the grazing is added to ``special`` as a
 SpecialPoint of its kind.  Where no grazing function is near 0 the reason stays a Newton
 failure, with the place located.
@@ -47,7 +47,6 @@ from .problem import CONTINUOUS, FD_STEP, check_bounds, check_parameter, value_o
 from .residual import iterate, wrap
 from .result import SpecialPoint, branch_attrs, make_branch
 from .special import GRAZINGS, grazing_functions
-from .tangent import _critical, tangent_phase
 
 __all__ = ["continue_curve"]
 
@@ -69,7 +68,6 @@ END_PROBES = 1e-4         # trials at ds, 2 ds, 4 ds, ... beyond the last point,
 END_WIDTH = 1e-10         # the end is bracketed to this width in arclength
 END_REACH = 10.0          # a trial converging farther than this times its step: not good
 END_Z = 1e-8              # a grazing function this close to 0 at the end names it
-TANGENT_H = 1e6           # a factor |H'| this large: a breakaway becomes tangent
 MAX_CHORD = 30            # chord-Newton iterations of one trial
 BEYOND = 1e-6             # arclength past the end at which the orbit there is described
 BEYOND_PHI = 1e-3         # rad: an orbit there this close to the end's phase is its own
@@ -359,8 +357,7 @@ def _end(curve, pts, t, ds, box):
     the last point's signature.  Trials at s = ds, 2 ds, 4 ds, ... <= END_PROBES find a bad
     one; bisection in s between the last good and the first bad one narrows the switch to
     END_WIDTH in arclength (so in each parameter).  Its kind: the grazing function closest
-    to 0 on the last good orbit (|z| <= END_Z), or a tangent breakaway where a factor H'
-    exceeds TANGENT_H."""
+    to 0 on the last good orbit (|z| <= END_Z; a tangent breakaway is one of them)."""
     u0, w0 = pts[-1]
     sig = w0.signature()
     f0 = curve.f(u0)
@@ -405,10 +402,7 @@ def _end(curve, pts, t, ds, box):
     osc = curve.osc(ug[1:])
     z = {k: v for k, v in grazing_functions(osc, wg).items() if math.isfinite(v)}
     kind = min(z, key=lambda k: abs(z[k])) if z else None
-    h_max = float(np.max(np.abs(wg.derivative)))
-    if h_max >= TANGENT_H or (kind == "tangent-breakaway" and abs(z[kind]) <= END_Z):
-        kind = "tangent-breakaway"
-    elif kind is not None and abs(z[kind]) > END_Z:
+    if kind is not None and abs(z[kind]) > END_Z:
         kind = None
     if kind is None:
         # no switching condition holds where the trials stop: not located
@@ -427,15 +421,7 @@ def _end(curve, pts, t, ds, box):
     last = (ug, wg) if sg > 0 else None
     where = f"{n1} = {ug[1]:.10f}, {n2} = {ug[2]:.10f} (error {error:.0e})"
     what = _beyond(curve, ug, wg, t, bad)
-    if kind == "tangent-breakaway":
-        j = _critical(osc, wg)
-        phi_j, d_j = float(wg.phi[j]), int(wg.direction[j])
-        phi_c = tangent_phase(osc, phi_j, d_j)
-        gap = f", {abs(phi_c - phi_j):.1e} rad from its tangency" if phi_c is not None else ""
-        detail = (f"breakaway {j} (phi = {np.mod(phi_j, 2 * math.pi):.10f}{gap}) becomes "
-                  f"tangent, largest |H'| = {h_max:.1e}")
-    else:
-        detail = f"z = {zk:.1e}"
+    detail = f"z = {zk:.1e}"
     orbit = f"orbit '{' '.join(wg.signature())}'"
     reason = (f"the {curve.kind} curve meets a {kind} ({GRAZINGS[kind]}) at {where}: "
               f"{detail}, {orbit}; beyond, {what}")
