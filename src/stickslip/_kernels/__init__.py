@@ -4,6 +4,7 @@ layout      the flat parameter row and its derived constants
 closed_form slip / stick solutions and their derivatives between events
 events      root search that cannot miss a switching event
 engine      event-to-event state machine, the map H and its derivative, batch entry
+orbit_stats a row's period, sum of ln|H'| and exponent error; the batch entry that takes them
 
 The scalar kernels are compiled with ``_nrt=False``: they never allocate, and without Numba's
 runtime no atomic reference count of the parameter array is taken around every call (that
