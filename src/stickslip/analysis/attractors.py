@@ -56,7 +56,7 @@ from ..core import _runner as R
 from ..core.maps import BatchRun, TailStats
 from ..core.metadata import describe
 from ..core.model import Oscillator
-from ..core.periods import MAX_PERIOD, circle_distance
+from ..core.periods import MAX_PERIOD, circle_distance, period_window
 from ..core.simulate import simulate
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
 
@@ -347,7 +347,7 @@ def tails_of(orb, tail_orb, n: int, max_period: int) -> _Tails:
     """_Tails of a computed batch: orb's orbits (their last n points the tails), the period
     over the last 2 max_period + 1 of them, the exponent and its error from tail_orb (the
     BatchOrbits of the n tail iterates), the kind of motion (classify)."""
-    period = detect_period(orb.phi[:, -min(n, 2 * max_period + 1):], max_period)
+    period = detect_period(orb.phi[:, -period_window(n, max_period)[0]:], max_period)
     return classified(orb, period, *tail_orb.exponents_with_error(n), n)
 
 
@@ -607,22 +607,25 @@ def _settled_on_cycle(phi, direction, rows, cyc, cyc_dir, before, tol, out):
         k = -1                                          # cycle point the last one was near
         for j in range(phi.shape[1] - 1, -1, -1):      # back from the end: stops at the answer
             f = phi[r, j]
-            if k >= 0:
-                q = before[k]
-                d = abs(f - cyc[q])
-                if min(d, 2.0 * math.pi - d) <= tol and direction[r, j] == cyc_dir[q]:
-                    k = q
-                    continue
+            if k >= 0 and _near(f, direction[r, j], cyc, cyc_dir, before[k], tol):
+                k = before[k]
+                continue
             hi = np.searchsorted(cyc, f)
             k = -1
             for q in (hi - 1, hi):
-                q = q % p
-                d = abs(f - cyc[q])
-                if min(d, 2.0 * math.pi - d) <= tol and direction[r, j] == cyc_dir[q]:
-                    k = q
+                if _near(f, direction[r, j], cyc, cyc_dir, q % p, tol):
+                    k = q % p
             if k < 0:
                 out[i] = j + 1
                 break
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _near(f, d, cyc, cyc_dir, q, tol) -> bool:
+    """The breakaway (phase f, slip direction d) lies within tol of cycle point q (on the
+    circle) and has its direction."""
+    e = abs(f - cyc[q])
+    return min(e, 2.0 * math.pi - e) <= tol and d == cyc_dir[q]
 
 
 # -- the catalogue ---------------------------------------------------------------------------

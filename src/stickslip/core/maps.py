@@ -12,7 +12,7 @@ from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
 from . import _runner as R
 from .backend import check_backend, run_map_batch_cuda
 from .model import Oscillator
-from .periods import PERIOD_TOL
+from .periods import PERIOD_TOL, period_window
 from .solution import MapOrbit, stop_reason
 
 __all__ = ["stick_slip_map", "map_batch", "BatchRun", "BatchOrbits", "TailStats", "pack_rows",
@@ -127,8 +127,7 @@ class TailStats:
         if keep != n or not 1 <= self.tail <= n:
             raise ValueError(f"tail statistics need every point kept and 1 <= tail <= n; got "
                              f"keep={keep}, n={n}, tail={self.tail}")
-        window = min(self.tail, 2 * self.max_period + 1)
-        max_p = min(self.max_period, (window - 1) // 2)
+        window, max_p = period_window(self.tail, self.max_period)
         m = args[0].shape[0]
         out = (np.zeros(m, np.int64), np.empty(m), np.empty(m))
         run_map_batch_tails(*args, self.tail, window, max_p, self.tol, *out)

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._kernels.orbit_stats import row_periods
 
-__all__ = ["detect_period", "circle_distance", "PERIOD_TOL", "MAX_PERIOD"]
+__all__ = ["detect_period", "period_window", "circle_distance", "PERIOD_TOL", "MAX_PERIOD"]
 
 PERIOD_TOL = 1e-6        # rad: returns of the map closer than this count as the same point
 MAX_PERIOD = 64          # longest period MapOrbit.period looks for (as the sweeps)
@@ -21,6 +21,14 @@ MAX_PERIOD = 64          # longest period MapOrbit.period looks for (as the swee
 def circle_distance(d):
     """|d| taken on the circle: the distance of two phases d apart, in [0, pi]."""
     return np.abs((d + np.pi) % (2 * np.pi) - np.pi)
+
+
+def period_window(length: int, max_period: int) -> tuple[int, int]:
+    """(window, p_max) of the period test on an orbit of `length` points: the test looks at
+    the last min(length, 2 max_period + 1) of them, for periods up to min(max_period,
+    (window - 1) // 2) (a period p needs 2 p + 1 points)."""
+    window = min(length, 2 * max_period + 1)
+    return window, min(max_period, (window - 1) // 2)
 
 
 def detect_period(phi: np.ndarray, max_period: int | None = None,
@@ -32,7 +40,7 @@ def detect_period(phi: np.ndarray, max_period: int | None = None,
     """
     phi = np.atleast_2d(np.asarray(phi, dtype=float))
     m, L = phi.shape
-    max_period = (L - 1) // 2 if max_period is None else min(max_period, (L - 1) // 2)
+    max_period = (L - 1) // 2 if max_period is None else period_window(L, max_period)[1]
     period = np.zeros(m, dtype=np.int64)
     row_periods(phi, max_period, float(tol), period)
     return period

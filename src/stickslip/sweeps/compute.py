@@ -9,11 +9,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..analysis.attractors import canonical_order, count_attractors, engine_states, random_starts
 from ..analysis.classify import MOTIONS, classify_motion, detect_period
 from ..core import _runner as R
-from ..analysis.attractors import (canonical_order, count_attractors, engine_states,
-                                   random_starts)
 from ..core.maps import BatchRun, pack_rows
+from ..core.periods import period_window
 from .plan import _DTYPES, BATCH_BYTES, _Plan
 
 
@@ -25,7 +25,7 @@ def _last_finite(x: np.ndarray) -> np.ndarray:
 
 def _variables(plan: _Plan, orb) -> dict:
     exponent, error = orb.exponents_with_error(plan.n)
-    window = min(plan.keep, 2 * plan.max_period + 1)
+    window = period_window(plan.keep, plan.max_period)[0]
     period = detect_period(orb.phi[:, -window:], plan.max_period)
     motion = classify_motion(period, exponent, error, orb.reasons())
     return {"lyapunov": exponent, "lyapunov_error": error, "period": period,

@@ -199,7 +199,7 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         special.append(SpecialPoint("end", f"{names[0]},{names[1]}", float(pts[-1][0][1]),
                                     None, error=0.0 if end is None else end.error,
                                     detail=reason))
-        if end is not None and end.kind != "end":
+        if end is not None:
             met.append(end)
     special += met             # the codimension-two points where the curve ends
     pts = halves[0][::-1] + halves[1][1:]
@@ -407,12 +407,12 @@ def _end(curve, pts, t, ds, box):
     if kind is None:
         # no switching condition holds where the trials stop: not located
         return _unreached(curve, pts, t, ds, J, None)
-    zk = z.get(kind, math.inf)
+    zk = z[kind]
     # error: the bracket, the shift the residuals left allow, and (where z is not yet 0
     # at the last good point) the distance to z = 0 extrapolated from the point before
     F = np.array([wg.residual, wg.multiplier - curve.c])
     error = (s_bad - sg) + float(np.linalg.norm(np.linalg.pinv(J) @ F))
-    if math.isfinite(zk) and len(pts) > 1:
+    if len(pts) > 1:
         (up, wp) = pts[-2]
         zp = grazing_functions(curve.osc(up[1:]), wp, only=kind)[kind]
         slope = (zk - zp) / np.linalg.norm(ug - up)

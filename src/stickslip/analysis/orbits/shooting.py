@@ -91,13 +91,9 @@ def shoot(walk: Walk, oscillator, mu: float, tol: float, row=None, target: float
 def _state(oscillator, phis, dirs, mu, row, target):
     """(the p one-step walks, F = (r_0 .. r_{p-1}[, row.(phi_0, mu) - target])) or None
     where a step does not reach its next breakaway in the next point's direction."""
-    try:
-        osc = oscillator(mu)
-    except ValueError:
-        return None
     p = len(phis)
-    segs = [iterate(osc, phis[i], dirs[i], 1) for i in range(p)]
-    if any(not s.ok or s.direction[1] != dirs[(i + 1) % p] for i, s in enumerate(segs)):
+    segs = _steps(oscillator, phis, dirs, mu)
+    if segs is None or any(s.direction[1] != dirs[(i + 1) % p] for i, s in enumerate(segs)):
         return None
     r = wrap(np.array([s.phi[1] for s in segs]) - np.roll(phis, -1))
     if row is None:
@@ -115,14 +111,19 @@ def _h_mu(oscillator, phis, dirs, mu):
 def images(oscillator, phis, dirs, mu):
     """H(phi_i) at mu for every i (one breakaway from each (phi_i, d_i)), or None where a
     step stops early or mu is not a valid parameter value."""
+    segs = _steps(oscillator, phis, dirs, mu)
+    return None if segs is None else np.array([s.phi[1] for s in segs])
+
+
+def _steps(oscillator, phis, dirs, mu):
+    """The walks of one breakaway from each (phi_i, d_i) at mu, or None where mu is not a
+    valid parameter value or a step stops early."""
     try:
         osc = oscillator(mu)
     except ValueError:
         return None
     segs = [iterate(osc, phis[i], int(dirs[i]), 1) for i in range(len(phis))]
-    if any(not s.ok for s in segs):
-        return None
-    return np.array([s.phi[1] for s in segs])
+    return None if any(not s.ok for s in segs) else segs
 
 
 def _newton_step(segs, F, row, h_mu):

@@ -164,19 +164,20 @@ def _doubling_scale(pd) -> float:
     it, each side's orbit by Newton from the doubling's phase), or 1e-6 max(1, |mu|) where
     that cannot be evaluated."""
     o, mu = pd.orbit, pd.value
-    h = BORN_H * max(1.0, abs(mu))
+    unit = max(1.0, abs(mu))
+    h = BORN_H * unit
     ms = []
     for v in (mu + h, mu - h):
         try:
             osc = oscillators_along(o.osc, pd.parameter, [v])[1][0]
             ms.append(newton(osc, o.phi[0], int(o.direction[0]), o.period).multiplier)
         except ValueError:
-            return 1e-6 * max(1.0, abs(mu))
+            return 1e-6 * unit
     slope = abs(ms[0] - ms[1]) / (2.0 * h)
     near = all(abs(m + 1.0) < 0.1 for m in ms)       # both on the doubling's orbit
     if not (near and math.isfinite(slope) and slope * h > BORN_H):
-        return 1e-6 * max(1.0, abs(mu))
-    return min(1.0 / slope, 1e-2 * max(1.0, abs(mu)))
+        return 1e-6 * unit
+    return min(1.0 / slope, 1e-2 * unit)
 
 
 # -- grazing functions ---------------------------------------------------------------------
