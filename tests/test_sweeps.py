@@ -1,5 +1,6 @@
 """Parameter-plane sweeps (issue 5): values, bit-identity, resume after SIGKILL, Dask."""
 
+import gc
 import os
 import shutil
 import signal
@@ -278,18 +279,43 @@ def test_killed_worker_sweep_completes_identical(slow_ref, client, tmp_path):
 
 
 # -- memory, progress, input -------------------------------------------------------------------
-def test_memory_stays_flat_as_the_grid_grows(tmp_path):
-    def peak(n_eta):
-        grid = {"eta": list(np.linspace(2.2, 2.4, n_eta)), "u0": [0.25, 0.5]}
-        tracemalloc.start()
-        sweeps.sweep(OSC, grid, n=400, transient=50, store=str(tmp_path / f"{n_eta}.zarr"),
-                     chunks=(2, 2), progress=False)
-        p = tracemalloc.get_traced_memory()[1]
+def _traced_peak(f) -> int:
+    """Peak traced bytes of f(), after collecting the garbage of earlier work (zarr's event
+    loop leaves cycles that would otherwise be counted against whichever call runs next)."""
+    gc.collect()
+    tracemalloc.start()
+    try:
+        f()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
         tracemalloc.stop()
-        return p
-    peak(2)                                       # warm caches
-    small, big = peak(4), peak(32)
-    assert big < 1.5 * small, (small, big)
+
+
+def test_memory_stays_flat_as_the_grid_grows(tmp_path):
+    # n = 4000 keeps tails of 2000 points (5 float64 arrays, 80 kB a point): a sweep that
+    # held the points' tails or results would grow by that much per point; it may grow only
+    # by the bookkeeping of its chunks (about 1 kB a point here, zarr's per-chunk I/O)
+    n, tail = 4000, 2000 * 5 * 8
+
+    def run(n_eta):
+        grid = {"eta": list(np.linspace(2.2, 2.4, n_eta)), "u0": [0.25, 0.5]}
+        return _traced_peak(lambda: sweeps.sweep(
+            OSC, grid, n=n, transient=50, store=str(tmp_path / f"{n_eta}.zarr"),
+            chunks=(2, 2), progress=False))
+    run(2)                                        # warm caches
+    small, big = run(4), run(64)
+    per_point = (big - small) / (2 * (64 - 4))
+    assert per_point < 0.05 * tail, (small, big, per_point)
+
+
+def test_grid_check_keeps_no_oscillator_per_value():
+    # issue 19, item 17: the check builds one Oscillator per value (about 1 kB each) and
+    # must let each go before the next; the values themselves cost 8 bytes each
+    from stickslip.sweeps.plan import _check_grid
+    values = np.linspace(1.0, 2.0, 20_000)
+    _check_grid(OSC, {"eta": values[:4]})
+    peak = _traced_peak(lambda: _check_grid(OSC, {"eta": values}))
+    assert peak / values.size < 200, peak / values.size
 
 
 def test_progress_bar_counts_chunks(tmp_path, capsys):

@@ -8,12 +8,13 @@ is an Oscillator field (PARAMETERS) or one harmonic of a general forcing, writte
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 
 import numpy as np
 
 from ..core.model import Oscillator
 
-__all__ = ["PARAMETERS", "oscillators_along", "values_of"]
+__all__ = ["PARAMETERS", "iter_oscillators_along", "oscillators_along", "values_of"]
 
 PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
 _HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
@@ -21,6 +22,17 @@ _HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
 
 def oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
     """(dimension name, one validated Oscillator per value)."""
+    dim, oscs = iter_oscillators_along(osc, parameter, values)
+    return dim, list(oscs)
+
+
+def iter_oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, Iterator[Oscillator]]:
+    """(dimension name, an iterator of one validated Oscillator per value).
+
+    The name, shape and finiteness are checked at once; each value's own checks (its range)
+    run as the iterator reaches it, so a long grid axis is checked without keeping an
+    Oscillator per value (issue 19, item 17).
+    """
     if not isinstance(parameter, str):
         raise ValueError(f"parameter must be a string, one of {', '.join(PARAMETERS)} or "
                          f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
@@ -40,7 +52,7 @@ def oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, list[Osc
         raise ValueError(f"parameter {parameter!r} is unused by a general forcing; sweep "
                          "'amplitudes[k]' instead")
     # .item(): a Python number; M and N are then checked to be whole by the Oscillator
-    return parameter, [osc.replace(**{parameter: v.item()}) for v in arr]
+    return parameter, (osc.replace(**{parameter: v.item()}) for v in arr)
 
 
 def _harmonic_oscillators(osc, field, k, arr):
@@ -50,17 +62,19 @@ def _harmonic_oscillators(osc, field, k, arr):
     base = getattr(osc, field)
     if k >= len(base):
         raise ValueError(f"parameter '{field}[{k}]': k must be in [0, {len(base) - 1}]")
-    out = []
-    for v in arr:
+
+    def with_harmonic(v):
         new = list(base)
         new[k] = float(v)
-        out.append(osc.replace(**{field: tuple(new)}))
-    return f"{field}_{k}", out
+        return osc.replace(**{field: tuple(new)})
+    return f"{field}_{k}", (with_harmonic(v) for v in arr)
 
 
 def values_of(oscs, parameter) -> np.ndarray:
-    """The value of `parameter` in each oscillator (the coordinate of a sweep)."""
+    """The value of `parameter` in each oscillator (the coordinate of a sweep); `oscs` may
+    be an iterator, consumed one oscillator at a time."""
     h = _HARMONIC.match(parameter)
     if h:
-        return np.array([getattr(o, h.group(1))[int(h.group(2))] for o in oscs])
+        field, k = h.group(1), int(h.group(2))
+        return np.array([getattr(o, field)[k] for o in oscs])
     return np.array([getattr(o, parameter) for o in oscs])

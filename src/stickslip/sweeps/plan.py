@@ -12,7 +12,7 @@ import numpy as np
 
 from ..analysis.classify import EXPONENT_TOL, PERIOD_TOL
 from ..analysis.attractors import check_starts
-from ..analysis.parameters import PARAMETERS, oscillators_along, values_of
+from ..analysis.parameters import PARAMETERS, iter_oscillators_along, oscillators_along, values_of
 from ..core import _runner as R
 from ..core.backend import check_backend
 from ..core.maps import pack_rows
@@ -188,10 +188,10 @@ def _check_grid(osc: Oscillator, grid) -> tuple[tuple, tuple, tuple]:
         # point (_coprime), not refused
         on = osc.replace(**{({"M", "N"} - {name}).pop(): 1}) if name in _INT_AXES else osc
         try:                       # the parameter checks of bifurcation(), one axis at a time
-            dim, oscs = oscillators_along(on, name, vals)
+            dim, oscs = iter_oscillators_along(on, name, vals)
+            arr = values_of(oscs, name)         # one Oscillator alive at a time
         except ValueError as e:
             raise ValueError(f"grid axis {name!r}: {e}") from None
-        arr = values_of(oscs, name)
         if len(np.unique(arr)) != len(arr):
             raise ValueError(f"grid axis {name!r}: values must not repeat")
         names.append(name)
