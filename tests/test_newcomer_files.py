@@ -388,3 +388,28 @@ def test_dense_solution_vs_solve_ivp(osc):
             np.testing.assert_allclose(traj(t), f(t), rtol=0, atol=1e-8)
             checked += 1
     assert checked >= 20
+
+
+def test_lyapunov_map_draws_red_only_where_chaotic():
+    # issue 19, item 7: a quasi-periodic point with A = 8.3e-4 +- 5.2e-3 was drawn darkest
+    # red; red must follow the classification (A > 0 beyond its error)
+    import xarray as xr
+    lyap = np.array([[0.05, 8.3e-4], [-0.5, 0.03]])
+    err = np.array([[1e-3, 5.2e-3], [1e-4, 2e-3]])
+    period = np.array([[0, 0], [1, 0]])
+    motion = np.array([["chaotic", "quasi-periodic"], ["periodic", "chaotic"]])
+    coords = {"eta": [1.0, 2.0], "u0": [0.1, 0.2]}
+    ds = xr.Dataset({"lyapunov": (("eta", "u0"), lyap),
+                     "lyapunov_error": (("eta", "u0"), err),
+                     "period": (("eta", "u0"), period)}, coords=coords)
+    for data in (ds.assign(motion=(("eta", "u0"), motion)), ds):   # stored or derived label
+        mesh = pm.plot_map(data, "lyapunov").collections[0]
+        drawn = np.asarray(mesh.get_array()).reshape(2, 2).T     # back to (eta, u0)
+        rgba = mesh.to_rgba(drawn)
+        assert drawn[0, 1] == 0.0                                # quasi-periodic: A = 0
+        assert np.allclose(rgba[0, 1, :3], mesh.to_rgba(0.0)[:3])
+        for i, j in ((0, 0), (1, 1)):                            # chaotic: red
+            r, g, b = rgba[i, j, :3]
+            assert drawn[i, j] == lyap[i, j] and r > g + 0.2 and r > b + 0.2
+        r, g, b = rgba[1, 0, :3]
+        assert b > r + 0.2                                        # contracting: blue

@@ -2,6 +2,9 @@
 
 lyapunov         heat map, diverging colours centred on A = 0 (blue contracting /
                  periodic, red chaotic), each side scaled to its 99th percentile of |A|;
+                 red is kept for the points classified chaotic (A > 0 beyond its error,
+                 :func:`stickslip.analysis.classify.classify_motion`): a positive A within
+                 its error (quasi-periodic, unresolved) is drawn white, as A = 0;
 period, motion   categorical maps: one colour per value (the most frequent periods, the rest
                  "other"), a legend instead of a colour bar; qualitative palettes in which
                  neighbouring values differ (each motion keeps its colour on every map);
@@ -13,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.classify import MOTIONS
+from ..analysis.classify import MOTIONS, classify_motion
 
 __all__ = ["plot_map", "save_map", "MAP_VARIABLES", "MULTISTART_VARIABLES"]
 
@@ -107,6 +110,7 @@ def plot_map(ds, var: str = "lyapunov", ax=None):
         cmap = cmap.with_extremes(bad="0.85")
         norm = ticks = None
         if var == "lyapunov":
+            z = _significant_exponent(ds, z)
             lo, hi = _limit(z, -1), _limit(z, +1)
             norm = colors.TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
             ticks = _two_sided_ticks(lo, hi)
@@ -121,6 +125,23 @@ def plot_map(ds, var: str = "lyapunov", ax=None):
                       if k in ds.attrs and k not in (xdim, ydim))
     ax.set_title(fixed, fontsize="medium")
     return ax
+
+
+def _significant_exponent(ds, z):
+    """The exponent plane as drawn: A > 0 kept only where the motion is "chaotic".
+
+    A positive exponent that does not exceed its convergence error cannot be told from 0
+    (issue 19: a quasi-periodic point with A = 8.3e-4 +- 5.2e-3 was drawn darkest red).  The
+    motion is the store's own label; a Dataset without one is classified here by the rule
+    that labelled the sweeps."""
+    if "motion" in ds:
+        motion = _plane(ds, "motion")[2]
+    else:
+        err = _plane(ds, "lyapunov_error")[2] if "lyapunov_error" in ds else None
+        period = _plane(ds, "period")[2] if "period" in ds else np.zeros(z.shape)
+        motion = classify_motion(period.ravel(), z.ravel(),
+                                 None if err is None else err.ravel()).reshape(z.shape)
+    return np.where((z > 0) & (motion != "chaotic"), 0.0, z)
 
 
 def _category_colours(names) -> list:
