@@ -50,11 +50,16 @@ def test_simulate_map_poincare_write_files(tmp_path):
     np.testing.assert_allclose(p["x"].values, sec.x)
 
 
-def test_bifurcation_command(tmp_path):
+def test_bifurcation_command(tmp_path, capsys):
     out = tmp_path / "b.nc"
     assert main(["bifurcation", "--M", "1", "--N", "3", "--range", "2.40", "2.50",
                  "--num", "6", "--n", "20", "--transient", "100", "--follow", "both",
                  "-o", str(out)]) == 0
+    # issue 19: each sweep counts its own 6 values (not "periodic: 12" for 6 values)
+    counts = capsys.readouterr().out
+    for sweep in ("forward", "backward"):
+        line = counts.split(f"{sweep}: ", 1)[1].split(";")[0].split("\n")[0]
+        assert sum(int(c.split(": ")[1]) for c in line.split(", ")) == 6, counts
     ds = xr.load_dataset(out, engine="scipy")
     ref = ss.bifurcation(ss.Oscillator(M=1, N=3), "eta", np.linspace(2.4, 2.5, 6), n=20,
                          transient=100, follow="both")

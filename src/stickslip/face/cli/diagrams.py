@@ -32,9 +32,7 @@ def cmd_bifurcation(args):
                          follow=follow, lyapunov=lyap, backend=args.backend,
                          **start_kwargs(args))
     describe(ds, ds.attrs["title"])
-    motions, counts = np.unique(ds["motion"].values, return_counts=True)
-    print(", ".join(f"{m}: {c}" for m, c in zip(motions, counts))
-          + (" (interrupted)" if ds.attrs["interrupted"] else ""))
+    print(motion_counts(ds["motion"]) + (" (interrupted)" if ds.attrs["interrupted"] else ""))
     finish(args, ds, lambda: plots.plot_bifurcation(
         ds, title=plots.parameter_title(ds.attrs, skip=(args.parameter,))))
     if ds.attrs["interrupted"]:
@@ -42,6 +40,18 @@ def cmd_bifurcation(args):
         raise Interrupted(f"kept the {done} of {ds['motion'].size} diagram points finished, "
                           f"in {args.out} (the others: motion {NOT_COMPUTED!r}); run the same "
                           "command again to compute them all")
+
+
+def motion_counts(motion) -> str:
+    """The motions of a diagram counted per parameter value: "periodic: 250, chaotic: 50",
+    one such list per sweep when followed both ways (each sweep visits every value)."""
+    def counted(values):
+        kinds, counts = np.unique(values, return_counts=True)
+        return ", ".join(f"{m}: {c}" for m, c in zip(kinds, counts))
+    if "sweep" not in motion.dims:
+        return counted(motion.values)
+    return "; ".join(f"{s}: {counted(motion.sel(sweep=s).values)}"
+                     for s in motion["sweep"].values)
 
 
 def register(sub) -> None:
