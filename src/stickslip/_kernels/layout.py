@@ -7,7 +7,7 @@ else.  ``derive`` fills every derived constant from the base entries, so the Pyt
 writes only the paper's quantities.
 
 Base entries (written by :mod:`stickslip.core.model`)
-    LAM   lambda, viscous damping ratio c/(m omega_0)            (dimensionless, >= 0)
+    LAM   lambda = c/(m omega_0), twice the damping ratio        (dimensionless, >= 0)
     XFK   x_fk, kinetic friction displacement mu_k F_N / k       (length)
     XFS   x_fs, static friction displacement  mu_s F_N / k       (length, >= x_fk)
     XV    x_v, belt speed v_0 / omega_0                          (length)

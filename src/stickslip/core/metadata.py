@@ -103,7 +103,7 @@ _TABLE = {
     # the parameters, as grid axes
     "eta": ("frequency ratio eta = omega_1 / omega_0", "1"),
     "u0": ("excitation amplitude u0", "1"),
-    "lam": ("damping ratio lambda", "1"),
+    "lam": ("viscous damping lambda = c/(m omega_0)", "1"),
     "xfk": ("kinetic friction x_fk", "1"),
     "xfs": ("static friction x_fs", "1"),
     "xv": ("belt speed x_v", "1"),

@@ -79,7 +79,8 @@ class Oscillator:
     u0 : float >= 0
         Amplitude P/(m omega_0^2) of each harmonic (length).
     lam : float >= 0
-        Damping ratio c/(m omega_0).  Any value: under-damped (< 2), critical (= 2) and
+        Viscous damping c/(m omega_0) (eq. 5), twice the damping ratio zeta = c/(2 m omega_0):
+        critical damping is lam = 2.  Any value: under-damped (< 2), critical (= 2) and
         over-damped (> 2) motion are all handled.
     xfk : float >= 0
         Kinetic friction displacement mu_k F_N / k (length).

@@ -166,7 +166,7 @@ def add_oscillator_options(p):
     g.add_argument("--eta", type=float, default=d.eta, help="omega_1/omega_0 (default 2/3)")
     g.add_argument("--M", type=int, default=d.M, help="nu = M/N (default 1)")
     g.add_argument("--N", type=int, default=d.N, help="nu = M/N (default 1)")
-    for name, what in (("u0", "excitation amplitude"), ("lam", "damping ratio lambda"),
+    for name, what in (("u0", "excitation amplitude"), ("lam", "damping lambda = c/(m omega_0), critical at 2"),
                        ("xfk", "kinetic friction x_fk"), ("xfs", "static friction x_fs"),
                        ("xv", "belt speed x_v")):
         g.add_argument(f"--{name}", type=float, default=getattr(d, name),
