@@ -115,3 +115,15 @@ def test_command_groups_register_their_subcommands(monkeypatch):
     monkeypatch.setattr(cli, "GROUPS", (*cli.GROUPS, fake))
     args = build_parser().parse_args(["plane"])
     assert callable(args.func)
+
+
+def test_lam_is_described_as_the_papers_damping(capsys):
+    # issue 19, item 15: lam = c/(m omega_0) is twice the damping ratio (critical at 2);
+    # the help called it "the damping ratio"
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    lam = text.rsplit("--lam LAM", 1)[1].split("--xfk", 1)[0]
+    assert "c/(m omega_0)" in lam and "critical at 2" in lam and "damping ratio" not in lam
+    from stickslip.core.metadata import variable_attrs
+    assert "damping ratio" not in variable_attrs("lam")["long_name"]
