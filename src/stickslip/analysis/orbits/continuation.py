@@ -30,7 +30,17 @@ import numpy as np
 from ...core import _runner as R
 from ...core.model import _real
 from .curves import continue_curve
-from .problem import CONTINUOUS, Point, Problem, check_bounds, check_parameter, value_of
+from .find import _minimal_period, check_minimal_period
+from .problem import (
+    CONTINUOUS,
+    Point,
+    Problem,
+    check_bounds,
+    check_parameter,
+    bound_reason,
+    first_step,
+    value_of,
+)
 from .result import Branch, PeriodicOrbit, SpecialPoint, branch_attrs, make_branch
 from .special import (
     GRAZINGS,
@@ -51,6 +61,7 @@ MAX_TURN = 0.3            # radians between successive tangents
 Z_CONFIRM = 1e-6          # a grazing function this close to 0 confirms a switching point
 UNCONFIRMED = "the corrector stopped"
 DS_DISCONTINUITY = 1e-7   # a corrector failing below this step: H^p jumps there
+CLOSED = 1e-8             # a branch back at its start lands this close to it (|(phi, mu)|)
 
 
 def continuation(orb, parameter: str | None = None, bounds=None, ds: float | None = None,
@@ -66,8 +77,10 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
         Any continuous sweepable parameter: "eta", "u0", "lam", "xfk", "xfs", "xv", or
         "amplitudes[k]" / "phases[k]" of a general forcing.
     bounds : (lo, hi) containing the orbit's parameter value; the branch stops at them.
-    ds : first step in arclength of (phi [rad], mu); default (hi - lo) / 200.
-    ds_max : largest step; default (hi - lo) / 20.
+    ds : first step in arclength of (phi [rad], mu), in (0, hi - lo]; default (hi - lo) /
+        200; at most ds_max.
+    ds_max : largest step; default (hi - lo) / 20 (it may exceed hi - lo: the arclength
+        counts phi too).
     max_points : bound on the points of the whole branch; max_steps: on the corrector
         calls (default 4 max_points).
     at : a "period-doubling" SpecialPoint of the Branch ``orb``: branch switching.  The
@@ -88,7 +101,9 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
     way down) with the parameter, phi (phase of the first breakaway), x (eq. 19), direction,
     multiplier m, stable (|m| < 1), signature, residual; variables along ``point`` hold all p
     breakaways.  ``branch.special`` lists the folds, period doublings, grazings and the two
-    ends, each with its parameter value (<= 1e-10) and orbit.
+    ends, each with its parameter value (<= 1e-10) and orbit, in their order along the
+    branch (increasing s: the end at the most negative s first, the other end last), not
+    by parameter value (the branch turns at folds).
     """
     settings = dict(ds=ds, ds_max=ds_max, max_points=max_points, max_steps=max_steps,
                     progress=progress)
@@ -114,8 +129,8 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     parameter = check_parameter(orb.osc, parameter)
     lo, hi = check_bounds(bounds, value_of(orb.osc, parameter), parameter)
     span = hi - lo
-    ds = _real("ds", ds, 0.0, lo_open=True) if ds is not None else span / 200
     ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / 20
+    ds = first_step(ds, ds_max, span, span / 200)
     max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
     max_steps = (4 * max_points if max_steps is None
                  else R.check_count("max_steps", max_steps, lo=1, hi=10**8))
@@ -128,8 +143,9 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
                                    walk=None), value_of(orb.osc, parameter))
     if start is None or not problem.tangent(start, None):
         raise ValueError("orb: the orbit does not converge again at its own parameter value")
+    check_minimal_period(start.walk, "orb")
     bar = _progress(progress, max_points)
-    halves, special = [], []
+    halves, specials = [], []
     budget = {"points": max_points - 1, "steps": max_steps}
     for k, sense in enumerate(senses):
         if budget.get("closed"):
@@ -139,13 +155,14 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
         share = 0.5 if k < len(senses) - 1 else 1.0
         pts, spec = _trace(problem, first, (lo, hi), ds, ds_max, budget, bar, share)
         halves.append(pts)
-        special += spec
+        specials.append(spec)
     if bar is not None:
         bar.close()
     down, up = halves if len(halves) == 2 else (halves[0][:1], halves[0])
     points = down[::-1] + up[1:]
     s = np.concatenate([-_arclength(down)[::-1], _arclength(up)[1:]])
-    special.sort(key=lambda sp: sp.value)
+    # along the branch (increasing s): each half's points come in the order traced
+    special = specials[0][::-1] + specials[1] if len(specials) == 2 else specials[0]
     return _dataset(problem, points, s, special, (lo, hi))
 
 
@@ -156,6 +173,15 @@ def _switch(branch, at, parameter, bounds, settings):
     if not isinstance(at, SpecialPoint) or at.kind != "period-doubling":
         raise ValueError(f"at must be a 'period-doubling' SpecialPoint of the branch; got "
                          f"{getattr(at, 'kind', at)!r}")
+    # the same point (or a copy of it: kind, parameter and value equal)
+    if not any(sp is at or (sp.kind, sp.parameter, sp.value) == (at.kind, at.parameter,
+                                                                at.value)
+               for sp in branch.special):
+        doublings = [f"{sp.value:.10g}" for sp in branch.special if sp.kind == at.kind]
+        raise ValueError(f"at: the period doubling at {at.parameter} = {at.value:.10g} "
+                         f"(period {at.orbit.period}) is not on this branch (period "
+                         f"{branch.attrs['period']}, its period doublings: "
+                         f"{', '.join(doublings) or 'none'}); pass the branch it was found on")
     parameter = parameter or branch.attrs["parameter"]
     bounds = bounds if bounds is not None else tuple(branch.attrs["bounds"])
     child, side = born_orbit(at)
@@ -179,7 +205,7 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
         budget["steps"] -= 1
         edge = _edge_ahead(a, ds, lo, hi)
         if edge is not None and a.mu == edge:
-            reason = f"reached {problem.parameter} = {edge:g}"
+            reason = bound_reason(problem.parameter, edge, a.mu)
             break
         b = problem.correct(a, ds)
         if b is not None and not problem.tangent(b, a.tangent):
@@ -208,14 +234,20 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
             if last is not None and problem.tangent(last, a.tangent):
                 special += _between(problem, a, last)
                 pts.append(last)
-            reason = f"reached {problem.parameter} = {land:g}"
+            reason = bound_reason(problem.parameter, land, pts[-1].mu)
+            break
+        if _minimal_period(b.walk) < problem.p:
+            # the branch has met the orbit of period q | p traversed p/q times (where that
+            # orbit doubles): beyond, its m = m_q^(p/q) would give false folds
+            reason = (f"the orbit becomes the period-{_minimal_period(b.walk)} orbit "
+                      f"traversed {problem.p // _minimal_period(b.walk)} times")
             break
         special += _between(problem, a, b)
         pts.append(b)
         budget["points"] -= 1
         if bar is not None:
             bar.update(1)
-        if _returned(pts, ds):
+        if _returned(problem, pts, ds):
             reason = "closed loop (the branch returns to its start)"
             budget["closed"] = True
             break
@@ -234,8 +266,13 @@ def _edge_ahead(a, ds, lo, hi):
     return hi if mu > hi else lo if mu < lo else None
 
 
-def _returned(pts, ds) -> bool:
-    """The last step passed the start again (phi on the circle), after leaving it."""
+def _returned(problem, pts, ds) -> bool:
+    """The last step passed the start again (phi on the circle), after leaving it.  The
+    start lies near the chord of the last step (within a quarter step: the chord leaves
+    the curve by ~ curvature ds^2 / 8) heading the same way as at the start (the other
+    sheet near a fold heads back) -- a necessary condition only; it is confirmed by the
+    corrector from the step's first point onto the hyperplane through the start, which
+    must land on the start itself (within CLOSED), not on another sheet nearby."""
     if len(pts) < 4:
         return False
     a, b, start = pts[-2].u, pts[-1].u, pts[0].u
@@ -243,10 +280,11 @@ def _returned(pts, ds) -> bool:
     shift = np.array([2 * math.pi * round((a[0] - start[0]) / (2 * math.pi)), 0.0])
     d, ab = start + shift - a, b - a
     t = np.clip(d @ ab / (ab @ ab), 0.0, 1.0)
-    # near: within a quarter step (the chord leaves the curve by ~ curvature ds^2 / 8);
-    # heading the same way as at the start (the other sheet near a fold heads back)
     same_way = pts[-1].tangent @ pts[0].tangent > 0.9
-    return bool(np.hypot(*(d - t * ab)) < 0.25 * ds and same_way)
+    if not (np.hypot(*(d - t * ab)) < 0.25 * ds and same_way):
+        return False
+    back = problem.correct(pts[-2], float(pts[-2].tangent @ d))
+    return back is not None and bool(np.hypot(*(back.u - start - shift)) < CLOSED)
 
 
 def _between(problem, a, b):
@@ -261,9 +299,11 @@ def _between(problem, a, b):
             if found is None:
                 continue
             pt, err = found
-            out.append(SpecialPoint(kind, problem.parameter, pt.mu, problem.orbit(pt),
-                                    error=err, detail=f"m = {pt.multiplier:.15g}"))
-    return out
+            out.append((float(a.tangent @ (pt.u - a.u)),
+                        SpecialPoint(kind, problem.parameter, pt.mu, problem.orbit(pt),
+                                     error=err, detail=f"m = {pt.multiplier:.15g}")))
+    # in their order along the step (both in one step: the nearer to a first)
+    return [sp for _, sp in sorted(out, key=lambda e: e[0])]
 
 
 def _grazing(problem, a, s_b):

@@ -43,7 +43,16 @@ from ...core import _runner as R
 from ...core.model import _real
 from ..parameters import oscillators_along
 from .find import TOL, newton, orbit_of
-from .problem import CONTINUOUS, FD_STEP, check_bounds, check_parameter, value_of
+from .problem import (
+    CONTINUOUS,
+    FD_STEP,
+    bound_reason,
+    check_bounds,
+    check_parameter,
+    check_plane,
+    first_step,
+    value_of,
+)
 from .residual import iterate, wrap
 from .result import SpecialPoint, branch_attrs, make_branch
 from .special import GRAZINGS, grazing_functions
@@ -173,8 +182,10 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         raise ValueError(f"a two-parameter curve starts at a SpecialPoint of kind "
                          f"{', '.join(map(repr, (*KINDS, *GRAZING_CURVES)))}; got "
                          f"{getattr(point, 'kind', point)!r}")
-    if len(parameters) != 2 or len(bounds) != 2:
-        raise ValueError("parameters must be a pair of names and bounds a pair of ranges")
+    parameters = check_plane(parameters)
+    if isinstance(bounds, str) or len(bounds) != 2:
+        raise ValueError(f"bounds must be a pair of ranges ((lo1, hi1), (lo2, hi2)); got "
+                         f"{bounds!r}")
     if point.parameter != parameters[0]:
         raise ValueError(f"parameters[0] must be the branch's parameter {point.parameter!r}; "
                          f"got {parameters[0]!r}")
@@ -182,8 +193,8 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     names = tuple(check_parameter(osc, p) for p in parameters)
     box = [check_bounds(b, value_of(osc, n), n) for n, b in zip(names, bounds)]
     span = min(hi - lo for lo, hi in box)
-    ds = span / 100 if ds is None else float(ds)
-    ds_max = span / 10 if ds_max is None else float(ds_max)
+    ds_max = span / 10 if ds_max is None else _real("ds_max", ds_max, 0.0, lo_open=True)
+    ds = first_step(ds, ds_max, span, span / 100)
     max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
     ds_min = _real("ds_min", ds_min, 0.0, lo_open=True)
     curve = _Curve(point, names, box)
@@ -221,14 +232,20 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     return make_branch(data, {"s": s}, attrs, special)
 
 
-def _on_edge(curve, u, u1, j, edge):
+def _on_edge(curve, u, u1, j, edge, J=None):
     """The curve point where parameter j equals edge, between u (inside) and u1: Newton on
-    (R, m - c, mu_j - edge) from the linear interpolation."""
+    (R, m - c, mu_j - edge) from the linear interpolation.  On a grazing curve with J (the
+    Jacobian at u) given, the interpolation is first moved to the side where the orbit
+    keeps its signature (``_valid_side``: the chord of a curved grazing curve can leave
+    it, and the corrector needs a start there)."""
     w = (edge - u[1 + j]) / (u1[1 + j] - u[1 + j])
-    guess = u + w * (u1 - u)
+    on = u + w * (u1 - u)             # on the edge: the corrector's target hyperplane
+    guess = _valid_side(curve, on, J) if curve.grazing and J is not None else on
+    if guess is None:
+        return None
     e = np.zeros(3)
     e[1 + j] = 1.0
-    got = _correct(curve, guess, e, guess)
+    got = _correct(curve, guess, e, on)
     return None if got is None else got[:2]
 
 
@@ -330,10 +347,10 @@ def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
         if out:
             j = out[0]
             edge = min(max(u1[1 + j], box[j][0]), box[j][1])
-            last = _on_edge(curve, u, u1, j, edge)
+            last = _on_edge(curve, u, u1, j, edge, J)
             if last is not None:
                 pts.append(last)
-            reason = f"reached {curve.names[j]} = {edge:g}"
+            reason = bound_reason(curve.names[j], edge, float(pts[-1][0][1 + j]))
             break
         t1 = _tangent(J1, t)
         u, w, t, J = u1, w1, t1, J1

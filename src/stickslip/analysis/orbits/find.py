@@ -27,7 +27,7 @@ from .residual import (
 from .result import PeriodicOrbit
 from .shooting import STALL, shoot
 
-__all__ = ["find_orbit", "periodic_orbits", "orbit_of"]
+__all__ = ["find_orbit", "periodic_orbits", "orbit_of", "check_minimal_period"]
 
 TOL = 1e-12               # |R| at a solution
 MAX_NEWTON = 60           # Newton iterations from a guess
@@ -36,6 +36,8 @@ MAX_BRACKET = 200         # iterations of the bracketed solver (bisection alone 
 SAME_POINT = 1e-9         # two breakaways closer than this in phase are the same point
 REFINE = 8                # subintervals of a grid interval that may hide two roots
 MAX_DEPTH = 4             # refinement levels
+#: stop reasons of a map run that mean the motion goes on without sticking
+STROBE_REASONS = ("no breakaway", "permanent slip")
 
 
 def orbit_of(osc: Oscillator, w: Walk) -> PeriodicOrbit:
@@ -108,23 +110,27 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     phi : float, optional
         Guess of one breakaway phase (eq. 16, radians).  None: the attractor reached after
         ``transient`` breakaways from the default start gives phi and direction.
-    period : int >= 1
-        p, breakaways per cycle (the minimal period is not checked: a period-1 orbit is also
-        a solution for p = 2).
+    period : int in [1, 1000]
+        p, breakaways per cycle: the orbit's minimal period.  An orbit of smaller period q
+        (a divisor of p: also a root of R^p, traversed p/q times) is refused with a
+        ValueError naming q (``check_minimal_period``).
     direction : +1 or -1, optional
         Slip direction after the breakaway (eq. 19 sign).  None with phi given: both are
         tried and the one that converges (from the smaller initial |R|) is returned.
 
     Returns a PeriodicOrbit with |R| <= 1e-12.  Raises ValueError naming the parameter for
-    bad input and when Newton does not converge (the message gives the residual).
+    bad input, when Newton does not converge (the message gives the residual) and when it
+    converges to an orbit of smaller period.
     """
     osc = R.check_oscillator(osc)
     p = check_period(period)
+    transient = R.check_count("transient", transient, lo=0)
     if phi is None:
-        att = stick_slip_map(osc, 1, transient=R.check_count("transient", transient, lo=0))
+        att = stick_slip_map(osc, 1, transient=transient)
         if len(att.phi) == 0:
             raise ValueError(f"phi: no breakaway after {transient} from the default start "
-                             f"({att.stop_reason}); give a guess phi")
+                             f"({att.stop_reason}); "
+                             + (_strobe_hint(att) or "give a guess phi"))
         phi = float(att.phi[0])
         direction = int(att.direction[0]) if direction is None else direction
     phi = _real("phi", phi)
@@ -133,10 +139,26 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     errors = []
     for d in dirs:
         try:
-            return orbit_of(osc, newton(osc, phi, d, p))
+            w = newton(osc, phi, d, p)
+            check_minimal_period(w, "period")
+            return orbit_of(osc, w)
         except ValueError as e:
             errors.append(str(e))
-    raise ValueError("; ".join(errors))
+    hint = _strobe_hint(stick_slip_map(osc, 1, transient=transient))
+    raise ValueError("; ".join(errors) + (f"; and from the default start {hint}" if hint
+                                          else ""))
+
+
+def _strobe_hint(att) -> str:
+    """Where the map run att (from the default start) found no breakaway because the motion
+    never sticks (it slips on, reversing at belt speed): the pointer to the stroboscopic
+    map's orbits, which need no breakaway; else ''."""
+    if len(att.phi) or att.stop_reason not in STROBE_REASONS:
+        return ""
+    return ("the motion never sticks, so it has no orbit of H (eq. 20, breakaway to "
+            "breakaway): find its periodic orbit as a fixed point of the stroboscopic map, "
+            "find_strobe_orbit(osc, x, v, phase=0.0, periods=k) from a guess (x, v) of the "
+            "state at that phase (e.g. the end of a simulate run)")
 
 
 def _abs_residual(osc, phi, d, p) -> float:
@@ -226,7 +248,21 @@ def _known(orbits, phi, d) -> bool:
     return False
 
 
+def check_minimal_period(w: Walk, name: str) -> None:
+    """ValueError (naming `name`) where the closed walk w is an orbit of smaller period q
+    than its p breakaways, traversed p/q times: its multiplier is then m_q^(p/q), so a
+    continuation of it would see m = +1 (a false fold) wherever the period-q orbit doubles."""
+    p, q = len(w.derivative), _minimal_period(w)
+    if q < p:
+        raise ValueError(f"{name}: the orbit found at phi = {w.phi[0]:.12g} (direction "
+                         f"{int(w.direction[0]):+d}) has minimal period {q}, not {p}: it is "
+                         f"the period-{q} orbit traversed {p // q} times; ask for "
+                         f"period={q}")
+
+
 def _minimal_period(w: Walk) -> int:
+    """The least q dividing p at which the walk's breakaway repeats (phase within
+    SAME_POINT, same direction)."""
     p = len(w.derivative)
     for q in range(1, p):
         if p % q == 0 and abs(wrap(w.phi[q] - w.phi[0])) < SAME_POINT and \

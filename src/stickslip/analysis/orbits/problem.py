@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.model import Oscillator
+from ...core.model import Oscillator, _real
 from ..parameters import PARAMETERS, oscillators_along, values_of
 from .find import MAX_HALVINGS, TOL, newton, orbit_of
 from .residual import Walk, iterate, wrap
@@ -57,6 +57,44 @@ def check_bounds(bounds, value, parameter) -> tuple[float, float]:
         raise ValueError(f"bounds ({lo:g}, {hi:g}) exclude the start: the orbit has "
                          f"{parameter} = {value!r}")
     return lo, hi
+
+
+def check_plane(parameters, labels=("parameters[0]", "parameters[1]")) -> tuple[str, str]:
+    """The two names of a parameter plane: a pair, the second not the first (a curve of
+    codimension one needs two parameters; with one repeated, its system has one).  labels:
+    how the two are named in the message (the CLI's options)."""
+    try:
+        first, second = parameters
+    except (TypeError, ValueError):
+        raise ValueError(f"parameters must be a pair of names (mu1, mu2); got "
+                         f"{parameters!r}") from None
+    if isinstance(parameters, str) or first == second:
+        raise ValueError(f"{labels[1]} must differ from {labels[0]} ({first!r}): a curve is "
+                         f"traced in a plane of two different parameters")
+    return first, second
+
+
+def bound_reason(name: str, bound: float, value: float) -> str:
+    """The reason of an end at a bound: "reached name = bound" where the last point is on
+    it (to 1e-12 relative), else the value at which the curve stopped short of it (the
+    point on the bound did not converge), to the digits that tell the two apart."""
+    if abs(value - bound) <= 1e-12 * max(1.0, abs(bound)):
+        return f"reached {name} = {bound:g}"
+    return (f"stopped at {name} = {value:.10g}, short of the bound {bound:g} (the point on "
+            "the bound did not converge)")
+
+
+def first_step(ds, ds_max: float, span: float, default: float) -> float:
+    """The first arclength step of a continuation over a parameter range of width span:
+    ds in (0, span] (ValueError beyond: a first step longer than the range leaves it at
+    once, past its folds and its end), `default` where None, and at most ds_max (the step
+    control's cap holds from the first step)."""
+    if ds is None:
+        ds = default
+    else:
+        ds = _real("ds", ds, 0.0, span, lo_open=True,
+                   rng=f"in (0, {span:g}] (at most the width of the bounds)")
+    return min(ds, ds_max)
 
 
 def value_of(osc: Oscillator, parameter: str) -> float:

@@ -132,31 +132,52 @@ def born_orbit(pd):
     """(the period-2p orbit born at the period doubling pd, its side: +1 / -1 where it exists
     for larger / smaller parameter values).
 
-    Near the doubling at (phi*, mu*) the new orbit's points sit at phi* +- delta with
-    delta ~ sqrt(|mu - mu*|), and its multiplier m_2p leaves +1 at the rate 4 |dm/dmu| of the
+    Near the doubling at (phi*, mu*) the new orbit's points sit at phi*_i +- delta_i with
+    delta_i ~ |v_i| sqrt(|mu - mu*|), v the doubling's eigenvector along the cycle (v_{i+1}
+    = H'(phi*_i) v_i), and its multiplier m_2p leaves +1 at the rate 4 |dm/dmu| of the
     period-p orbit's multiplier.  So the offsets in mu are taken in units of that orbit's
     own scale 1 / |dm/dmu| (``_doubling_scale``: it shrinks like Feigenbaum's delta^-k down
     a cascade, 2e-6 at the fifth doubling of Fig. 6), BORN_EPS of it: Newton on R^{2p} from
-    phi* +- delta at mu* +- eps for the offsets BORN_DELTA in turn.  The first solution of
-    minimal period 2p within BORN_NEAR of phi* (not the period-p orbit itself, also a root
-    of R^{2p}) with |m_2p - 1| < BORN_M is it."""
+    phi*_i +- delta at mu* +- eps for the offsets BORN_DELTA in turn.  The first solution of
+    minimal period 2p within BORN_NEAR of phi*_i (not the period-p orbit itself, also a root
+    of R^{2p}) with |m_2p - 1| < BORN_M is it.  The search starts at the orbit's first point
+    i = 0 and goes on, where none is found there, at the other points of the cycle in
+    increasing order of |v_i| (where delta_i is largest the born orbit can lie beyond
+    BORN_NEAR at every eps): so it does not depend on the point the cycle was solved at."""
     o, mu = pd.orbit, pd.value
-    p, d = 2 * o.period, int(o.direction[0])
     scale = _doubling_scale(pd)
+    for i in _search_order(o):
+        found = _born_at(o, pd.parameter, mu, scale, float(o.phi[i]), int(o.direction[i]))
+        if found is not None:
+            return found
+    raise ValueError(f"at: no period-{2 * o.period} orbit found next to the period doubling "
+                     f"at {pd.parameter} = {mu!r} from any of its {o.period} points")
+
+
+def _search_order(o) -> list:
+    """The points of the cycle o to search from: 0, then the others by increasing |v_i|,
+    v_i = prod_{k<i} H'(phi_k) (the doubling's eigenvector, v_0 = 1)."""
+    v = np.abs(np.cumprod(np.concatenate([[1.0], o.derivative[:-1]])))
+    return [0] + sorted(range(1, o.period), key=lambda i: (v[i], i))
+
+
+def _born_at(o, parameter, mu, scale, phi, d):
+    """(the born orbit, its side) by Newton on R^{2p} from phi +- delta (direction d, a
+    point of the period-p cycle o) at mu +- eps scale (``born_orbit``), or None."""
+    p = 2 * o.period
     for eps in BORN_EPS:
         for side in (1, -1):
-            osc = oscillators_along(o.osc, pd.parameter, [mu + side * eps * scale])[1][0]
+            osc = oscillators_along(o.osc, parameter, [mu + side * eps * scale])[1][0]
             for delta in BORN_DELTA:
                 for sgn in (1, -1):
                     try:
-                        w = newton(osc, o.phi[0] + sgn * delta, d, p)
+                        w = newton(osc, phi + sgn * delta, d, p)
                     except ValueError:
                         continue
-                    if (_minimal_period(w) == p and abs(wrap(w.phi[0] - o.phi[0])) < BORN_NEAR
+                    if (_minimal_period(w) == p and abs(wrap(w.phi[0] - phi)) < BORN_NEAR
                             and abs(w.multiplier - 1.0) < BORN_M):
                         return orbit_of(osc, w), side
-    raise ValueError(f"at: no period-{p} orbit found next to the period doubling at "
-                     f"{pd.parameter} = {mu!r}")
+    return None
 
 
 def _doubling_scale(pd) -> float:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ...core import _runner as R
 from ..parameters import oscillators_along
-from .problem import Point, Problem, check_bounds, check_parameter, value_of
+from .problem import Point, Problem, check_bounds, check_parameter, check_plane, value_of
 from .residual import iterate
 from .result import SpecialPoint, branch_attrs, make_branch
 from .tangent import locate_tangent_breakaway
@@ -54,8 +54,8 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
         raise ValueError(f"point must be a 'tangent-breakaway' SpecialPoint; got "
                          f"{getattr(point, 'kind', point)!r}")
     osc = point.orbit.osc
-    names = tuple(check_parameter(osc, p) for p in parameters)
-    if len(names) != 2 or names[0] != point.parameter:
+    names = tuple(check_parameter(osc, p) for p in check_plane(parameters))
+    if names[0] != point.parameter:
         raise ValueError(f"parameters must be a pair whose first is the branch's parameter "
                          f"{point.parameter!r}; got {parameters!r}")
     box = [check_bounds(b, v, n) for n, b, v in

@@ -117,7 +117,7 @@ def register(sub) -> None:
                         "grazing-slip and stick-reversal point; tangent-breakaway: the "
                         "curve where the branch's end at a tangent breakaway moves); writes "
                         "the curves (plot-map --curves)")
-    g.add_argument("--parameter2", default="u0",
+    g.add_argument("--parameter2", default=None,
                    help="the second parameter of the plane (default u0)")
     g.add_argument("--range2", nargs=2, type=float, metavar=("LO", "HI"), default=None,
                    help="the plane's range of --parameter2 (needed with --curve)")
@@ -129,10 +129,21 @@ def register(sub) -> None:
 
 
 def _check(args) -> None:
-    """Before any work: --range2 with --curve, then the outputs."""
-    if args.curve and args.range2 is None:
+    """Before any work: --parameter2 and --range2 only with --curve (without it they
+    would be ignored), --range2 with --curve, a plane of two parameters, then the
+    outputs."""
+    if not args.curve:
+        given = [o for o, v in (("--parameter2", args.parameter2), ("--range2", args.range2))
+                 if v is not None]
+        if given:
+            raise ValueError(f"{' and '.join(given)} only apply with --curve (a curve in the "
+                             f"plane of --parameter and --parameter2); without --curve the "
+                             f"branch is continued in --parameter alone")
+        return check_outputs(args)
+    args.parameter2 = args.parameter2 or "u0"
+    if args.range2 is None:
         raise ValueError(f"--curve {args.curve} needs --range2 LO HI, the range of "
                          f"--parameter2 {args.parameter2}")
-    if args.curve and args.parameter2 == args.parameter:
-        raise ValueError(f"--parameter2 must differ from --parameter ({args.parameter})")
+    from ...analysis.orbits.problem import check_plane
+    check_plane((args.parameter, args.parameter2), ("--parameter", "--parameter2"))
     check_outputs(args)
