@@ -62,6 +62,7 @@ Z_CONFIRM = 1e-6          # a grazing function this close to 0 confirms a switch
 UNCONFIRMED = "the corrector stopped"
 DS_DISCONTINUITY = 1e-7   # a corrector failing below this step: H^p jumps there
 CLOSED = 1e-8             # a branch back at its start lands this close to it (|(phi, mu)|)
+RETURN_STEPS = 8          # corrector steps that follow a branch back to its start
 
 
 def continuation(orb, parameter: str | None = None, bounds=None, ds: float | None = None,
@@ -270,9 +271,10 @@ def _returned(problem, pts, ds) -> bool:
     """The last step passed the start again (phi on the circle), after leaving it.  The
     start lies near the chord of the last step (within a quarter step: the chord leaves
     the curve by ~ curvature ds^2 / 8) heading the same way as at the start (the other
-    sheet near a fold heads back) -- a necessary condition only; it is confirmed by the
-    corrector from the step's first point onto the hyperplane through the start, which
-    must land on the start itself (within CLOSED), not on another sheet nearby."""
+    sheet near a fold heads back) -- a necessary condition only (a long step passes
+    near the start from another sheet).  It is confirmed where the step's end lies just
+    ahead of the start on the start's own piece of branch: ahead along the start's
+    tangent, and reached by following the branch forward from the start (``_reaches``)."""
     if len(pts) < 4:
         return False
     a, b, start = pts[-2].u, pts[-1].u, pts[0].u
@@ -283,8 +285,23 @@ def _returned(problem, pts, ds) -> bool:
     same_way = pts[-1].tangent @ pts[0].tangent > 0.9
     if not (np.hypot(*(d - t * ab)) < 0.25 * ds and same_way):
         return False
-    back = problem.correct(pts[-2], float(pts[-2].tangent @ d))
-    return back is not None and bool(np.hypot(*(back.u - start - shift)) < CLOSED)
+    end = b - shift
+    return bool(pts[0].tangent @ (end - start) > 0) and _reaches(problem, pts[0], end)
+
+
+def _reaches(problem, a, target) -> bool:
+    """Following the branch forward from a meets target: RETURN_STEPS corrector steps, each
+    from the last point along its own tangent by a share of the remaining distance along
+    it (short steps cannot jump to another sheet: the corrector refuses a point that
+    drifts farther than its step), the last onto the hyperplane through target, which it
+    must meet at target itself (within CLOSED)."""
+    pt = a
+    for left in range(RETURN_STEPS, 0, -1):
+        nxt = problem.correct(pt, float(pt.tangent @ (target - pt.u)) / left)
+        if nxt is None or not problem.tangent(nxt, pt.tangent):
+            return False
+        pt = nxt
+    return bool(np.hypot(*(pt.u - target)) < CLOSED)
 
 
 def _between(problem, a, b):
