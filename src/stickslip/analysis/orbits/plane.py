@@ -68,10 +68,11 @@ def curves_through(special, parameters, bounds, max_points: int = 400,
     period doubling; ``curves.GRAZING_CURVES`` for the grazings) among the special points
     of a branch, in the plane parameters over bounds, skipping a point on a curve already
     in ``curves`` (those of other points, or given).  Returns (curves, points), the lists
-    given extended."""
+    given extended.  The points are taken by increasing parameter value (a branch lists
+    them along its arclength), so a curve through several of them starts at the lowest."""
     curves = [] if curves is None else curves
     points = [] if points is None else points
-    for sp in special:
+    for sp in sorted(special, key=lambda sp: sp.value):
         if sp.kind in kinds and not _known(curves, points, sp, parameters, bounds):
             if sp.kind == "tangent-breakaway":
                 curves.append(continue_tangent_curve(sp, parameters, bounds,
