@@ -158,6 +158,9 @@ def test_find_orbit_points_to_find_strobe_orbit_for_motion_that_never_sticks():
     strobe = find_strobe_orbit(SLIP, x=0.0, v=0.0)
     assert strobe.stable and "stick" not in strobe.signature
     assert "reversal" in strobe.signature
+    # its continuation takes parameter steps: one beyond the range is refused too
+    with pytest.raises(ValueError, match=r"ds must be in \(0, 0.2\]"):
+        continuation(strobe, "eta", (1.9, 2.1), ds=10.0)
     # both are shown in the README's section and the guide
     readme = (ROOT / "README.md").read_text()
     section = readme.split("## Periodic orbits and continuation")[1].split("\n## ")[0]

@@ -120,7 +120,9 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
 
     Returns a PeriodicOrbit with |R| <= 1e-12.  Raises ValueError naming the parameter for
     bad input, when Newton does not converge (the message gives the residual) and when it
-    converges to an orbit of smaller period.
+    converges to an orbit of smaller period.  Where the motion from the default start
+    never sticks (no breakaway: slip with reversals only), the message points to
+    ``find_strobe_orbit``, the orbit as a fixed point of the stroboscopic map.
     """
     osc = R.check_oscillator(osc)
     p = check_period(period)

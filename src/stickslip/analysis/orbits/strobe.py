@@ -23,7 +23,7 @@ from ...core.model import Oscillator, _real
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from ._walk import strobe
-from .problem import check_bounds, check_parameter, value_of
+from .problem import check_bounds, check_parameter, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch
 from .special import segment_grazings
@@ -171,7 +171,7 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
     parameter = check_parameter(orb.osc, parameter)
     mu0 = value_of(orb.osc, parameter)
     lo, hi = check_bounds(bounds, mu0, parameter)
-    step = (hi - lo) / 100 if step is None else _real("ds", step, 0.0, lo_open=True)
+    step = first_step(step, math.inf, hi - lo, (hi - lo) / 100)
     max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
 
     def solve(mu, u):
