@@ -237,11 +237,11 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
                 pts.append(last)
             reason = bound_reason(problem.parameter, land, pts[-1].mu)
             break
-        if _minimal_period(b.walk) < problem.p:
+        q = _minimal_period(b.walk)
+        if q < problem.p:
             # the branch has met the orbit of period q | p traversed p/q times (where that
             # orbit doubles): beyond, its m = m_q^(p/q) would give false folds
-            reason = (f"the orbit becomes the period-{_minimal_period(b.walk)} orbit "
-                      f"traversed {problem.p // _minimal_period(b.walk)} times")
+            reason = f"the orbit becomes the period-{q} orbit traversed {problem.p // q} times"
             break
         special += _between(problem, a, b)
         pts.append(b)

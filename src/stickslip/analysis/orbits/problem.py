@@ -64,11 +64,13 @@ def check_plane(parameters, labels=("parameters[0]", "parameters[1]")) -> tuple[
     codimension one needs two parameters; with one repeated, its system has one).  labels:
     how the two are named in the message (the CLI's options)."""
     try:
+        if isinstance(parameters, str):
+            raise TypeError
         first, second = parameters
     except (TypeError, ValueError):
         raise ValueError(f"parameters must be a pair of names (mu1, mu2); got "
                          f"{parameters!r}") from None
-    if isinstance(parameters, str) or first == second:
+    if first == second:
         raise ValueError(f"{labels[1]} must differ from {labels[0]} ({first!r}): a curve is "
                          f"traced in a plane of two different parameters")
     return first, second
