@@ -20,6 +20,8 @@ Identification: when two tails are the same attractor.
                     disjoint invariant sets: they are told apart when those lie more than
                     a cell (2 pi / GRID_CELLS) apart.  Short tails sample a chaotic set
                     sparsely, and so does its exponent estimate: use n >= 1000 there;
+                    a tail shorter than classify.min_aperiodic_tail(max_period) (129 for
+                    max_period 64) is never put here: it is unresolved (issue 19);
     permanent slip  the same slip direction: for lam > 0 every slip motion tends to the
                     single steady response x_p(tau) -+ xfk of that direction (for lam = 0
                     the slip motions are a neutral family; it is one entry);
@@ -340,7 +342,7 @@ class _Runner:
         period, tail_sum, spread = run.tail_stats
         A = tail_sum / self.n
         return classified(run.orbits(), period, A, np.where(np.isfinite(A), spread, np.nan),
-                          self.n)
+                          self.n, self.max_period)
 
 
 def tails_of(orb, tail_orb, n: int, max_period: int) -> _Tails:
@@ -348,13 +350,14 @@ def tails_of(orb, tail_orb, n: int, max_period: int) -> _Tails:
     over the last 2 max_period + 1 of them, the exponent and its error from tail_orb (the
     BatchOrbits of the n tail iterates), the kind of motion (classify)."""
     period = detect_period(orb.phi[:, -period_window(n, max_period)[0]:], max_period)
-    return classified(orb, period, *tail_orb.exponents_with_error(n), n)
+    return classified(orb, period, *tail_orb.exponents_with_error(n), n, max_period)
 
 
-def classified(orb, period, A, err, n) -> _Tails:
+def classified(orb, period, A, err, n, max_period) -> _Tails:
     """_Tails of orb (BatchOrbits, the last n points of each row its tail) with the tails'
-    periods, exponents and their errors: their kinds of motion (classify)."""
-    kind = classify_motion(period, A, err, orb.reasons())
+    periods, exponents and their errors: their kinds of motion (classify; a tail shorter
+    than classify.min_aperiodic_tail(max_period) is never chaotic or quasi-periodic)."""
+    kind = classify_motion(period, A, err, orb.reasons(), tail=n, max_period=max_period)
     return _Tails(t=orb.t, phi=orb.phi, x=orb.x, direction=orb.direction,
                   derivative=orb.derivative, period=period, exponent=A, kind=kind,
                   mode=orb.final_states[:, 4].astype(np.int8), count=orb.count,
