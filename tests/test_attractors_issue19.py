@@ -31,3 +31,59 @@ def test_classify_needs_a_long_enough_tail():
     assert classify_motion(*args, tail=128).tolist() == ["unresolved"] * 2
     assert classify_motion(*args, tail=99, max_period=1).tolist() == ["unresolved"] * 2
     assert classify_motion(*args).tolist() == ["chaotic", "quasi-periodic"]   # unchecked
+
+
+# -- item 11: sizes are bounded up front ---------------------------------------------------------
+def _refused(capsys, argv, *words):
+    """main(argv) ends in one 'stickslip: error:' line holding every word, before any work."""
+    import time
+
+    from stickslip.face.cli import main
+    t = time.perf_counter()
+    with pytest.raises(SystemExit) as e:
+        main(list(map(str, argv)))
+    assert e.value.code == 2
+    seconds = time.perf_counter() - t
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("stickslip: error: "), err
+    assert all(w in err[0] for w in words), err[0]
+    assert seconds < 5, seconds
+    return err[0]
+
+
+@pytest.fixture
+def small_memory(monkeypatch):
+    """A memory limit of 300 MB, whatever the machine (its fraction of memory varies)."""
+    from stickslip.core import _runner as R
+    monkeypatch.setattr(R, "memory_limit", lambda: 300 * 10**6)
+
+
+def test_size_limits_library(small_memory):
+    """10**9 starts were killed for memory after 24 GB: now refused before any start is
+    drawn, by work (n + transient each) or, with short tails, by memory."""
+    with pytest.raises(ValueError, match=r"starts is too large: .*4e\+12 breakaways"):
+        attractors(OSC, starts=10**9)
+    with pytest.raises(ValueError, match=r"starts is too large: .*72.1 GB of memory.*300 MB"):
+        attractors(OSC, starts=10**9, n=3, transient=0)
+    from stickslip.analysis.basins import basins
+    grid = dict(x0=np.linspace(-8, 8, 4000), v0=np.linspace(-7, 9, 4000))
+    with pytest.raises(ValueError, match=r"4000 x 4000.*of memory.*--store"):
+        basins(OSC, **grid, n=3, transient=0)
+    from stickslip.sweeps import sweep
+    with pytest.raises(ValueError, match=r"starts is too large: .*of memory"):
+        sweep(OSC, {"eta": [2.4, 2.46]}, n=3, transient=0, starts=10**6, store="unused.zarr")
+
+
+def test_size_limits_cli(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    base = ["--M", 1, "--N", 3, "--eta", 2.46]
+    _refused(capsys, ["attractors", *base, "--starts", 10**8], "--starts", "breakaways",
+             "limit")
+    _refused(capsys, ["sweep", *base, "--grid", "eta=2.4:2.5:4", "--starts", 10**8],
+             "starts", "breakaways", "limit")
+    _refused(capsys, ["basins", *base, "--grid", "x0=-8:8:100000", "--grid",
+                      "v0=-7:9:100000"], "--grid", "100000 x 100000", "limit")
+    cont = ["continue", *base, "--parameter", "eta", "--range", 2.3, 2.6, "--diagram"]
+    _refused(capsys, [*cont, 10**8], "--diagram", "limit")
+    _refused(capsys, [*cont, -5], "--diagram", ">= 0")
+    assert not list(tmp_path.iterdir())          # nothing written

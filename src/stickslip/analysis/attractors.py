@@ -71,6 +71,9 @@ GRID_CELLS = 1024      # arcs of the circle per slip direction, for non-periodic
 OVERLAP = 0.5          # fraction of a tail's cells next to an attractor's that puts it there
 BATCH_BYTES = 64 * 2**20   # orbit arrays of the two kernel batches held at a time
 MAX_LENGTH = 1_000_000     # breakaways per start (n + transient), all kept: 40 MB a start
+# memory a start costs outside the batches: the start (given and sorted, 2 x 24 bytes), its
+# canonical place (8), provisional and final label and convergence time (2 x 8)
+BYTES_PER_START = 72
 _TWO_PI = 2.0 * np.pi
 _SEGMENT = {0: "stick", 1: "slip+", -1: "slip-"}
 #: long_name, units of the variables the catalogue and the basins write (CF)
@@ -708,6 +711,7 @@ def attractors(osc: Oscillator, starts=64, n: int = 2000, transient: int = 2000,
     """
     osc = R.check_oscillator(osc)
     n, transient, max_period = check_run(n, transient, max_period)
+    check_size(start_count(starts), n, transient)
     pts = check_starts(osc, starts, seed)
     order = canonical_order(pts)
     sorted_pts = pts[order]
@@ -742,6 +746,25 @@ def count_attractors(oscs, orb, k: int, n: int, max_period: int = MAX_PERIOD):
         count[p] = len(col.entries)
         largest[p] = max((e.count for e in col.entries), default=0) / k
     return count, largest
+
+
+def start_count(starts) -> int:
+    """How many starts ``starts`` asks for (k, or the rows of an array), without making
+    them; 0 where it is neither (check_starts then refuses it)."""
+    if isinstance(starts, (int, np.integer)) and not isinstance(starts, bool):
+        return int(starts)
+    try:
+        return int(np.shape(starts)[0])
+    except (TypeError, ValueError, IndexError):
+        return 0
+
+
+def check_size(m: int, n: int, transient: int, option: str = "starts",
+               per_start: int = BYTES_PER_START, hint: str = "") -> None:
+    """Refuse up front m starts of n + transient breakaways each beyond the size limits
+    (core._runner.check_size): work m (n + transient) breakaways, memory per_start bytes a
+    start and the two kernel batches; hint: added to a refusal for memory."""
+    R.check_size(option, m * per_start + 2 * BATCH_BYTES, m * (n + transient), hint)
 
 
 def check_run(n, transient, max_period) -> tuple[int, int, int]:

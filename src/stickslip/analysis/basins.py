@@ -22,13 +22,16 @@ import numpy as np
 from ..core import _runner as R
 from ..core.metadata import STUCK
 from ..core.model import Oscillator, _real
-from .attractors import (MAX_PERIOD, Catalogue, Labels, check_run, collect, described,
-                         settings)
+from .attractors import (MAX_PERIOD, Catalogue, Labels, check_run, check_size, collect,
+                         described, settings)
 from .fractality import DAZA_BOX, fractality
 
 __all__ = ["basins", "catalogue_of"]
 
 _NAMES = ("x0", "v0", "t0")
+# memory a grid start costs in memory: its label and convergence time (8 bytes), the
+# renumbered labels (4) and the copies the file writer makes of both (8), rounded up
+BYTES_PER_CELL = 24
 
 
 def _axis(name, values) -> np.ndarray:
@@ -128,6 +131,7 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     box = R.check_count("box", box)
     shape = tuple(len(v) for v in values)
     m = int(np.prod(shape))
+    _check_size(axes, shape, n, transient, store)
     sink = _InMemory(axes, values) if store is None else _Store(store, axes, values)
     col = collect(osc, _grid_starts(osc, axes, values, fixed), m, n, transient, max_period,
                   progress, "basins", sink)
@@ -143,6 +147,18 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
                      entropy_box=fr.box, uncertainty_exponent=fr.uncertainty_exponent)
     return sink.dataset(cat, f"stickslip basins of attraction over ({axes[0]}, {axes[1]})",
                         attrs)
+
+
+def _check_size(axes, shape, n, transient, store) -> None:
+    """Refuse up front a grid beyond the size limits (attractors.check_size): without a
+    store BYTES_PER_CELL a start is held (then the hint to stream), with one none."""
+    check_size(int(np.prod(shape)), n, transient,
+               option=f"the grid of starts ({axes[0]} x {axes[1]}: {shape[0]} x {shape[1]}, "
+                      "--grid)",
+               per_start=0 if store is not None else BYTES_PER_CELL,
+               hint="" if store is not None else
+               "stream the labels to disk with store= (--store STORE.zarr): memory then "
+               "stays flat in the number of starts")
 
 
 class _InMemory(Labels):

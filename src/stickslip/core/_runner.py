@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from numbers import Integral
 
 import numpy as np
@@ -15,6 +16,10 @@ from .model import Oscillator, _real
 MAX_STEPS = 200_000          # closed-form evaluations in one search
 MAX_EVENTS_PER_ITERATE = MAX_BETWEEN  # switching events between two breakaways (the kernel's)
 MAX_POINTS = 10_000_000      # points one call returns (each costs ~40 bytes of memory)
+MEMORY_FRACTION = 0.5        # of the physical memory (or the cgroup's limit): one call's cap
+# Breakaways one call may compute: ~2.5e5 a second per core were measured (the attractors
+# of Fig. 3(b) and Fig. 4), so 1e11 is ~8 hours on 16 cores, ~2.5 days on 2.
+MAX_WORK = 10**11
 
 
 def s_cap(osc: Oscillator) -> float:
@@ -39,6 +44,42 @@ def check_count(name: str, value, lo: int = 1, hi: int = 10**9) -> int:
     if not lo <= value <= hi:
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}]; got {value!r}")
     return int(value)
+
+
+def memory_limit() -> int:
+    """Bytes one call may hold: MEMORY_FRACTION of the physical memory (os.sysconf), or of
+    the cgroup's memory.max where that is lower (a container).  Not the free memory: that
+    changes from one minute to the next, and a refusal should not."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            total = min(total, int(f.read()))
+    except (OSError, ValueError):          # no cgroup v2 limit ("max") or not Linux
+        pass
+    return int(MEMORY_FRACTION * total)
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
+        if nbytes < 1000 or unit == "PB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1000
+
+
+def check_size(option: str, nbytes: float = 0.0, work: float = 0.0,
+               memory_hint: str = "") -> None:
+    """Refuse, before any work, a call estimated to need more than MAX_WORK breakaways or
+    memory_limit() bytes: one ValueError naming the option, the estimate and the limit.
+    Work is checked first; a memory refusal adds memory_hint (e.g. a store to stream to),
+    which is so given only where the work would be allowed."""
+    if work > MAX_WORK:
+        raise ValueError(f"{option} is too large: it needs about {work:.3g} breakaways of "
+                         f"work, above the limit of {MAX_WORK:.3g}")
+    limit = memory_limit()
+    if nbytes > limit:
+        raise ValueError(f"{option} is too large: it needs about {_size(nbytes)} of memory, "
+                         f"above the limit of {_size(limit)} ({MEMORY_FRACTION:g} of this "
+                         "machine's)" + (f"; {memory_hint}" if memory_hint else ""))
 
 
 def _remainder(row: np.ndarray, t, k):
@@ -92,6 +133,7 @@ def finite_or_raise(name: str, arr: np.ndarray) -> None:
         raise FloatingPointError(f"{name} has non-finite values: report this as a bug")
 
 
-__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "event_budget", "s_cap", "check_oscillator",
+__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "MAX_WORK", "check_size", "memory_limit",
+           "event_budget", "s_cap", "check_oscillator",
            "check_count", "split_time", "split_times", "start_state", "start_states",
            "finite_or_raise"]

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.classify import EXPONENT_TOL, PERIOD_TOL
-from ..analysis.attractors import check_starts
+from ..analysis.attractors import BYTES_PER_START, GRID_CELLS, check_starts
 from ..analysis.parameters import PARAMETERS, oscillators_along, values_of
 from ..core import _runner as R
 from ..core.backend import check_backend
@@ -244,7 +244,7 @@ def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
     store = _store_url(store)
     if store.startswith("file://"):      # fsspec's local files: make the folders
         storage_options = {"auto_mkdir": True, **(storage_options or {})}
-    return _Plan(base=osc, names=names, dims=dims, values=values,
+    return _checked_size(_Plan(base=osc, names=names, dims=dims, values=values,
                  chunks=_check_chunks(chunks, tuple(len(v) for v in values)),
                  n=R.check_count("n", n), transient=R.check_count("transient", transient, lo=0),
                  x0=float(x0), v0=None if v0 is None else float(v0), t0=float(t0),
@@ -252,7 +252,21 @@ def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
                  s_cap=_global_s_cap(osc, names, values), url=store,
                  storage_options=storage_options, backend=backend,
                  starts=_check_starts(osc, starts, seed),
-                 seed=R.check_count("seed", seed, lo=0, hi=2**63 - 1))
+                 seed=R.check_count("seed", seed, lo=0, hi=2**63 - 1)))
+
+
+def _checked_size(plan: _Plan) -> _Plan:
+    """The plan, refused up front beyond the size limits (core._runner.check_size): work
+    (1 + k) (n + transient) breakaways a grid point with k starts; memory two batches of
+    orbit tails and, with starts, one point's k whole tails, their cells of the circle grid
+    (attractors.GRID_CELLS, 2 a cell) and their starts (attractors.BYTES_PER_START)."""
+    k = 0 if plan.starts is None else plan.starts if isinstance(plan.starts, int) \
+        else len(plan.starts)
+    batch = min(plan.per_batch, math.prod(plan.chunks)) * 5 * 8 * plan.keep
+    held = 2 * batch + k * (5 * 8 * plan.n + 2 * GRID_CELLS + BYTES_PER_START)
+    R.check_size("starts" if k else "grid (its points, n and transient)", held,
+                 math.prod(plan.shape) * (1 + k) * (plan.n + plan.transient))
+    return plan
 
 
 def _check_starts(osc, starts, seed):

@@ -24,10 +24,11 @@ _START = ("x0", "v0", "t0")
 
 
 def cmd_attractors(args):
-    from ...analysis.attractors import attractors, random_starts
+    from ...analysis.attractors import attractors, check_size, random_starts
     osc = oscillator_from(args)
     if args.starts < 1:
         raise ValueError(f"--starts must be an integer >= 1; got {args.starts}")
+    check_size(args.starts + 1, args.n, args.transient, option="--starts")
     given = [[args.x0, osc.xv if args.v0 is None else args.v0, args.t0]]
     pts = np.concatenate([given, random_starts(osc, args.starts, args.seed)])
     cat = attractors(osc, starts=pts, n=args.n, transient=args.transient,

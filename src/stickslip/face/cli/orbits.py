@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import plots
+from ...core._runner import check_size
 from ...core.metadata import describe
 from ...plots.orbits import draw_branch, draw_curves
 from .options import (
@@ -18,6 +19,9 @@ from .options import (
 )
 
 __all__ = ["register"]
+
+_DIAGRAM = {"n": 50, "transient": 500}   # the --diagram's bifurcation, per value
+_DIAGRAM_BYTES = 4500     # memory a --diagram value holds, followed both ways (measured)
 
 EXAMPLES = {
     "continue": "stickslip continue --M 1 --N 3 --eta 2.45 --parameter eta --range 2.3 2.6 "
@@ -50,8 +54,8 @@ def cmd_continue(args):
     diagram = None
     if args.diagram:
         values = np.linspace(*args.range, args.diagram)
-        diagram = bifurcation(osc, args.parameter, values, n=50, transient=500,
-                              follow="both", lyapunov=False)
+        diagram = bifurcation(osc, args.parameter, values, **_DIAGRAM, follow="both",
+                              lyapunov=False)
     title = plots.parameter_title(branch.attrs, skip=(args.parameter,))
     finish(args, branch, lambda: draw_branch(branch, diagram, title))
 
@@ -128,8 +132,17 @@ def register(sub) -> None:
     p.set_defaults(check=_check)
 
 
+def _check_diagram(num: int) -> None:
+    """--diagram NUM: 0 (none) or a number of values within the size limits (two runs of
+    transient + n breakaways a value, followed both ways)."""
+    if num < 0:
+        raise ValueError(f"--diagram must be an integer >= 0 (0: no diagram); got {num}")
+    check_size("--diagram", num * _DIAGRAM_BYTES, num * 2 * sum(_DIAGRAM.values()))
+
+
 def _check(args) -> None:
-    """Before any work: --range2 with --curve, then the outputs."""
+    """Before any work: --diagram, --range2 with --curve, then the outputs."""
+    _check_diagram(args.diagram)
     if args.curve and args.range2 is None:
         raise ValueError(f"--curve {args.curve} needs --range2 LO HI, the range of "
                          f"--parameter2 {args.parameter2}")
