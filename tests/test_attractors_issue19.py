@@ -87,3 +87,39 @@ def test_size_limits_cli(capsys, tmp_path, monkeypatch):
     _refused(capsys, [*cont, 10**8], "--diagram", "limit")
     _refused(capsys, [*cont, -5], "--diagram", ">= 0")
     assert not list(tmp_path.iterdir())          # nothing written
+
+
+# -- items 12 and 13: clear refusals -----------------------------------------------------------
+def test_store_that_cannot_be_made_is_one_clear_error():
+    from stickslip.analysis.basins import basins
+    with pytest.raises(ValueError, match=r"store '/proc/b.zarr' cannot be created .*write"):
+        basins(OSC, x0=np.linspace(-1, 1, 3), v0=np.linspace(-1, 1, 3), store="/proc/b.zarr",
+               n=3, transient=0)
+
+
+@pytest.mark.parametrize("axis", ["x0=-1e308:1e308:20", "x0=0:inf:3", "x0=0,nan",
+                                  "eta=-1e308:1e308:20"])
+def test_grid_that_overflows_is_refused(axis):
+    """Both --grid users (basins, sweep) parse it in one place: no RuntimeWarning, no NaN."""
+    import warnings
+
+    from stickslip.face.cli.sweeps import parse_axis
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"--grid (x0|eta): values must be finite"):
+            parse_axis(axis)
+
+
+def test_fixed_coordinate_given_twice_is_refused(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    base = ["basins", "--M", 1, "--N", 3, "--eta", 2.46, "--grid", "x0=-8:8:5", "--grid",
+            "v0=-7:9:5", "--n", 3, "--transient", 0]
+    for extra in (["--v0", 2], ["--x0", 0]):
+        _refused(capsys, [*base, *extra], extra[0], "axis of the plane")
+    from stickslip.face.cli import build_parser
+    from stickslip.face.cli.attractors import _plane_start
+    args = build_parser().parse_args(list(map(str, [*base, "--t0", 1.5])))
+    start = _plane_start(args, {"x0": 1, "v0": 2})
+    assert start == {"x0": 1, "v0": 2, "t0": 1.5}
+    args = build_parser().parse_args(list(map(str, base)))
+    assert _plane_start(args, {"x0": 1, "t0": 2}) == {"x0": 1, "v0": None, "t0": 2}

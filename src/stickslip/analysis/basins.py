@@ -198,6 +198,9 @@ class _Store:
         except FileExistsError:
             raise ValueError(f"store {self.path!r} exists: choose a new name, or remove "
                              "it") from None
+        except OSError as e:           # e.g. /proc/b.zarr: no folder may be made there
+            raise ValueError(f"store {self.path!r} cannot be created ({e.strerror or e}): "
+                             "choose a place you can write to") from None
         self.axes, self.shape = axes, tuple(len(v) for v in values)
         for a, v in zip(axes, values):
             self.group.create_array(a, shape=v.shape, dtype=v.dtype, chunks=v.shape,

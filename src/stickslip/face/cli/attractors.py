@@ -46,7 +46,7 @@ def cmd_basins(args):
         raise ValueError("--grid must be given twice, for two of x0, v0, t0 (the plane), e.g. "
                          "--grid x0=-8:8:200 --grid v0=-7:9:200; the third comes from --x0 / "
                          f"--v0 / --t0; got {args.grid}")
-    start = {k: axes.get(k, getattr(args, k)) for k in _START}
+    start = _plane_start(args, axes)
     ds = basins(osc, **start, n=args.n, transient=args.transient, max_period=args.max_period,
                 box=args.box, store=args.store)
     print(f"{ds.attrs['n_attractors']} attractors, unresolved {ds.attrs['unresolved']:.3g}; "
@@ -54,6 +54,18 @@ def cmd_basins(args):
           f"{ds.attrs.get('boundary_basin_entropy', float('nan')):.4g} ({args.box}x{args.box} "
           f"boxes), alpha = {ds.attrs.get('uncertainty_exponent', float('nan')):.3g}")
     finish(args, ds, lambda: plots.plot_basins(ds))
+
+
+def _plane_start(args, axes) -> dict:
+    """x0, v0, t0 of basins(): the two --grid axes and the third from --x0 / --v0 / --t0
+    (default x0 = t0 = 0, v0 the belt speed); one given both ways is refused, not ignored
+    (the basins parser's defaults are None, so that a given one is seen)."""
+    given = {k: getattr(args, k) for k in _START if getattr(args, k) is not None}
+    for k in sorted(set(given) & set(axes)):
+        raise ValueError(f"--{k} fixes the start coordinate {k}, but --grid {k}=... makes it "
+                         "an axis of the plane: give one of them (the fixed coordinate is "
+                         "the one not on the grid)")
+    return {"x0": 0.0, "v0": None, "t0": 0.0, **given, **axes}
 
 
 def _check_basins(args) -> None:
@@ -101,4 +113,4 @@ def register(sub) -> None:
                    "the figure are then made from it (default: labels in memory)")
     _common(p, 200, 300)
     add_output_options(p, "basins")
-    p.set_defaults(check=_check_basins)
+    p.set_defaults(check=_check_basins, x0=None, t0=None)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...core._runner import check_size
 from ...plots.maps import MAP_VARIABLES, MULTISTART_VARIABLES
 from .options import (CREATES_FOLDERS, FIGURE_SUFFIXES, Interrupted, add_backend_option,
                       add_oscillator_options, check_output, oscillator_from)
@@ -39,22 +40,31 @@ def parse_axis(text: str) -> tuple[str, np.ndarray]:
     """NAME=START:STOP:NUM (NUM points, both ends included) or NAME=V1,V2,... .
 
     The grid is never changed silently: an integer parameter (M, N) whose values are not
-    all whole numbers is refused (ValueError naming it and the values), not rounded."""
+    all whole numbers is refused (ValueError naming it and the values), not rounded; values
+    that are not finite, or a span STOP - START that overflows (> 1.8e308), are refused."""
     name, sep, spec = text.partition("=")
     if not sep or not name or not spec:
         raise ValueError(f"--grid must be NAME=START:STOP:NUM or NAME=V1,V2,...; got {text!r}")
     try:
         if ":" in spec:
             start, stop, num = spec.split(":")
-            num = int(num)
+            start, stop, num = float(start), float(stop), int(num)
             if num < 1:
                 raise ValueError
-            vals = np.linspace(float(start), float(stop), num)
         else:
             vals = np.array([float(v) for v in spec.split(",")])
     except ValueError:
         raise ValueError(f"--grid {name}: values must be START:STOP:NUM (NUM a positive "
                          f"integer) or a comma list of numbers; got {spec!r}") from None
+    span = 0.0
+    if ":" in spec:
+        check_size(f"--grid {name}", 8 * num)          # before linspace allocates
+        span = stop - start
+        with np.errstate(over="ignore", invalid="ignore"):   # refused just below
+            vals = np.linspace(start, stop, num)
+    if not (np.isfinite(span) and np.isfinite(vals).all()):
+        raise ValueError(f"--grid {name}: values must be finite numbers (START:STOP: at most "
+                         f"1.8e308 apart); got {spec!r}")
     if name in _INTEGER:
         whole = np.round(vals)
         if not np.all(np.abs(vals - whole) <= 1e-9 * np.maximum(1.0, np.abs(vals))):
