@@ -123,3 +123,40 @@ def test_fixed_coordinate_given_twice_is_refused(capsys, tmp_path, monkeypatch):
     assert start == {"x0": 1, "v0": 2, "t0": 1.5}
     args = build_parser().parse_args(list(map(str, base)))
     assert _plane_start(args, {"x0": 1, "t0": 2}) == {"x0": 1, "v0": None, "t0": 2}
+
+
+# -- item 14: figures and files ------------------------------------------------------------------
+def test_figures_are_titled_with_the_parameters():
+    from stickslip.analysis.basins import basins
+    from stickslip.plots import plot_attractors, plot_basins
+    cat = attractors(OSC, starts=4, n=3, transient=0)
+    for title in (plot_attractors(cat).get_title(),
+                  plot_attractors(cat.to_dataset()).get_title()):
+        assert r"$\eta$=2.46" in title and "$M$=1" in title and "$N$=3" in title, title
+    ds = basins(OSC, x0=np.linspace(-8, 8, 5), v0=np.linspace(-7, 9, 5), n=3, transient=0)
+    title = plot_basins(ds).get_title()
+    assert r"$\eta$=2.46" in title and "$N$=3" in title and "$S_b$" in title, title
+
+
+def test_export_writes_the_multistart_variables(tmp_path, capsys):
+    import pandas as pd
+
+    from stickslip.face.cli import main
+    from stickslip.sweeps import sweep
+    store = tmp_path / "k.zarr"
+    ds = sweep(OSC, {"eta": [2.40, 2.46]}, n=3, transient=0, starts=3, store=str(store),
+               progress=False)
+    assert main(["export", str(store), "--var", "n_attractors", "--var", "largest_basin",
+                 "--out", str(tmp_path / "k.csv")]) == 0
+    table = pd.read_csv(tmp_path / "k.csv")
+    np.testing.assert_array_equal(table["n_attractors"], ds["n_attractors"].values)
+    np.testing.assert_array_equal(table["largest_basin"], ds["largest_basin"].values)
+    assert main(["export", str(store), "--out", str(tmp_path / "all.csv")]) == 0
+    assert {"motion", "n_attractors", "largest_basin"} <= set(pd.read_csv(tmp_path / "all.csv"))
+    plain = tmp_path / "plain.zarr"
+    sweep(OSC, {"eta": [2.40]}, n=3, transient=0, store=str(plain), progress=False)
+    assert main(["export", str(plain), "--out", str(tmp_path / "p.csv")]) == 0
+    assert "n_attractors" not in pd.read_csv(tmp_path / "p.csv")
+    capsys.readouterr()
+    _refused(capsys, ["export", plain, "--var", "n_attractors", "--out", tmp_path / "q.csv"],
+             "n_attractors", "--starts")

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 
-from .figures import STYLE, _finish, label, new_axes
+from .figures import STYLE, _finish, label, new_axes, parameter_title
 
 __all__ = ["attractor_colours", "plot_attractors", "plot_basins"]
 
@@ -46,7 +46,8 @@ def _legend(ax, records, colours, unresolved):
 
 def plot_basins(ds, ax=None, title=None):
     """The basin picture of a :func:`stickslip.basins` Dataset: each start coloured by its
-    attractor on the plane's two axes."""
+    attractor on the plane's two axes; titled (by default) with the oscillator's parameters
+    and the basin entropies."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
     records = _records(ds)
     da = ds["attractor"]
@@ -58,17 +59,20 @@ def plot_basins(ds, ax=None, title=None):
     ax.pcolormesh(ds[xdim].values, ds[ydim].values, np.asarray(da.values).T, cmap=cmap,
                   norm=norm, shading="nearest", rasterized=True)
     _legend(ax, records, colours, float(ds.attrs.get("unresolved", 0.0)))
-    if title is None and "basin_entropy" in ds.attrs:
-        title = (f"$S_b$ = {ds.attrs['basin_entropy']:.3f}, $S_{{bb}}$ = "
-                 f"{ds.attrs['boundary_basin_entropy']:.3f} ({ds.attrs['entropy_box']}x"
-                 f"{ds.attrs['entropy_box']} boxes)")
+    if title is None:
+        title = parameter_title(ds.attrs)
+        if "basin_entropy" in ds.attrs:
+            title += (f"\n$S_b$ = {ds.attrs['basin_entropy']:.3f}, $S_{{bb}}$ = "
+                      f"{ds.attrs['boundary_basin_entropy']:.3f} ({ds.attrs['entropy_box']}x"
+                      f"{ds.attrs['entropy_box']} boxes)")
     return _finish(ax, _LABELS.get(xdim, label(xdim)), _LABELS.get(ydim, label(ydim)), title)
 
 
 def plot_attractors(cat, ax=None, title=None):
     """Breakaway phase phi against position x (eq. 19) of each attractor of a Catalogue (or
     of the Dataset of ``Catalogue.to_dataset``), in the colours of :func:`plot_basins`;
-    attractors without breakaways (permanent slip or stick) appear in the legend only."""
+    attractors without breakaways (permanent slip or stick) appear in the legend only;
+    titled (by default) with the oscillator's parameters."""
     records = _records(cat)
     colours = attractor_colours(len(records))
     ax = new_axes(ax, figsize=(7.2, 4.0))
@@ -82,5 +86,7 @@ def plot_attractors(cat, ax=None, title=None):
     ax.set_xlim(0, 2 * np.pi)
     unresolved = cat.attrs["unresolved"] if _is_dataset(cat) else cat.unresolved
     _legend(ax, records, colours, float(unresolved))
+    if title is None:
+        title = parameter_title(cat.attrs if _is_dataset(cat) else cat.settings["oscillator"])
     return _finish(ax, r"breakaway phase $\varphi$ (eq. 16)", r"breakaway position $x$ (eq. 19)",
                    title)
