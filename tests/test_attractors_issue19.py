@@ -160,3 +160,99 @@ def test_export_writes_the_multistart_variables(tmp_path, capsys):
     capsys.readouterr()
     _refused(capsys, ["export", plain, "--var", "n_attractors", "--out", tmp_path / "q.csv"],
              "n_attractors", "--starts")
+
+
+# -- item 6: slip-only motion with reversals -----------------------------------------------------
+SLIP_ONLY = ss.Oscillator(eta=2.0, M=1, N=1, u0=3.0)
+
+
+def test_slip_only_motion_is_its_stroboscopic_orbit():
+    """The mass never sticks (H undefined): the catalogue names the stable stroboscopic
+    orbit, its share and the exponent of the stroboscopic map, which find_strobe_orbit
+    confirms from the orbit's reversal."""
+    from stickslip.analysis.orbits.strobe import find_strobe_orbit
+    cat = attractors(SLIP_ONLY, starts=16, n=200, transient=300)
+    assert cat.unresolved == 0 and len(cat) == 1
+    a = cat[0]
+    assert a.kind == "permanent slip" and a.share == 1.0 and a.forcing_periods == 1
+    assert "reversal" in a.signature and "stick" not in a.signature
+    assert "reversing" in a.name
+    j = 0
+    orb = find_strobe_orbit(SLIP_ONLY, a.x[j], SLIP_ONLY.xv + 1e-9 * a.direction[j],
+                            a.orbit[j], periods=1)
+    assert orb.stable and "stick" not in orb.signature
+    assert a.exponent == pytest.approx(np.log(np.abs(orb.multipliers).max()), rel=1e-9)
+    assert a.exponent < 0
+    np.testing.assert_allclose(np.sort(orb.reversal_x), np.sort(a.x), atol=1e-8)
+
+
+def test_slip_only_basins_are_labelled():
+    from stickslip.analysis.basins import basins, catalogue_of
+    ds = basins(SLIP_ONLY, x0=np.linspace(-8, 8, 6), v0=np.linspace(-7, 9, 6), n=200,
+                transient=300)
+    assert ds.attrs["unresolved"] == 0 and ds.attrs["n_attractors"] == 1
+    assert (ds["attractor"].values == 0).all()
+    assert "reversing" in catalogue_of(ds)[0]["name"]
+
+
+# -- item 8: an interrupted basins store resumes -------------------------------------------------
+@pytest.mark.parametrize("where", ["after the mark", "before the mark"])
+def test_interrupted_store_resumes_bit_identical(tmp_path, monkeypatch, where):
+    """Ctrl-C after batch 3 (its mark written, or not yet): the store keeps the finished
+    batches, and the same call resumes it to the labels of an uninterrupted run; other
+    settings are refused."""
+    import stickslip.analysis.attractors as A
+    from stickslip.analysis import basins as B
+    kw = dict(x0=np.linspace(-7, 7, 23), v0=np.linspace(-6, 8, 21), t0=0.0, n=80,
+              transient=40)
+    mem = B.basins(OSC, **kw)
+    monkeypatch.setattr(A, "BATCH_BYTES", 2 * 40 * 120 * 17)     # 17 starts a batch
+    monkeypatch.setattr(B._Store, "STRIP_CELLS", 21 * 3)
+    done, computed = B._Store.done, []
+
+    def interrupted(self, k, entries):
+        if where == "after the mark":
+            done(self, k, entries)
+        if k == 3:
+            raise KeyboardInterrupt
+        if where == "before the mark":
+            done(self, k, entries)
+    monkeypatch.setattr(B._Store, "done", interrupted)
+    store = tmp_path / "b.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        B.basins(OSC, **kw, store=store)
+    kept = 4 if where == "after the mark" else 3
+    assert B.batches_kept(store) == f"{kept}/{-(-23 * 21 // 17)} batches of starts"
+    monkeypatch.setattr(B._Store, "done", lambda self, k, e: (computed.append(k),
+                                                              done(self, k, e)))
+    disk = B.basins(OSC, **kw, store=store)
+    assert computed[0] == kept                     # the finished batches are not redone
+    for v in ("attractor", "convergence"):
+        np.testing.assert_array_equal(disk[v].values, mem[v].values)
+    assert B.catalogue_of(disk) == B.catalogue_of(mem)
+    with pytest.raises(ValueError, match=r"other parameters \(n=80 there, 81 here\)"):
+        B.basins(OSC, **{**kw, "n": 81}, store=store)
+    with pytest.raises(ValueError, match=r"the v0 values differ"):
+        B.basins(OSC, **{**kw, "v0": np.linspace(-6, 8, 21) + 1}, store=store)
+
+
+def test_cli_interrupted_store_says_what_is_kept(tmp_path, monkeypatch, capsys):
+    from stickslip.analysis import basins as B
+    monkeypatch.chdir(tmp_path)
+
+    def interrupted(self, k, entries):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(B._Store, "done", interrupted)
+    from stickslip.face.cli import main
+    argv = ["basins", "--M", "1", "--N", "3", "--eta", "2.46", "--grid", "x0=-6:6:4",
+            "--grid", "v0=-7:9:3", "--n", "100", "--transient", "50", "--store", "s.zarr"]
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 130 and "0/1 batches of starts are kept in s.zarr" in err, err
+    assert "run the same command again to resume" in err
+    monkeypatch.undo()
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 0                         # the same command resumes it
+    assert (tmp_path / "basins.nc").exists() and B.batches_kept("s.zarr") == \
+        "1/1 batches of starts"

@@ -248,7 +248,7 @@ def test_cli(tmp_path):
 def test_cli_store(tmp_path, capsys):
     """--store: the labels stream to a new Zarr store (basins(store=)), and the NetCDF and
     the figure are made from it: the labels and catalogue of a run in memory.  An existing
-    store is refused before any work (exit 2, nothing written)."""
+    store made with other settings is refused before any work (exit 2, nothing written)."""
     import xarray as xr
 
     from stickslip.face.cli import main
@@ -265,8 +265,8 @@ def test_cli_store(tmp_path, capsys):
     assert (tmp_path / "s.png").stat().st_size > 0
     capsys.readouterr()
     with pytest.raises(SystemExit) as e:
-        main([*args, "-o", str(tmp_path / "t.nc"), "--store", str(store)])
-    assert e.value.code == 2 and "--store" in capsys.readouterr().err
+        main([*args, "--n", "101", "-o", str(tmp_path / "t.nc"), "--store", str(store)])
+    assert e.value.code == 2 and "other parameters" in capsys.readouterr().err
     assert not (tmp_path / "t.nc").exists()
 
 
@@ -304,5 +304,9 @@ def test_store_on_disk_equals_in_memory(tmp_path, monkeypatch):
         np.testing.assert_equal(disk.attrs[k], mem.attrs[k], err_msg=k)
     assert np.isfinite(mem.attrs["uncertainty_exponent"])
     assert catalogue_of(disk) == catalogue_of(mem)
-    with pytest.raises(ValueError, match="store"):
-        basins(OSC, **kw, store=tmp_path / "b.zarr")
+    # the same call on the finished store resumes it (nothing left to do); other settings
+    # are refused (issue 19: resumable stores)
+    np.testing.assert_array_equal(basins(OSC, **kw, store=tmp_path / "b.zarr")["attractor"],
+                                  mem["attractor"])
+    with pytest.raises(ValueError, match="other parameters"):
+        basins(OSC, **{**kw, "n": 81}, store=tmp_path / "b.zarr")

@@ -25,7 +25,15 @@ Identification: when two tails are the same attractor.
     permanent slip  the same slip direction: for lam > 0 every slip motion tends to the
                     single steady response x_p(tau) -+ xfk of that direction (for lam = 0
                     the slip motions are a neutral family; it is one entry);
-    permanent stick one entry (the mass rides the belt for ever).
+    permanent stick one entry (the mass rides the belt for ever);
+    slip-only with reversals
+                    a run the engine stopped after MAX_BETWEEN reversals with no stick ("no
+                    breakaway": H is undefined) ends at a reversal; its attractor is the
+                    stable stroboscopic orbit through it (a fixed point of P^k, k <=
+                    SLIP_ONLY_PERIODS, that never sticks: analysis.orbits.strobe), kind
+                    "permanent slip"; another such run is on it when its last reversal
+                    (phase, x) lies within MATCH_TOL of one of the orbit's reversals.  With
+                    no such orbit the run stays unresolved.
 A tail that is none of these (motion "unresolved", a negative exponent with no period in
 the window, or a run stopped for another reason, e.g. "no switching event") is unresolved:
 label -1, counted in ``Catalogue.unresolved``, never an attractor.
@@ -44,6 +52,7 @@ stick the number of breakaways before the last one.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
@@ -54,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .._kernels.engine import REVERSAL
 from ..core import _runner as R
 from ..core.maps import BatchRun, TailStats
 from ..core.metadata import describe
@@ -75,6 +85,11 @@ MAX_LENGTH = 1_000_000     # breakaways per start (n + transient), all kept: 40 
 # canonical place (8), provisional and final label and convergence time (2 x 8)
 BYTES_PER_START = 72
 _TWO_PI = 2.0 * np.pi
+# slip-only motion: the engine stops a row after MAX_BETWEEN reversals with no stick (this
+# reason), at a reversal; its attractor is a stable fixed point of P^k, k <= this
+SLIP_ONLY_REASON = "no breakaway"
+SLIP_ONLY_PERIODS = 4
+REVERSING = 2              # _Entry.key of a slip-only orbit with reversals (else +-1, 0)
 _SEGMENT = {0: "stick", 1: "slip+", -1: "slip-"}
 #: long_name, units of the variables the catalogue and the basins write (CF)
 VARIABLES = {
@@ -96,13 +111,18 @@ class Attractor:
         simulation of the cycle, e.g. ("slip-", "stick") ("slip+" / "slip-": x' > x_v /
         x' < x_v; two slips in a row are a reversal without a stick); non-periodic: the
         slip directions its breakaways take;
-        permanent slip: ("slip+",) or ("slip-",); permanent stick: ("stick",);
+        permanent slip: ("slip+",) or ("slip-",); permanent stick: ("stick",); a
+        slip-only orbit with reversals: its stroboscopic orbit's segments from its first
+        reversal, e.g. ("slip-", "reversal", "slip+", "reversal", "slip-");
     orbit : breakaway phases phi (eq. 16): the cycle in time order from its smallest phase
-        (periodic), the representative tail (non-periodic), empty (slip, stick);
-    x, direction : breakaway positions (eq. 19) and slip directions of those phases;
+        (periodic), the representative tail (non-periodic), empty (slip, stick); for a
+        slip-only orbit with reversals, the phases of its reversals (sorted);
+    x, direction : breakaway (reversal) positions (eq. 19) and slip directions after them;
     share : fraction of all starts that end on it;
     exponent : Lyapunov exponent of H per iterate (eq. 21): (1/p) sum ln|H'| over the cycle
-        (periodic), over the tail (non-periodic), nan (slip, stick);
+        (periodic), over the tail (non-periodic), nan (slip, stick); for a slip-only orbit
+        with reversals, which has no H, that of the stroboscopic map per forcing period:
+        ln max |Floquet multiplier| / forcing_periods (negative: it attracts);
     forcing_periods : the cycle's length in forcing periods T = 2 pi N / eta (0 if none);
     start : (x0, v0, t0) of the first start (canonical order) that found it;
     label : its index in the catalogue.
@@ -126,6 +146,9 @@ class Attractor:
         dirs = "".join("+" if d > 0 else "-" for d in self.direction)
         if self.kind == "periodic":
             return f"period-{self.period} ({dirs}) phi={self.orbit.min():.3f}"
+        if self.kind == "permanent slip" and "reversal" in self.signature:
+            return (f"permanent slip (reversing, {self.forcing_periods} T) "
+                    f"phi={self.orbit.min():.3f}")
         if self.kind == "permanent slip":
             return f"permanent slip ({self.signature[0][-1]})"
         if self.kind == "permanent stick":
@@ -296,6 +319,8 @@ class _Tails:
     mode: np.ndarray
     count: np.ndarray
     n: int
+    final: np.ndarray | None = None     # (b, 5) final engine states [k, r, x, v, mode]
+    reason: np.ndarray | None = None    # (b,) stop reasons ("" none)
 
     @property
     def tail(self) -> slice:
@@ -303,11 +328,12 @@ class _Tails:
 
     def rows(self, sl: slice) -> _Tails:
         """The tails of rows sl."""
-        return _Tails(**{f: getattr(self, f)[sl] for f in _TAIL_ARRAYS}, n=self.n)
+        return _Tails(**{f: None if getattr(self, f) is None else getattr(self, f)[sl]
+                         for f in _TAIL_ARRAYS}, n=self.n)
 
 
 _TAIL_ARRAYS = ("t", "phi", "x", "direction", "derivative", "period", "exponent", "kind",
-                "mode", "count")
+                "mode", "count", "final", "reason")
 
 
 class _Runner:
@@ -360,11 +386,13 @@ def classified(orb, period, A, err, n, max_period) -> _Tails:
     """_Tails of orb (BatchOrbits, the last n points of each row its tail) with the tails'
     periods, exponents and their errors: their kinds of motion (classify; a tail shorter
     than classify.min_aperiodic_tail(max_period) is never chaotic or quasi-periodic)."""
-    kind = classify_motion(period, A, err, orb.reasons(), tail=n, max_period=max_period)
+    reasons = orb.reasons()
+    kind = classify_motion(period, A, err, reasons, tail=n, max_period=max_period)
     return _Tails(t=orb.t, phi=orb.phi, x=orb.x, direction=orb.direction,
                   derivative=orb.derivative, period=period, exponent=A, kind=kind,
                   mode=orb.final_states[:, 4].astype(np.int8), count=orb.count,
-                  n=min(n, orb.phi.shape[1]))
+                  n=min(n, orb.phi.shape[1]), final=orb.final_states,
+                  reason=np.array([r or "" for r in reasons]))
 
 
 # -- matching --------------------------------------------------------------------------------
@@ -412,6 +440,29 @@ class _Entry:
     forcing_periods: int
     start: tuple
     count: int = 0
+    signature: tuple = ()       # a slip-only orbit's segments (stroboscopic orbit)
+
+    def record(self) -> dict:
+        """The entry as JSON values, exactly (floats by repr; cells as the indices set)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out.update({k: out[k].tolist() for k in ("cycle", "cycle_dir", "cycle_x")},
+                   cells=None if self.cells is None else np.flatnonzero(self.cells).tolist(),
+                   exponent=None if math.isnan(self.exponent) else self.exponent,
+                   start=list(self.start), signature=list(self.signature))
+        return out
+
+    @classmethod
+    def from_record(cls, rec: dict) -> _Entry:
+        """The entry of :meth:`record`."""
+        cells = None
+        if rec["cells"] is not None:
+            cells = np.zeros(2 * GRID_CELLS, bool)
+            cells[rec["cells"]] = True
+        return cls(**{**rec, "cycle": np.array(rec["cycle"], float),
+                      "cycle_dir": np.array(rec["cycle_dir"], float),
+                      "cycle_x": np.array(rec["cycle_x"], float), "cells": cells,
+                      "exponent": math.nan if rec["exponent"] is None else rec["exponent"],
+                      "start": tuple(rec["start"]), "signature": tuple(rec["signature"])})
 
 
 class _Collector:
@@ -439,6 +490,10 @@ class _Collector:
                 self._nonperiodic(tails, starts, rows, kind, labels, conv)
             elif len(rows):
                 self._steady(tails, starts, rows, kind, labels, conv)
+        if tails.reason is not None:
+            rows = np.nonzero((tails.reason == SLIP_ONLY_REASON) & (tails.mode != 0))[0]
+            if len(rows):
+                self._reversing(tails, starts, rows, labels, conv)
         for e in range(len(self.entries)):
             self.entries[e].count += int(np.sum(labels == e))
         return labels, conv
@@ -526,6 +581,54 @@ class _Collector:
             labels[sel] = e
             conv[sel] = tails.count[sel]
 
+    # slip-only motion with reversals: its stroboscopic orbit
+    def _reversing(self, tails, starts, rows, labels, conv):
+        """Rows stopped after MAX_BETWEEN reversals without a stick: each ends at a
+        reversal (phase, x); it is on an entry when that is within MATCH_TOL of one of the
+        entry's reversals, else its stroboscopic orbit (:func:`slip_only_orbit`) makes a new
+        entry, or the row stays unresolved when there is none."""
+        phase = np.mod(tails.final[rows, 1] * self.osc.omega, _TWO_PI)
+        x = tails.final[rows, 2]
+        todo = np.ones(len(rows), bool)
+        for e, ent in enumerate(self.entries):
+            if ent.kind == "permanent slip" and ent.key == REVERSING and todo.any():
+                same = todo & _on_reversals(phase, x, ent)
+                labels[rows[same]] = e
+                todo &= ~same
+        while todo.any():                    # each pass settles row i: at most len(rows)
+            i = int(np.argmax(todo))
+            todo[i] = False
+            ent = self._slip_only_entry(phase[i], x[i], tails.mode[rows[i]],
+                                        starts[rows[i]])
+            if ent is None:
+                continue                     # no stable slip-only orbit: unresolved
+            self.entries.append(ent)
+            same = todo & _on_reversals(phase, x, ent)
+            same[i] = True
+            labels[rows[same]] = len(self.entries) - 1
+            todo &= ~same
+        found = rows[labels[rows] >= 0]
+        conv[found] = tails.count[found]
+
+    def _slip_only_entry(self, phase, x, direction, start):
+        """The entry of the stable slip-only orbit through the reversal (phase, x), from its
+        reversal of smallest phase (so it does not depend on which start found it); None
+        if there is none."""
+        orb = slip_only_orbit(self.osc, phase, x, direction)
+        if orb is None:
+            return None
+        rev_phase, rev_x, rev_dir = _reversals(orb)
+        j = int(np.argmin(rev_phase))
+        orb = slip_only_orbit(self.osc, rev_phase[j], rev_x[j], rev_dir[j],
+                              periods=(orb.periods,)) or orb
+        rev_phase, rev_x, rev_dir = _reversals(orb)
+        order = np.argsort(rev_phase)
+        return _Entry(kind="permanent slip", period=0, key=REVERSING, cycle=rev_phase[order],
+                      cycle_dir=rev_dir[order], cycle_x=rev_x[order], cells=None,
+                      exponent=float(np.log(np.max(np.abs(orb.multipliers))) / orb.periods),
+                      forcing_periods=orb.periods, start=tuple(float(s) for s in start),
+                      signature=tuple(orb.signature))
+
     def finish(self, n_starts: int):
         """(attractors sorted canonically, their unresolved share, renumbering): new[l] is
         the final label of provisional label l, new[-1] = -1 (unresolved stays -1)."""
@@ -550,7 +653,7 @@ class _Collector:
             orbit, x, dirs = (np.roll(a, -j) for a in (orbit, x, dirs))
             signature = self._segments(orbit[0], x[0], ent.forcing_periods)
         elif ent.kind == "permanent slip":
-            signature = (_SEGMENT[ent.key],)
+            signature = ent.signature or (_SEGMENT[ent.key],)
         elif ent.kind == "permanent stick":
             signature = ("stick",)
         else:
@@ -567,6 +670,43 @@ class _Collector:
         traj = simulate(self.osc, t0 + (forcing_periods - 1e-6) * self.osc.period, x0=x,
                         v0=None, t0=t0)
         return tuple(_SEGMENT[int(m)] for m in traj.events.mode)
+
+
+def slip_only_orbit(osc, phase, x, direction, periods=None):
+    """The stable periodic orbit that never sticks through the reversal at (phase, x) (x'
+    = x_v there, slip direction after it +-1), as a fixed point of the stroboscopic map P^k (analysis.orbits.strobe:
+    find_strobe_orbit) for the first k of ``periods`` (default 1 .. SLIP_ONLY_PERIODS)
+    where Newton converges to an orbit with a reversal and no stick, all of whose Floquet
+    multipliers lie inside the unit circle; None if there is none."""
+    from .orbits.strobe import find_strobe_orbit     # here: no import cycle, light import
+    # Newton starts just past the reversal, on its side of the belt speed: exactly at x_v
+    # the start would be stuck, and released by the force there, which at a reversal may
+    # point either way to rounding
+    v = osc.xv + direction * 1e-9 * max(1.0, abs(osc.xv))
+    for k in periods or range(1, SLIP_ONLY_PERIODS + 1):
+        try:
+            orb = find_strobe_orbit(osc, x, v, phase, periods=k)
+        except ValueError:
+            continue
+        if orb.stable and "stick" not in orb.signature and len(orb.reversal_x):
+            return orb
+    return None
+
+
+def _reversals(orb):
+    """(phase, x, slip direction after) of each reversal of a stroboscopic orbit's cycle."""
+    kinds, _k, r, x, modes = orb.motion[1]
+    at = kinds == REVERSAL
+    return (np.mod(r[at] * orb.osc.omega, _TWO_PI), x[at].astype(float),
+            np.sign(modes[at]).astype(np.int8))
+
+
+def _on_reversals(phase, x, ent) -> np.ndarray:
+    """Rows whose reversal (phase, x) lies within MATCH_TOL (phase on the circle, and x) of
+    one of the entry's reversals."""
+    d = np.maximum(circle_distance(phase[:, None] - ent.cycle[None]),
+                   np.abs(x[:, None] - ent.cycle_x[None]))
+    return (d <= MATCH_TOL).any(axis=1)
 
 
 def _cell_index(phi, direction):
@@ -648,6 +788,12 @@ class Labels:
     def relabel(self, new):
         self.labels = new[self.labels]
 
+    def resume(self, batches, per_batch):
+        return 0, None           # in memory: nothing to resume
+
+    def done(self, k, entries):
+        pass
+
 
 def collect(osc, starts_of, m, n, transient, max_period, progress, what, sink):
     """Run m starts in canonical order, in kernel batches; returns the collector.
@@ -655,12 +801,18 @@ def collect(osc, starts_of, m, n, transient, max_period, progress, what, sink):
     starts_of(lo, hi) gives the starts lo..hi-1 as a (hi - lo, 3) array of (x0, v0, t0), so
     that only two batches of starts and orbits are held at a time; sink.write(lo, hi,
     labels, convergence) takes each batch's provisional labels (:class:`Labels`, or a store
-    on disk).  The kernel computes batch k + 1 in a thread while batch k is matched;
-    batches are matched in order, so the result does not depend on the timing.
+    on disk), and sink.done(k, entries) is told when batch k is complete, with the
+    attractors collected so far; sink.resume(batches, per_batch) gives (the first batch to
+    compute, the entries collected before it, or None): a store resumed after an
+    interruption skips its finished batches.  The kernel computes batch k + 1 in a thread
+    while batch k is matched; batches are matched in order, so the result does not depend
+    on the timing, nor on where a run was interrupted and resumed.
     """
     runner = _Runner(osc, n, transient, max_period)
     col = _Collector(osc)
     bounds = [(lo, min(lo + runner.per_batch, m)) for lo in range(0, m, runner.per_batch)]
+    first, entries = sink.resume(len(bounds), runner.per_batch)
+    col.entries = list(entries or [])
 
     def launch(k):
         pts = starts_of(*bounds[k])
@@ -670,13 +822,15 @@ def collect(osc, starts_of, m, n, transient, max_period, progress, what, sink):
     bar = progress_bar(progress, m, runner.length, what)
     pool = ThreadPoolExecutor(max_workers=1)
     try:
-        pending = launch(0)
-        for k, (lo, hi) in enumerate(bounds):
+        pending = launch(first) if first < len(bounds) else None
+        for k in range(first, len(bounds)):
+            lo, hi = bounds[k]
             fut, pts = pending
             run = fut.result()
             if k + 1 < len(bounds):
                 pending = launch(k + 1)
             sink.write(lo, hi, *col.assign(runner.tails(run), pts))
+            sink.done(k, col.entries)
             bar.update(hi - lo)
     finally:
         pool.shutdown(wait=True)

@@ -21,9 +21,10 @@ import numpy as np
 
 from ..core import _runner as R
 from ..core.metadata import STUCK
+from ..core.progress import PROGRESS, create_done, done_array, done_marks, spec_differences
 from ..core.model import Oscillator, _real
-from .attractors import (MAX_PERIOD, Catalogue, Labels, check_run, check_size, collect,
-                         described, settings)
+from .attractors import (MAX_PERIOD, Catalogue, Labels, _Entry, check_run, check_size,
+                         collect, described, settings)
 from .fractality import DAZA_BOX, fractality
 
 __all__ = ["basins", "catalogue_of"]
@@ -108,9 +109,11 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     box : int >= 1
         Box side in grid cells for the basin entropy (Daza et al. 2016 use 5).
     store : path, optional
-        A new Zarr store: the labels are written to it as the batches finish (memory flat
-        in the number of starts), and the Dataset returned reads it lazily.  None: in
-        memory (8 bytes a start).
+        A Zarr store: the labels are written to it as the batches finish (memory flat in
+        the number of starts), and the Dataset returned reads it lazily.  The same call
+        on a store left by an interrupted run resumes it (its finished batches are kept;
+        the labels are those of an uninterrupted run); a store made with other settings
+        is refused.  None: in memory (8 bytes a start).
     progress : progress bar (default: when stderr is a terminal and the grid is large).
 
     Returns
@@ -132,7 +135,9 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     shape = tuple(len(v) for v in values)
     m = int(np.prod(shape))
     _check_size(axes, shape, n, transient, store)
-    sink = _InMemory(axes, values) if store is None else _Store(store, axes, values)
+    spec = {**settings(osc, n, transient, max_period),
+            **{k: STUCK if v is None else v for k, v in fixed.items()}}
+    sink = _InMemory(axes, values) if store is None else _Store(store, axes, values, spec)
     col = collect(osc, _grid_starts(osc, axes, values, fixed), m, n, transient, max_period,
                   progress, "basins", sink)
     atts, unresolved, new = col.finish(m)
@@ -182,33 +187,106 @@ class _InMemory(Labels):
 
 
 class _Store:
-    """The grid's labels in a new Zarr store, written as batches finish (a batch covers a
-    flat range of the C-order grid: whole rows where it can, parts of rows at its ends),
-    then renumbered strip by strip."""
+    """The grid's labels in a Zarr store, written as batches finish and resumable: a
+    batch's provisional labels (``_progress/provisional``) and convergence times are
+    written first, then the attractors collected so far (``_progress`` attribute
+    ``entries``), then the batch's mark in ``_progress/done`` (core.progress, as a sweep
+    marks its chunks).  A batch covers a flat range of the C-order grid (whole rows where
+    it can, parts of rows at its ends).  At the end the final labels are written into
+    ``attractor`` strip by strip from the provisional ones (again harmless: a resume after
+    a kill there writes the same).  The same call on an interrupted store computes only the
+    unmarked batches, from the attractors collected before them, so its labels are those
+    of an uninterrupted run; a store made with other settings is refused."""
 
     STRIP_CELLS = 2**22
+    FORMAT = 1
 
-    def __init__(self, path, axes, values):
+    def __init__(self, path, axes, values, spec):
         import zarr
         if not isinstance(path, (str, os.PathLike)):
-            raise ValueError(f"store must be a path (a new Zarr store) or None; got {path!r}")
+            raise ValueError(f"store must be a path (a Zarr store) or None; got {path!r}")
         self.path = os.fspath(path)
+        self.axes, self.values = axes, values
+        self.shape = tuple(len(v) for v in values)
+        self.spec = json.loads(json.dumps({"stickslip_basins": self.FORMAT,
+                                           "axes": list(axes), **spec}))
+        try:
+            self.group = zarr.open_group(self.path, mode="r+")
+        except FileNotFoundError:
+            self.group = None
+        except (FileExistsError, NotADirectoryError):     # a file at the store's path
+            raise self._refused("exists and is not a Zarr store") from None
+        except OSError as e:           # e.g. /proc/b.zarr: no folder may be made there
+            raise ValueError(f"store {self.path!r} cannot be opened ({e.strerror or e}): "
+                             "choose a place you can write to") from None
+        if self.group is None:
+            self._create(zarr)
+        else:
+            self._check()
+        self.arrays = {name: self.group[name] for name in ("attractor", "convergence")}
+        self.provisional = self.group[f"{PROGRESS}/provisional"]
+
+    def _refused(self, why) -> ValueError:
+        return ValueError(f"store {self.path!r} {why}: choose another store, or remove it")
+
+    def _create(self, zarr):
         try:
             self.group = zarr.open_group(self.path, mode="w-")
-        except FileExistsError:
-            raise ValueError(f"store {self.path!r} exists: choose a new name, or remove "
-                             "it") from None
-        except OSError as e:           # e.g. /proc/b.zarr: no folder may be made there
+        except OSError as e:
             raise ValueError(f"store {self.path!r} cannot be created ({e.strerror or e}): "
                              "choose a place you can write to") from None
-        self.axes, self.shape = axes, tuple(len(v) for v in values)
-        for a, v in zip(axes, values):
+        for a, v in zip(self.axes, self.values):
             self.group.create_array(a, shape=v.shape, dtype=v.dtype, chunks=v.shape,
                                     dimension_names=[a])[:] = v
         rows = max(1, self.STRIP_CELLS // self.shape[1])
-        self.arrays = {name: self.group.create_array(
-            name, shape=self.shape, dtype="i4", chunks=(min(rows, self.shape[0]), self.shape[1]),
-            fill_value=-1, dimension_names=list(axes)) for name in ("attractor", "convergence")}
+        chunks = (min(rows, self.shape[0]), self.shape[1])
+        for name in ("attractor", "convergence"):
+            self.group.create_array(name, shape=self.shape, dtype="i4", chunks=chunks,
+                                    fill_value=-1, dimension_names=list(self.axes))
+        # the bookkeeping last: a store without its spec is incomplete
+        create_done(self.group, (0,), ["batch"], "bookkeeping of stickslip.basins: done = 1 "
+                    "where a batch of starts is written whole (its labels first, the "
+                    "attractors so far next, this mark last); not data")
+        self.group[PROGRESS].create_array("provisional", shape=self.shape, dtype="i4",
+                                          chunks=chunks, fill_value=-1,
+                                          dimension_names=list(self.axes))
+        self.group[PROGRESS].attrs.update(spec=self.spec)
+
+    def _check(self):
+        """A store to resume: complete, and made with this call's spec and axes."""
+        if PROGRESS not in self.group or "spec" not in self.group[PROGRESS].attrs:
+            raise self._refused("exists but is not a complete stickslip basins store "
+                                "(another program's data, or interrupted while being made)")
+        have = dict(self.group[PROGRESS].attrs["spec"])
+        diff = [f"{k}={have.get(k)!r} there, {self.spec.get(k)!r} here"
+                for k in spec_differences(have, self.spec)]
+        diff += [f"the {a} values differ" for a, v in zip(self.axes, self.values)
+                 if a not in self.group or not (self.group[a].shape == v.shape and
+                                                np.array_equal(self.group[a][...], v))]
+        if diff:
+            raise ValueError(f"store {self.path!r} was made with other parameters ("
+                             + "; ".join(diff) + "): use another store, or remove it to "
+                             "start over")
+
+    def resume(self, batches, per_batch):
+        """(first batch to compute, the entries collected before it): the marks of a
+        resumed store, or none (a new one: its mark array is sized here)."""
+        done = done_array(self.group)
+        if done.shape == (0,):
+            done.resize((batches,))
+            self.group[PROGRESS].attrs.update(per_batch=per_batch)
+        if done.shape != (batches,) or self.group[PROGRESS].attrs["per_batch"] != per_batch:
+            raise self._refused("was made in other batches of starts (another stickslip "
+                                "version or batch size)")
+        first = int(np.argmin(np.append(done[...], 0)))      # marked in order: a prefix
+        if first == 0:
+            return 0, None
+        recs = self.group[PROGRESS].attrs["entries"]
+        return first, [_Entry.from_record(r) for r in recs]
+
+    def done(self, k, entries):
+        self.group[PROGRESS].attrs.update(entries=[e.record() for e in entries])
+        done_array(self.group)[k] = 1                  # last: marks the batch as finished
 
     @property
     def grid(self):
@@ -227,7 +305,7 @@ class _Store:
                 end = min(hi, (r + 1) * ny)
                 where = r, slice(c, c + end - pos)
                 part = (end - pos,)
-            self.arrays["attractor"][where] = labels[pos - lo:end - lo].reshape(part)
+            self.provisional[where] = labels[pos - lo:end - lo].reshape(part)
             self.arrays["convergence"][where] = conv[pos - lo:end - lo].reshape(part)
             pos = end
 
@@ -235,7 +313,7 @@ class _Store:
         lab = self.arrays["attractor"]
         step = lab.chunks[0]
         for a in range(0, self.shape[0], step):
-            lab[a:a + step] = new[lab[a:a + step]]
+            lab[a:a + step] = new[self.provisional[a:a + step]]
 
     def dataset(self, cat, title, attrs):
         import xarray as xr
@@ -251,6 +329,18 @@ class _Store:
             warnings.simplefilter("ignore")
             zarr.consolidate_metadata(self.group.store)
         return xr.open_zarr(self.path, consolidated=True)
+
+
+def batches_kept(store) -> str | None:
+    """'k/N batches of starts' that a basins store holds, or None where there is no
+    readable basins store at that path (an interrupted run's message)."""
+    import zarr
+    try:
+        group = zarr.open_group(os.fspath(store), mode="r")
+        marks = done_marks(group)
+    except (OSError, KeyError, ValueError):
+        return None
+    return f"{int(marks.sum())}/{marks.size} batches of starts"
 
 
 def _json_safe(attrs: dict) -> dict:

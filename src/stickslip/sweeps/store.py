@@ -23,26 +23,15 @@ import numpy as np
 from .._version import __version__
 from ..analysis.classify import MOTIONS
 from ..core.metadata import REFERENCES, variable_attrs
+from ..core.progress import PROGRESS, create_done, done_array, done_marks, spec_differences
 from .plan import _DTYPES, _FILL, MULTISTART_ATTRS, _check_chunks, _need, _Plan
 
 
-PROGRESS = "_progress"          # subgroup of the bookkeeping, hidden from open_zarr
 #: attributes that describe a store but do not make its numbers (not checked on resume)
 _DESCRIPTIVE = ("stickslip_version", "title", "source", "references")
 #: settings the user never gives: checked on resume, but a refusal names only what the user
 #: can change (s_cap follows from eta and N, which are named themselves)
 _INTERNAL = ("s_cap", "period_tol", "exponent_tol", "stickslip_sweep")
-
-
-def _done_array(group):
-    """The array of done marks (one per chunk): ``_progress/done``, or ``done`` at the root
-    of a store made before the subgroup."""
-    return group[f"{PROGRESS}/done"] if PROGRESS in group else group["done"]
-
-
-def done_marks(group) -> np.ndarray:
-    """1 for every chunk written whole, 0 for the others (shape: chunks per axis)."""
-    return _done_array(group)[...]
 
 
 def _stored(array, values: np.ndarray) -> np.ndarray:
@@ -55,7 +44,7 @@ def _write_chunk(group, plan: _Plan, block, result: dict) -> None:
     sl = plan.slices(block)
     for v in plan.variables:
         group[v][sl] = _stored(group[v], result[v]) if v == "motion" else result[v]
-    _done_array(group)[tuple(block)] = 1          # last: marks the chunk as finished
+    done_array(group)[tuple(block)] = 1           # last: marks the chunk as finished
 
 
 def _open_group(plan: _Plan, mode: str):
@@ -84,11 +73,9 @@ def _create_store(plan: _Plan):
                            chunks=plan.chunks, fill_value="" if text else _FILL[v],
                            dimension_names=list(plan.dims),
                            attributes=variable_attrs(v) or MULTISTART_ATTRS[v])
-    group.create_group(PROGRESS, attributes={
-        "comment": "bookkeeping of stickslip.sweep: done = 1 where a chunk is written whole "
-                   "(its data first, this mark last); not data"}).create_array(
-        "done", shape=plan.nblocks, dtype="u1", chunks=(1,) * len(plan.shape), fill_value=0,
-        dimension_names=[f"chunk_{k}" for k in plan.dims])
+    create_done(group, plan.nblocks, [f"chunk_{k}" for k in plan.dims],
+                "bookkeeping of stickslip.sweep: done = 1 where a chunk is written whole "
+                "(its data first, this mark last); not data")
     # written last: a store without these attributes is incomplete
     group.attrs.update(plan.spec(), **_description(plan.dims), stickslip_version=__version__)
     with warnings.catch_warnings():   # "consolidated metadata is not in the v3 spec": fine
@@ -104,8 +91,7 @@ def _check_store(group, plan: _Plan) -> None:
                          "store (another program's data, or interrupted while being created): "
                          "remove it or choose another store")
     want = plan.spec()
-    differ = [k for k in sorted(set(want) | set(have))
-              if k not in _DESCRIPTIVE and have.get(k) != want.get(k)]
+    differ = spec_differences(have, want, _DESCRIPTIVE)
     diff = [f"{k}={have.get(k)!r} there, {want.get(k)!r} here" for k in differ
             if k not in _INTERNAL]
     for dim, vals in zip(plan.dims, plan.values):

@@ -3,13 +3,12 @@ point and their basins over a plane of starts (NetCDF + figure)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from ... import plots
-from .options import (add_oscillator_options, add_output_options, check_output, check_outputs,
-                      finish, oscillator_from, subcommand)
+from .interrupt import NOTHING_KEPT
+from .options import (Interrupted, add_oscillator_options, add_output_options, check_output,
+                      check_outputs, finish, oscillator_from, subcommand)
 from .sweeps import parse_axis
 
 __all__ = ["register"]
@@ -47,8 +46,11 @@ def cmd_basins(args):
                          "--grid x0=-8:8:200 --grid v0=-7:9:200; the third comes from --x0 / "
                          f"--v0 / --t0; got {args.grid}")
     start = _plane_start(args, axes)
-    ds = basins(osc, **start, n=args.n, transient=args.transient, max_period=args.max_period,
-                box=args.box, store=args.store)
+    try:
+        ds = basins(osc, **start, n=args.n, transient=args.transient,
+                    max_period=args.max_period, box=args.box, store=args.store)
+    except KeyboardInterrupt:
+        raise Interrupted(_kept(args.store)) from None
     print(f"{ds.attrs['n_attractors']} attractors, unresolved {ds.attrs['unresolved']:.3g}; "
           f"S_b = {ds.attrs.get('basin_entropy', float('nan')):.4g}, S_bb = "
           f"{ds.attrs.get('boundary_basin_entropy', float('nan')):.4g} ({args.box}x{args.box} "
@@ -68,12 +70,21 @@ def _plane_start(args, axes) -> dict:
     return {"x0": 0.0, "v0": None, "t0": 0.0, **given, **axes}
 
 
+def _kept(store) -> str:
+    """What an interrupted basins run kept, and how to go on."""
+    from ...analysis.basins import batches_kept
+    kept = None if store is None else batches_kept(store)
+    if kept is None:
+        return NOTHING_KEPT
+    return (f"{kept} are kept in {store}; run the same command again to resume (it "
+            "computes only the rest)")
+
+
 def _check_basins(args) -> None:
-    """Before any work: the data file and figure, and a --store that is new and writable."""
+    """Before any work: the data file and figure, and a --store that is writable (an
+    existing one is resumed, or refused by basins() if made with other settings)."""
     check_outputs(args)
     if args.store is not None:
-        if Path(args.store).expanduser().exists():
-            raise ValueError(f"--store {args.store!r} exists: choose a new name, or remove it")
         check_output(args.store, "--store", folder=True)
 
 
@@ -108,9 +119,10 @@ def register(sub) -> None:
     p.add_argument("--box", type=int, default=5,
                    help="box side in cells for the basin entropy (5, Daza et al. 2016)")
     p.add_argument("--store", metavar="STORE.zarr", default=None,
-                   help="a new Zarr store: the labels stream there as the batches finish, "
-                   "so memory stays flat in the number of starts (large grids); --out and "
-                   "the figure are then made from it (default: labels in memory)")
+                   help="a Zarr store: the labels stream there as the batches finish, so "
+                   "memory stays flat in the number of starts (large grids); --out and the "
+                   "figure are then made from it; the same command again resumes an "
+                   "interrupted store (default: labels in memory)")
     _common(p, 200, 300)
     add_output_options(p, "basins")
     p.set_defaults(check=_check_basins, x0=None, t0=None)
