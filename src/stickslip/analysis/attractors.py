@@ -491,7 +491,8 @@ class _Collector:
             elif len(rows):
                 self._steady(tails, starts, rows, kind, labels, conv)
         if tails.reason is not None:
-            rows = np.nonzero((tails.reason == SLIP_ONLY_REASON) & (tails.mode != 0))[0]
+            rows = np.nonzero((tails.reason == SLIP_ONLY_REASON) & (tails.mode != 0)
+                              & (labels == -1))[0]
             if len(rows):
                 self._reversing(tails, starts, rows, labels, conv)
         for e in range(len(self.entries)):
@@ -674,10 +675,11 @@ class _Collector:
 
 def slip_only_orbit(osc, phase, x, direction, periods=None):
     """The stable periodic orbit that never sticks through the reversal at (phase, x) (x'
-    = x_v there, slip direction after it +-1), as a fixed point of the stroboscopic map P^k (analysis.orbits.strobe:
-    find_strobe_orbit) for the first k of ``periods`` (default 1 .. SLIP_ONLY_PERIODS)
-    where Newton converges to an orbit with a reversal and no stick, all of whose Floquet
-    multipliers lie inside the unit circle; None if there is none."""
+    = x_v there, slip direction after it +-1), as a fixed point of the stroboscopic map
+    P^k (analysis.orbits.strobe: find_strobe_orbit) for the first k of ``periods``
+    (default 1 .. SLIP_ONLY_PERIODS) where Newton converges to an orbit with a reversal and
+    no stick, all of whose Floquet multipliers lie inside the unit circle; None if there
+    is none."""
     from .orbits.strobe import find_strobe_orbit     # here: no import cycle, light import
     # Newton starts just past the reversal, on its side of the belt speed: exactly at x_v
     # the start would be stuck, and released by the force there, which at a reversal may

@@ -7,8 +7,10 @@ repeated, all cores, in batches of bounded memory); its tail is identified with 
 exactly as in :mod:`.attractors` (the grid's C order is the canonical order), and the
 catalogue is sorted canonically at the end.  The labels are held in memory (8 bytes a
 start) or, with ``store=``, written to a Zarr store as the batches finish and renumbered
-there strip by strip, so that memory stays flat in the number of starts.  Fractality of
-the labels (read by strips): :mod:`.fractality`.
+there strip by strip, so that memory stays flat in the number of starts; such a store
+resumes after an interruption as a sweep does (:class:`_Store`, :mod:`stickslip.core.progress`).
+A grid beyond the size limits is refused before any work (attractors.check_size).
+Fractality of the labels (read by strips): :mod:`.fractality`.
 """
 
 from __future__ import annotations
