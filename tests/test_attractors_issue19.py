@@ -72,6 +72,12 @@ def test_size_limits_library(small_memory):
     from stickslip.sweeps import sweep
     with pytest.raises(ValueError, match=r"starts is too large: .*of memory"):
         sweep(OSC, {"eta": [2.4, 2.46]}, n=3, transient=0, starts=10**6, store="unused.zarr")
+    # a sweep resumes chunk by chunk: its work bound is a chunk's, not the whole grid's
+    from stickslip.sweeps.plan import _make_plan
+    grid = {"eta": np.linspace(1, 2, 3000), "u0": np.linspace(0.1, 1, 3000)}
+    _make_plan(OSC, grid, 20000, 500, "unused.zarr", None, 0.0, None, 0.0, 64, None)
+    with pytest.raises(ValueError, match=r"chunks \(with n and transient\) is too large"):
+        _make_plan(OSC, grid, 20000, 500, "unused.zarr", 3000, 0.0, None, 0.0, 64, None)
 
 
 def test_size_limits_cli(capsys, tmp_path, monkeypatch):

@@ -256,16 +256,18 @@ def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
 
 
 def _checked_size(plan: _Plan) -> _Plan:
-    """The plan, refused up front beyond the size limits (core._runner.check_size): work
-    (1 + k) (n + transient) breakaways a grid point with k starts; memory two batches of
-    orbit tails and, with starts, one point's k whole tails, their cells of the circle grid
-    (attractors.GRID_CELLS, 2 a cell) and their starts (attractors.BYTES_PER_START)."""
+    """The plan, refused up front beyond the size limits (core._runner.check_size).  Work:
+    that of one chunk, the unit a resumed sweep recomputes ((1 + k) (n + transient)
+    breakaways a point with k starts; the whole grid may be larger, it resumes chunk by
+    chunk and spreads over a cluster).  Memory: two batches of orbit tails and, with
+    starts, one point's k whole tails, their cells of the circle grid (attractors.
+    GRID_CELLS, 2 a cell) and their starts (attractors.BYTES_PER_START)."""
     k = 0 if plan.starts is None else plan.starts if isinstance(plan.starts, int) \
         else len(plan.starts)
     batch = min(plan.per_batch, math.prod(plan.chunks)) * 5 * 8 * plan.keep
     held = 2 * batch + k * (5 * 8 * plan.n + 2 * GRID_CELLS + BYTES_PER_START)
-    R.check_size("starts" if k else "grid (its points, n and transient)", held,
-                 math.prod(plan.shape) * (1 + k) * (plan.n + plan.transient))
+    R.check_size("starts" if k else "chunks (with n and transient)", held,
+                 math.prod(plan.chunks) * (1 + k) * (plan.n + plan.transient))
     return plan
 
 
