@@ -71,7 +71,8 @@ def plot_basins(ds, ax=None, title=None):
 def plot_attractors(cat, ax=None, title=None):
     """Breakaway phase phi against position x (eq. 19) of each attractor of a Catalogue (or
     of the Dataset of ``Catalogue.to_dataset``), in the colours of :func:`plot_basins`;
-    attractors without breakaways (permanent slip or stick) appear in the legend only;
+    attractors without breakaways (permanent slip or stick) appear in the legend only, but
+    a slip-only orbit with reversals is drawn at its reversals;
     titled (by default) with the oscillator's parameters."""
     records = _records(cat)
     colours = attractor_colours(len(records))
@@ -88,5 +89,8 @@ def plot_attractors(cat, ax=None, title=None):
     _legend(ax, records, colours, float(unresolved))
     if title is None:
         title = parameter_title(cat.attrs if _is_dataset(cat) else cat.settings["oscillator"])
-    return _finish(ax, r"breakaway phase $\varphi$ (eq. 16)", r"breakaway position $x$ (eq. 19)",
+    # a slip-only orbit with reversals shows its reversals (it has no breakaway)
+    what = "breakaway / reversal" if any("reversal" in a["signature"] for a in records) \
+        else "breakaway"
+    return _finish(ax, rf"{what} phase $\varphi$ (eq. 16)", rf"{what} position $x$ (eq. 19)",
                    title)
