@@ -195,6 +195,64 @@ def segment_state(prm, mode, r0, x0, v0, s):
 
 
 @njit(cache=True, _nrt=False)
+def segment_states(prm, seg_k, seg_r, seg_x, seg_v, seg_mode, which, k, r, out_x, out_v):
+    """State at times (k, r) from the closed form of the segment which[i] holding each, as
+    run_trajectory evaluates its dense samples (same formula for the elapsed time)."""
+    per = prm[PER_HI]
+    for i in range(which.shape[0]):
+        j = which[i]
+        s = (k[i] - seg_k[j]) * per + (r[i] - seg_r[j])
+        out_x[i], out_v[i] = segment_state(prm, seg_mode[j], seg_r[j], seg_x[j], seg_v[j],
+                                           max(s, 0.0))
+
+
+@njit(cache=True, inline="always")
+def record(i, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode):
+    """Store event i: its kind, time k T + r, position and the mode after it."""
+    ev_kind[i] = kind
+    ev_k[i] = k
+    ev_r[i] = r
+    ev_x[i] = x
+    ev_mode[i] = mode
+
+
+@njit(cache=True, _nrt=False)
+def event_loop(prm, k, r, x, v, mode, s_end, dtau, dx, dv, fwd, calls, max_between,
+               to_breakaway, ev_kind, ev_k, ev_r, ev_x, ev_mode, n_ev, max_steps, s_cap):
+    """The event loop of every map: next_event from the state (k, r, x, v, mode), carrying
+    the perturbation (dtau, dx, dv) and the start values fwd, for at most `calls` events.
+
+    It stops at the first of: a breakaway when to_breakaway (status EVENT: one step of H);
+    the time s_end elapsed (END); a failed search (its status); more than max_between
+    switches since the start, breakaways not counted when to_breakaway (NO_BREAKAWAY);
+    `calls` events (STEP_LIMIT).  Events are stored at n_ev, n_ev + 1, ... while the arrays
+    ev_* (``record``) have room; n_ev counts them all.
+    Returns (status, k, r, x, v, mode, dtau, dx, dv, fprime, fwd, n_ev, calls used,
+    evaluations), fprime = F' at the breakaway (``next_event``).
+    """
+    cap = ev_kind.shape[0]
+    since = 0
+    evals = 0
+    f1 = 0.0
+    for used in range(calls):
+        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
+            prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd)
+        evals += nst
+        s_end -= s                  # s_end = inf (no end) stays inf
+        if st != EVENT:
+            return st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used + 1, evals
+        if n_ev < cap:
+            record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
+        n_ev += 1
+        if to_breakaway and kind == STICK_SLIP:
+            return EVENT, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used + 1, evals
+        since += 1
+        if since > max_between:
+            return NO_BREAKAWAY, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used + 1, evals
+    return STEP_LIMIT, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, calls, evals
+
+
+@njit(cache=True, _nrt=False)
 def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             max_steps, s_cap, max_events):
     """Iterate the stick-to-slip map: n breakaways after `transient` discarded ones.
@@ -213,31 +271,26 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     found = 0                 # breakaways found so far
     sum_log = 0.0
     dtau = dx = dv = 0.0
-    status = EVENT
     evals = 0
-    n_ev = 0
-    since = 0                 # switches since the last breakaway
+    calls = 0                 # events so far, at most max_events
     fwd = NO_FWD
-    for n_ev in range(max_events):
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
-            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap, fwd)
+    no_rec = out_t[:0]        # no event records (event_loop stores none)
+    while True:               # each turn takes >= 1 of the max_events calls, or stops
+        st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_rec, used, nst = event_loop(
+            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, fwd, max_events - calls,
+            MAX_BETWEEN, True, no_rec, no_rec, no_rec, no_rec, no_rec, 0, max_steps, s_cap)
+        calls += used
         evals += nst
         if st != EVENT:
             status = st
             break
-        if kind != STICK_SLIP:
-            since += 1
-            if since > MAX_BETWEEN:
-                status = NO_BREAKAWAY
-                break
-            continue
-        since = 0
         i = found - transient     # index of this breakaway among the kept ones
         if i - 1 >= 0 and i - 1 < n:
             out_der[(i - 1) % L] = dtau
             sum_log += math.log(abs(dtau))
         if found == total:
             found += 1
+            status = EVENT
             break
         if i >= 0:
             j = i % L
@@ -248,15 +301,13 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             out_der[j] = math.nan
         found += 1
         dtau, dx, dv = 1.0, f1, 0.0
-    else:
-        status = STEP_LIMIT
     state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
     count = min(max(found - transient, 0), n)
     if found > total:
         status = EVENT
     elif status == EVENT:
         status = STEP_LIMIT
-    return count, status, sum_log, n_ev + 1, evals
+    return count, status, sum_log, calls, evals
 
 
 @njit(cache=True, _nrt=False)

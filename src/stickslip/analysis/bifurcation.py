@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernels.layout import OMEGA, PER_HI, XV
+from ..core._engine import OMEGA, PER_HI, XV
 from .._version import __version__
 from ..core import _runner as R
 from ..core.backend import check_backend

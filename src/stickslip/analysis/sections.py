@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .._kernels.engine import run_section
+from ..core._engine import run_section
 from ..core import _runner as R
 from ..core.model import Oscillator, _real
 from ..core.solution import PoincareSection, stop_reason

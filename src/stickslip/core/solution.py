@@ -6,11 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from numba import njit
 
 from .._kernels import engine as _eng
 from .._kernels import events as _evt
-from .._kernels.layout import PER_HI
 from ._runner import split_times
 from .periods import MAX_PERIOD, detect_period
 
@@ -109,18 +107,6 @@ class Events(_ShortRepr):
         return f"Events({len(self)} events: {counts}{span})"
 
 
-@njit(cache=True, _nrt=False)
-def _segment_states(prm, seg_k, seg_r, seg_x, seg_v, seg_mode, which, k, r, out_x, out_v):
-    """State at times (k, r) from the closed form of the segment which[i] holding each, as
-    engine.run_trajectory evaluates its dense samples (same formula for the elapsed time)."""
-    per = prm[PER_HI]
-    for i in range(which.shape[0]):
-        j = which[i]
-        s = (k[i] - seg_k[j]) * per + (r[i] - seg_r[j])
-        out_x[i], out_v[i] = _eng.segment_state(prm, seg_mode[j], seg_r[j], seg_x[j],
-                                                seg_v[j], max(s, 0.0))
-
-
 @dataclass(frozen=True, repr=False)
 class Trajectory(_ShortRepr):
     """Result of :func:`stickslip.simulate`.
@@ -165,8 +151,8 @@ class Trajectory(_ShortRepr):
         which = np.maximum(np.searchsorted(seg_t, flat, side="right") - 1, 0)
         k, r = split_times(self._row, flat)
         out = np.empty((2, flat.size))
-        _segment_states(self._row, seg_k, seg_r, seg_x, seg_v, seg_mode, which, k, r,
-                        out[0], out[1])
+        _eng.segment_states(self._row, seg_k, seg_r, seg_x, seg_v, seg_mode, which, k, r,
+                            out[0], out[1])
         return out.reshape((2,) + tq.shape)
 
 

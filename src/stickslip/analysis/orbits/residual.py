@@ -22,11 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._kernels import engine as _eng
+from ...core import _engine as _eng
 from ...core import _runner as R
 from ...core.model import Oscillator
 from ...core.solution import stop_reason
-from ._walk import walk, walk_batch
+from ...core._engine import walk, walk_batch
 
 TWO_PI = 2.0 * math.pi
 EVENTS_KEPT = 64          # switching events recorded per breakaway (for the signature);

@@ -20,8 +20,7 @@ import math
 
 import numpy as np
 
-from ..._kernels.engine import REVERSAL, SLIP_STICK, STICK_SLIP, segment_state
-from ..._kernels.layout import PER_HI
+from ...core._engine import PER_HI, REVERSAL, SLIP_STICK, STICK_SLIP, segment_state
 from ...core.model import Oscillator
 from ..parameters import oscillators_along
 from .find import _minimal_period, newton, orbit_of

@@ -17,12 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..._kernels.engine import REVERSAL, SLIP_STICK, resolve_start
+from ...core._engine import REVERSAL, SLIP_STICK, resolve_start, strobe
 from ...core import _runner as R
 from ...core.model import Oscillator, _real
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
-from ._walk import strobe
 from .problem import check_bounds, check_parameter, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch

@@ -32,8 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._kernels.engine import SLIP_STICK, STICK_SLIP
-from ..._kernels.layout import PER_HI
+from ...core._engine import PER_HI, SLIP_STICK, STICK_SLIP
 from .residual import iterate, segments
 from .special import _forcing_derivative
 

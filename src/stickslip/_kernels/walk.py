@@ -1,30 +1,22 @@
-"""H^p from a given breakaway, compiled: the engine's event loop with H' seeded at the start.
+"""H^p from a given breakaway, and the state a fixed time later: ``engine.event_loop`` with
+the perturbation seeded at the start.
 
 A breakaway is fixed by its phase phi and slip direction d (paper eq. 19): at tau = phi/omega,
-v = x_v and x = -lam x_v - d x_fs + F(tau).  From there ``walk`` runs the engine's
-``next_event`` up to the p-th breakaway, carrying the perturbation (dtau, dx, dv) seeded with
-(1, F'(tau), 0) -- d x/d tau of eq. 19 -- so ``out_der[i]`` is H'(phi_i) exactly as in
-``engine.run_map`` (which cannot be seeded at its first point).  It records every switching
-event on the way: the orbit's signature comes from them.
+v = x_v and x = -lam x_v - d x_fs + F(tau).  From there ``walk`` runs the event loop up to the
+p-th breakaway, carrying the perturbation (dtau, dx, dv) seeded with (1, F'(tau), 0) -- d x/d
+tau of eq. 19 -- so ``out_der[i]`` is H'(phi_i) exactly as in ``engine.run_map`` (which cannot
+be seeded at its first point).  It records every switching event on the way: the orbit's
+signature comes from them.  ``strobe`` runs the same loop for a fixed span of time (the
+stroboscopic map), carrying a fixed-time perturbation.
 """
 import math
 
 import numpy as np
 from numba import njit, prange
 
-from ..._kernels.closed_form import NO_FWD, needed_friction
-from ..._kernels.engine import END, EVENT, NO_BREAKAWAY, STICK_SLIP, next_event, phase
-from ..._kernels.layout import LAM, OMEGA, XFS, XV
-
-
-@njit(cache=True, inline="always")
-def _record(i, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode):
-    """Store event i: its kind, time k T + r, position and the mode after it."""
-    ev_kind[i] = kind
-    ev_k[i] = k
-    ev_r[i] = r
-    ev_x[i] = x
-    ev_mode[i] = mode
+from .closed_form import NO_FWD, needed_friction
+from .engine import END, EVENT, event_loop, phase
+from .layout import LAM, OMEGA, XFS, XV
 
 
 @njit(cache=True, _nrt=False)
@@ -35,8 +27,8 @@ def walk(prm, phi0, d, p, out_phi, out_dir, out_der, out_k, ev_kind, ev_k, ev_r,
     out_phi[i], out_dir[i], out_k[i]: phase, direction and whole forcing periods (tau = k T +
     r) of breakaway i + 1; out_der[i] = H'(phi_i) (phi_0 = phi0).  The first len(ev_kind)
     events are stored (kind, k, r, x, mode after it); n_events counts all.  Every loop is
-    bounded: next_event by max_steps / s_cap, the walk by max_between switches without a
-    breakaway (status NO_BREAKAWAY).
+    bounded: next_event by max_steps / s_cap, each step of H by max_between switches without
+    a breakaway (status NO_BREAKAWAY).
     """
     r = phi0 / prm[OMEGA]
     k = 0.0
@@ -48,26 +40,16 @@ def walk(prm, phi0, d, p, out_phi, out_dir, out_der, out_k, ev_kind, ev_k, ev_r,
     dtau, dx, dv = 1.0, f1, 0.0
     found = 0
     n_ev = 0
-    since = 0
     status = EVENT
     fwd = NO_FWD
-    cap = ev_kind.shape[0]
     while found < p:
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
-            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, max_steps, s_cap, fwd)
+        # max_between + 1 events always end in a breakaway, a failure or NO_BREAKAWAY
+        st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used, nst = event_loop(
+            prm, k, r, x, v, mode, math.inf, dtau, dx, dv, fwd, max_between + 1,
+            max_between, True, ev_kind, ev_k, ev_r, ev_x, ev_mode, n_ev, max_steps, s_cap)
         if st != EVENT:
             status = st
             break
-        if n_ev < cap:
-            _record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
-        n_ev += 1
-        if kind != STICK_SLIP:
-            since += 1
-            if since > max_between:
-                status = NO_BREAKAWAY
-                break
-            continue
-        since = 0
         out_der[found] = dtau
         out_phi[found] = phase(r, prm)
         out_dir[found] = mode
@@ -102,21 +84,8 @@ def strobe(prm, k, r, x, v, mode, span, dx, dv, ev_kind, ev_k, ev_r, ev_x, ev_mo
     The first len(ev_kind) events are stored (kind, k, r, x, mode after it); more than
     max_events switches stop it (status NO_BREAKAWAY).
     """
-    dtau = 0.0
-    fwd = NO_FWD
-    left = span
-    cap = ev_kind.shape[0]
-    n_ev = 0
-    while True:
-        st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
-            prm, k, r, x, v, mode, left, dtau, dx, dv, max_steps, s_cap, fwd)
-        left -= s
-        if st == END:
-            return EVENT, k, r, x, v, mode, dx, dv, n_ev
-        if st != EVENT:
-            return st, k, r, x, v, mode, dx, dv, n_ev
-        if n_ev < cap:
-            _record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
-        n_ev += 1
-        if n_ev > max_events:
-            return NO_BREAKAWAY, k, r, x, v, mode, dx, dv, n_ev
+    # breakaways are switches like any other here; max_events + 1 events end in NO_BREAKAWAY
+    st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used, nst = event_loop(
+        prm, k, r, x, v, mode, span, 0.0, dx, dv, NO_FWD, max_events + 1, max_events, False,
+        ev_kind, ev_k, ev_r, ev_x, ev_mode, 0, max_steps, s_cap)
+    return (EVENT if st == END else st), k, r, x, v, mode, dx, dv, n_ev

@@ -1,0 +1,19 @@
+"""The compiled engine as the layers above core see it: the one door from them to
+``_kernels`` (docs/architecture.md), so that a change of the kernels' layout is met here.
+
+Event kinds   SLIP_STICK, STICK_SLIP, REVERSAL (``Events.kind`` names them: EVENT_KINDS)
+Row fields    OMEGA, PER_HI (the forcing period T, high part), XV: read from an
+              ``Oscillator._row`` or a row of ``maps.pack_rows``
+Entry points  resolve_start (settle a start state's mode), segment_state (the closed form
+              between two events), run_section (Poincare section), walk / walk_batch (H^p
+              from a breakaway, with its events / at many starts), strobe (the state a fixed
+              time later, with the fixed-time perturbation)
+"""
+
+from .._kernels.engine import (REVERSAL, SLIP_STICK, STICK_SLIP, resolve_start, run_section,
+                               segment_state)
+from .._kernels.layout import OMEGA, PER_HI, XV
+from .._kernels.walk import strobe, walk, walk_batch
+
+__all__ = ["REVERSAL", "SLIP_STICK", "STICK_SLIP", "OMEGA", "PER_HI", "XV", "resolve_start",
+           "run_section", "segment_state", "strobe", "walk", "walk_batch"]
