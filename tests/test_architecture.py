@@ -10,7 +10,9 @@ and no two modules import each other, directly or around a circle.
     6  stickslip            the package itself, which re-exports the public API
 
 A new module is placed by its folder; one in a folder not listed here fails the test until
-its layer is named.
+its layer is named.  Two rules more: the layers above core reach the kernels only through
+core (``core/_engine.py``), and every compiled function lives in ``_kernels`` (whose
+stale-cache guard covers only that folder).
 """
 
 from __future__ import annotations
@@ -106,6 +108,59 @@ def test_no_import_circles():
         if m not in state:
             visit(m)
     assert not circles, "import circles: " + "; ".join(" -> ".join(c) for c in circles)
+
+
+def test_nothing_above_core_imports_the_kernels():
+    """analysis, sweeps, plots, face and the package itself import nothing from _kernels:
+    what they need of the compiled engine goes through core (docs/architecture.md)."""
+    bad = {m: sorted(n for n in GRAPH[m] if n.split(".")[:2] == ["stickslip", "_kernels"])
+           for m in PACKAGE if layer(m) > LAYERS["core"]}
+    bad = {m: found for m, found in bad.items() if found}
+    assert not bad, f"modules above core importing _kernels: {bad}"
+
+
+# numba's compilers: a module naming one (decorator, call or import) holds compiled code
+COMPILERS = {"njit", "jit", "cfunc", "vectorize", "guvectorize", "stencil", "generated_jit"}
+NUMBA_NAMES = {"numba", "nb", "cuda"}       # numba.njit, cuda.jit; not np.vectorize
+# compiled code that issue 20 moves into _kernels later (other work on those files is under
+# way): the two helpers of the attractor matching and the SIGINT handler (a cfunc).  Remove
+# an entry once its module has no compiled code left.
+COMPILED_OUTSIDE_KERNELS = {"stickslip.analysis.attractors", "stickslip.face.cli.interrupt"}
+
+
+def compiled_code(module: str) -> list[str]:
+    """Where `module` names one of numba's COMPILERS: 'line: name'."""
+    found = []
+    for node in ast.walk(ast.parse(MODULES[module].read_text())):
+        names = []
+        if isinstance(node, ast.Name):
+            names = [node.id]
+        elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
+                node.value.id in NUMBA_NAMES:
+            names = [node.attr]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("numba"):
+            names = [a.name for a in node.names]
+        found += [f"{node.lineno}: {n}" for n in names if n in COMPILERS]
+    return found
+
+
+def test_every_compiled_function_is_in_the_kernels():
+    """The kernels' cache guard hashes the sources of _kernels only; compiled code elsewhere
+    would keep stale machine code when a kernel it calls changes."""
+    outside = {m: compiled_code(m) for m in PACKAGE if layer(m) > LAYERS["_kernels"]}
+    outside = {m: where for m, where in outside.items() if where}
+    assert set(outside) == COMPILED_OUTSIDE_KERNELS, (
+        f"compiled code outside _kernels: {outside} (known, to move: "
+        f"{sorted(COMPILED_OUTSIDE_KERNELS)}; move it into _kernels, wrapped in core)")
+
+
+def test_the_compiled_code_test_sees_compilers():
+    """The checker itself: decorators (bare and called), attribute forms and imports."""
+    assert any(w.endswith(": njit") for w in compiled_code("stickslip._kernels.engine"))
+    assert any(w.endswith(": jit") for w in compiled_code("stickslip._kernels.cuda"))
+    assert any(w.endswith(": cfunc") for w in compiled_code("stickslip.face.cli.interrupt"))
+    assert not compiled_code("stickslip.core.maps")      # imports numba, compiles nothing
+    assert not compiled_code("stickslip.face.explore.app")  # np.vectorize is not numba's
 
 
 def test_the_layer_test_sees_imports():
