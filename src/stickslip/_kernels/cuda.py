@@ -30,8 +30,8 @@ from .engine import run_map_row
 from .layout import FSUM, LAM, OMEGA, XFS
 
 THREADS = 128          # threads per block
-# resident blocks per multiprocessor for the queue: 208 registers a thread (ptxas, sm_90)
-# leave room for two blocks of 128 threads in an SM's 64 Ki registers
+# resident blocks per multiprocessor for the queue: 214-216 registers a thread (ptxas,
+# sm_90) leave room for two blocks of 128 threads in an SM's 64 Ki registers
 QUEUE_BLOCKS_PER_SM = 2
 _lock = threading.Lock()
 _compiled = {}

@@ -226,11 +226,12 @@ def event_loop(prm, k, r, x, v, mode, s_end, dtau, dx, dv, fwd, calls, max_betwe
     the time s_end elapsed (END); a failed search (its status); more than max_between
     switches since the start, breakaways not counted when to_breakaway (NO_BREAKAWAY);
     `calls` events (STEP_LIMIT).  Events are stored at n_ev, n_ev + 1, ... while the arrays
-    ev_* (``record``) have room; n_ev counts them all.
+    ev_* (``record``) have room; n_ev counts them all.  ev_* = None: no records (the branch
+    is then compiled away, as in run_map).
     Returns (status, k, r, x, v, mode, dtau, dx, dv, fprime, fwd, n_ev, calls used,
     evaluations), fprime = F' at the breakaway (``next_event``).
     """
-    cap = ev_kind.shape[0]
+    cap = 0 if ev_kind is None else ev_kind.shape[0]
     since = 0
     evals = 0
     f1 = 0.0
@@ -241,7 +242,7 @@ def event_loop(prm, k, r, x, v, mode, s_end, dtau, dx, dv, fwd, calls, max_betwe
         s_end -= s                  # s_end = inf (no end) stays inf
         if st != EVENT:
             return st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, used + 1, evals
-        if n_ev < cap:
+        if ev_kind is not None and n_ev < cap:
             record(n_ev, kind, k, r, x, mode, ev_kind, ev_k, ev_r, ev_x, ev_mode)
         n_ev += 1
         if to_breakaway and kind == STICK_SLIP:
@@ -274,11 +275,10 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     evals = 0
     calls = 0                 # events so far, at most max_events
     fwd = NO_FWD
-    no_rec = out_t[:0]        # no event records (event_loop stores none)
     while True:               # each turn takes >= 1 of the max_events calls, or stops
         st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_rec, used, nst = event_loop(
             prm, k, r, x, v, mode, math.inf, dtau, dx, dv, fwd, max_events - calls,
-            MAX_BETWEEN, True, no_rec, no_rec, no_rec, no_rec, no_rec, 0, max_steps, s_cap)
+            MAX_BETWEEN, True, None, None, None, None, None, 0, max_steps, s_cap)
         calls += used
         evals += nst
         if st != EVENT:

@@ -11,7 +11,6 @@ stroboscopic map), carrying a fixed-time perturbation.
 """
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from .closed_form import NO_FWD, needed_friction
@@ -26,7 +25,7 @@ def walk(prm, phi0, d, p, out_phi, out_dir, out_der, out_k, ev_kind, ev_k, ev_r,
 
     out_phi[i], out_dir[i], out_k[i]: phase, direction and whole forcing periods (tau = k T +
     r) of breakaway i + 1; out_der[i] = H'(phi_i) (phi_0 = phi0).  The first len(ev_kind)
-    events are stored (kind, k, r, x, mode after it); n_events counts all.  Every loop is
+    events are stored (kind, k, r, x, mode after it; ev_* = None: none); n_events counts all.  Every loop is
     bounded: next_event by max_steps / s_cap, each step of H by max_between switches without
     a breakaway (status NO_BREAKAWAY).
     """
@@ -63,12 +62,9 @@ def walk(prm, phi0, d, p, out_phi, out_dir, out_der, out_k, ev_kind, ev_k, ev_r,
 def walk_batch(prm, phis, dirs, p, out_phi, out_dir, out_der, out_k, out_found, out_status,
                max_steps, s_cap, max_between):
     """walk from every (phis[i], dirs[i]) of one oscillator on all cores (no event records)."""
-    ev_i = np.zeros((1, 0), np.int64)
-    ev_f = np.zeros((1, 0))
     for i in prange(phis.shape[0]):
         f, st, ne = walk(prm, phis[i], dirs[i], p, out_phi[i], out_dir[i], out_der[i],
-                         out_k[i], ev_i[0], ev_f[0], ev_f[0], ev_f[0], ev_i[0], max_steps,
-                         s_cap, max_between)
+                         out_k[i], None, None, None, None, None, max_steps, s_cap, max_between)
         out_found[i] = f
         out_status[i] = st
 
