@@ -110,11 +110,17 @@ def test_no_import_circles():
     assert not circles, "import circles: " + "; ".join(" -> ".join(c) for c in circles)
 
 
+# issue 20: analysis/attractors.py is being split into a package by other work; its direct
+# import of the kernels' event kinds (from main's fix/attractors) moves to core._engine then.
+# An allowance, not a requirement: remove the entry once it is gone.
+KERNEL_IMPORTS_ALLOWED = {"stickslip.analysis.attractors"}
+
+
 def test_nothing_above_core_imports_the_kernels():
     """analysis, sweeps, plots, face and the package itself import nothing from _kernels:
     what they need of the compiled engine goes through core (docs/architecture.md)."""
     bad = {m: sorted(n for n in GRAPH[m] if n.split(".")[:2] == ["stickslip", "_kernels"])
-           for m in PACKAGE if layer(m) > LAYERS["core"]}
+           for m in PACKAGE if layer(m) > LAYERS["core"] and m not in KERNEL_IMPORTS_ALLOWED}
     bad = {m: found for m, found in bad.items() if found}
     assert not bad, f"modules above core importing _kernels: {bad}"
 
