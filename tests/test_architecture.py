@@ -110,10 +110,7 @@ def test_no_import_circles():
     assert not circles, "import circles: " + "; ".join(" -> ".join(c) for c in circles)
 
 
-# issue 20: analysis/attractors.py is being split into a package by other work; its direct
-# import of the kernels' event kinds (from main's fix/attractors) moves to core._engine then.
-# An allowance, not a requirement: remove the entry once it is gone.
-KERNEL_IMPORTS_ALLOWED = {"stickslip.analysis.attractors"}
+KERNEL_IMPORTS_ALLOWED: set = set()      # none: every module above core goes through it
 
 
 def test_nothing_above_core_imports_the_kernels():
@@ -128,10 +125,9 @@ def test_nothing_above_core_imports_the_kernels():
 # numba's compilers: a module naming one (decorator, call or import) holds compiled code
 COMPILERS = {"njit", "jit", "cfunc", "vectorize", "guvectorize", "stencil", "generated_jit"}
 NUMBA_NAMES = {"numba", "nb", "cuda"}       # numba.njit, cuda.jit; not np.vectorize
-# compiled code that issue 20 moves into _kernels later (other work on those files is under
-# way): the two helpers of the attractor matching and the SIGINT handler (a cfunc).  Remove
-# an entry once its module has no compiled code left.
-COMPILED_OUTSIDE_KERNELS = {"stickslip.analysis.attractors", "stickslip.face.cli.interrupt"}
+# compiled code that issue 20 moves out of the way later (other work on that file is under
+# way): the SIGINT handler (a cfunc).  Remove an entry once its module has no compiled code.
+COMPILED_OUTSIDE_KERNELS = {"stickslip.face.cli.interrupt"}
 
 
 def compiled_code(module: str) -> list[str]:

@@ -1,6 +1,6 @@
 """Statistics of map orbits, compiled: a row's period, its sum of ln|H'| and the exponent's
-convergence error; batch forms of each, and a batch run of the map that takes them from each
-row as soon as it is computed.
+convergence error; batch forms of each, a batch run of the map that takes them from each
+row as soon as it is computed, and how long each orbit takes to settle on a cycle.
 
 They look at every kept breakaway of every row; as numpy expressions their temporaries, the
 size of the whole batch, cost as much as a tenth of the kernel's own time (a basin grid's
@@ -99,3 +99,40 @@ def run_map_batch_tails(prms, n, transient, states, out_t, out_phi, out_x, out_d
                 S = log_sum(out_der[i], n - tail)
                 out_tail_sum[i] = S
                 out_spread[i] = spread(out_der[i, n - tail:], S, tail)
+
+
+@njit(cache=True, _nrt=False)
+def settled_on_cycle(phi, direction, rows, cyc, cyc_dir, before, tol, out):
+    """out[i] = 1 + the last j at which breakaway j of row rows[i] is farther than tol from
+    the cycle points of its slip direction next to it (cyc sorted, phases in [0, 2 pi)), 0
+    if none.  Walking back from the end, the point before one near cycle point k is first
+    tried against k's predecessor on the cycle, before[k] (an orbit on the cycle is there:
+    one comparison instead of a search).  Compiled: it looks at every breakaway of every
+    start (numpy temporaries of that size cost ~10 % of the kernel's time).  The attractor
+    catalogue's convergence times (stickslip.analysis.attractors)."""
+    p = cyc.shape[0]
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        out[i] = 0
+        k = -1                                          # cycle point the last one was near
+        for j in range(phi.shape[1] - 1, -1, -1):      # back from the end: stops at the answer
+            f = phi[r, j]
+            if k >= 0 and near_cycle_point(f, direction[r, j], cyc, cyc_dir, before[k], tol):
+                k = before[k]
+                continue
+            hi = np.searchsorted(cyc, f)
+            k = -1
+            for q in (hi - 1, hi):
+                if near_cycle_point(f, direction[r, j], cyc, cyc_dir, q % p, tol):
+                    k = q % p
+            if k < 0:
+                out[i] = j + 1
+                break
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def near_cycle_point(f, d, cyc, cyc_dir, q, tol) -> bool:
+    """The breakaway (phase f, slip direction d) lies within tol of cycle point q (on the
+    circle) and has its direction."""
+    e = abs(f - cyc[q])
+    return min(e, 2.0 * math.pi - e) <= tol and d == cyc_dir[q]

@@ -61,10 +61,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
-from .._kernels.engine import REVERSAL
 from ..core import _runner as R
+from ..core._engine import REVERSAL, settled_on_cycle
 from ..core.maps import BatchRun, TailStats
 from ..core.metadata import describe
 from ..core.model import Oscillator
@@ -735,45 +734,9 @@ def _cycle_convergence(tails, rows, cycle, cycle_dir) -> np.ndarray:
     before = np.empty(len(cycle), np.int64)      # sorted place of the time predecessor
     before[place] = place[(np.arange(len(cycle)) - 1) % len(cycle)]
     out = np.empty(len(rows), np.int64)
-    _settled_on_cycle(tails.phi, tails.direction, rows, cycle[order].astype(float),
+    settled_on_cycle(tails.phi, tails.direction, rows, cycle[order].astype(float),
                       cycle_dir[order].astype(float), before, MATCH_TOL, out)
     return out
-
-
-@njit(cache=True, _nrt=False)
-def _settled_on_cycle(phi, direction, rows, cyc, cyc_dir, before, tol, out):
-    """out[i] = 1 + the last j at which breakaway j of row rows[i] is farther than tol from
-    the cycle points of its slip direction next to it (cyc sorted, phases in [0, 2 pi)), 0
-    if none.  Walking back from the end, the point before one near cycle point k is first
-    tried against k's predecessor on the cycle, before[k] (an orbit on the cycle is there:
-    one comparison instead of a search).  Compiled: it looks at every breakaway of every
-    start (numpy temporaries of that size cost ~10 % of the kernel's time)."""
-    p = cyc.shape[0]
-    for i in range(rows.shape[0]):
-        r = rows[i]
-        out[i] = 0
-        k = -1                                          # cycle point the last one was near
-        for j in range(phi.shape[1] - 1, -1, -1):      # back from the end: stops at the answer
-            f = phi[r, j]
-            if k >= 0 and _near(f, direction[r, j], cyc, cyc_dir, before[k], tol):
-                k = before[k]
-                continue
-            hi = np.searchsorted(cyc, f)
-            k = -1
-            for q in (hi - 1, hi):
-                if _near(f, direction[r, j], cyc, cyc_dir, q % p, tol):
-                    k = q % p
-            if k < 0:
-                out[i] = j + 1
-                break
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def _near(f, d, cyc, cyc_dir, q, tol) -> bool:
-    """The breakaway (phase f, slip direction d) lies within tol of cycle point q (on the
-    circle) and has its direction."""
-    e = abs(f - cyc[q])
-    return min(e, 2.0 * math.pi - e) <= tol and d == cyc_dir[q]
 
 
 # -- the catalogue ---------------------------------------------------------------------------
