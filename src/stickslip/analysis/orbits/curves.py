@@ -55,6 +55,7 @@ from .problem import (
 )
 from .residual import iterate, wrap
 from .result import SpecialPoint, branch_attrs, make_branch
+from .search import bisect
 from .special import GRAZINGS, grazing_functions
 
 __all__ = ["continue_curve"]
@@ -75,6 +76,7 @@ VALID_TRIES = 16          # offsets 1e-10 4^k (in z) of a predictor across a gra
 # where a fold or period-doubling curve ends (``_end``)
 END_PROBES = 1e-4         # trials at ds, 2 ds, 4 ds, ... beyond the last point, up to this
 END_WIDTH = 1e-10         # the end is bracketed to this width in arclength
+MAX_END_BISECT = 200      # bisections of that bracket (~20 from END_PROBES)
 END_REACH = 10.0          # a trial converging farther than this times its step: not good
 END_Z = 1e-8              # a grazing function this close to 0 at the end names it
 MAX_CHORD = 30            # chord-Newton iterations of one trial
@@ -406,16 +408,9 @@ def _end(curve, pts, t, ds, box):
     n1, n2 = curve.names
     if s_bad is None:
         return _unreached(curve, pts, t, ds, J, good[1])
-    while s_bad - good[1] > END_WIDTH:
-        s = 0.5 * (good[1] + s_bad)
-        if not good[1] < s < s_bad:
-            break
-        ok, got, _ = good_at(s, good)
-        if ok:
-            good = (got, s)
-        else:
-            bad, s_bad = got, s
-    (ug, wg), sg = good
+    sg, s_bad, (ug, wg), bad = bisect(lambda s, s_good, got: good_at(s, (got, s_good))[:2],
+                                      good[1], s_bad, good[0], END_WIDTH, MAX_END_BISECT,
+                                      bad=bad)
     osc = curve.osc(ug[1:])
     z = {k: v for k, v in grazing_functions(osc, wg).items() if math.isfinite(v)}
     kind = min(z, key=lambda k: abs(z[k])) if z else None

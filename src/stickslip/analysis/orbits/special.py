@@ -26,6 +26,7 @@ from ...core.model import Oscillator
 from ..parameters import oscillators_along
 from .find import _minimal_period, newton, orbit_of
 from .residual import Walk, breakaway_x, wrap
+from .search import bisect, regula_falsi
 
 GRAZINGS = {
     "grazing-slip": "a slip touches belt speed without crossing it (z = the interior "
@@ -57,41 +58,36 @@ BORN_NEAR = 0.2           # the born orbit's point lies this close (rad) to the 
 def locate_root(problem, a, s_b, f):
     """Root s in (0, s_b) of f(point(s)) for a converged point a; (point, error in mu) or None.
 
-    f(a) and f(point(s_b)) have opposite signs.  Stops at |f| <= M_TOL or a bracket below
+    f(a) and f(point(s_b)) have opposite signs.  Regula falsi (``search.regula_falsi``),
+    each trial s the corrector's point from a; stops at |f| <= M_TOL or a bracket below
     1e-10 in s.  error: |t_mu| (|f| + p M_ROUND) / |df/ds|, the parameter change over the
     distance in s that the remaining |f| allows (~0 at a fold, where t_mu = 0), plus the
     shift |R|/|R_mu| the residual allows."""
-    lo, hi = 0.0, s_b
-    f_lo, b = f(a), problem.correct(a, s_b)
+    b = problem.correct(a, s_b)
     if b is None:
         return None
-    f_hi = f(b)
-    side = 0
-    best, s_best = (a, lo) if abs(f_lo) < abs(f_hi) else (b, hi)
-    slope = (f_hi - f_lo) / (hi - lo)
-    for _ in range(MAX_ROOT):
-        s = hi - f_hi * (hi - lo) / (f_hi - f_lo)
-        if not lo < s < hi:
-            s = 0.5 * (lo + hi)
+    f_lo, f_hi = f(a), f(b)
+    near = {"best": (a, 0.0) if abs(f_lo) < abs(f_hi) else (b, s_b),
+            "slope": (f_hi - f_lo) / s_b}
+
+    def value(s):
         pt = problem.correct(a, s, tight=True)
         if pt is None:
             return None
         fs = f(pt)
+        best, s_best = near["best"]
         if abs(fs) < abs(f(best)):
             if s != s_best:
-                slope = (fs - f(best)) / (s - s_best)
-            best, s_best = pt, s
-        if np.sign(fs) == np.sign(f_lo):
-            lo, f_lo = s, fs
-            f_hi = 0.5 * f_hi if side == -1 else f_hi      # Illinois: halve the stale end
-            side = -1
-        else:
-            hi, f_hi = s, fs
-            f_lo = 0.5 * f_lo if side == 1 else f_lo
-            side = 1
-        if abs(fs) <= M_TOL or hi - lo < 1e-10:
-            break
-    if not problem.tangent(best, a.tangent) or abs(f(best)) > F_FAIL:
+                near["slope"] = (fs - f(best)) / (s - s_best)
+            near["best"] = pt, s
+        return fs
+
+    def done(lo, hi, f_lo, f_hi, last):
+        return last is not None and (abs(last) <= M_TOL or hi - lo < 1e-10)
+
+    lo, hi, _, _, failed = regula_falsi(value, 0.0, s_b, f_lo, f_hi, done, MAX_ROOT)
+    best, slope = near["best"][0], near["slope"]
+    if failed or not problem.tangent(best, a.tangent) or abs(f(best)) > F_FAIL:
         # no root there after all (f jumped between a and b without passing 0)
         return None
     # f itself is known to ~p M_ROUND (rounding of the product of the p factors H')
@@ -103,21 +99,18 @@ def locate_switch(problem, a, s_b, good):
     """Bisection on good(point) along the branch: good(a) is True, good at the corrector's
     point s_b from a is False.  Each trial is corrected from the last good point (its own
     tangent, a step of half the remaining width), so that the predictor never jumps
-    across a discontinuity of H that the branch has not reached yet.
+    across a discontinuity of H that the branch has not reached yet.  The bisection runs
+    on [0, 1] in units of s_b: its dyadic positions are exact, so each trial's step is
+    exactly s_b 2^-k.
 
     Returns (last good point, last bad point or None where the corrector failed, error
     bound in mu: the final width, |dmu/ds| <= 1, plus the residual's shift)."""
-    base, bad, width = a, None, s_b
-    for _ in range(MAX_BISECT):
-        if width <= S_BRACKET:
-            break
-        width *= 0.5
-        pt = problem.correct(base, width, tight=True)
-        if pt is not None and good(pt) and problem.tangent(pt, base.tangent):
-            base = pt
-        else:
-            bad = pt
-    return base, bad, width + _shift(a, base)
+    def probe(x, lo, base):
+        pt = problem.correct(base, (x - lo) * s_b, tight=True)
+        return pt is not None and good(pt) and problem.tangent(pt, base.tangent), pt
+
+    lo, hi, base, bad = bisect(probe, 0.0, 1.0, a, S_BRACKET, MAX_BISECT, scale=s_b)
+    return base, bad, (hi - lo) * s_b + _shift(a, base)
 
 
 def _shift(a, pt) -> float:

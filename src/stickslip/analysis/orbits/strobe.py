@@ -26,6 +26,7 @@ from ._walk import strobe
 from .problem import check_bounds, check_parameter, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch
+from .search import bisect
 from .special import segment_grazings
 
 __all__ = ["StroboscopicOrbit", "stroboscopic_map", "find_strobe_orbit", "continue_strobe"]
@@ -247,19 +248,13 @@ def _between(solve, parameter, mu_a, a, mu_b, b):
 
 def _bisect(solve, mu_a, a, mu_b, good):
     """Bisection on the parameter between a (good) and mu_b (not good): (last good orbit,
-    its parameter, bracket width)."""
-    lo, hi, best = mu_a, mu_b, a
-    for _ in range(BISECT):
-        if abs(hi - lo) <= MU_TOL:
-            break
-        mid = 0.5 * (lo + hi)
+    its parameter, bracket width).  Each trial is solved from the last good orbit."""
+    def probe(mu, lo, best):
         try:
-            o = solve(mid, (best.x, best.v))
+            o = solve(mu, (best.x, best.v))
         except ValueError:
-            hi = mid
-            continue
-        if good(o):
-            lo, best = mid, o
-        else:
-            hi = mid
+            return False, None
+        return good(o), o
+
+    lo, hi, best, _ = bisect(probe, mu_a, mu_b, a, MU_TOL, BISECT)
     return best, lo, abs(hi - lo)

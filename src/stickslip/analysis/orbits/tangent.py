@@ -35,6 +35,7 @@ import numpy as np
 from ..._kernels.engine import SLIP_STICK, STICK_SLIP
 from ..._kernels.layout import PER_HI
 from .residual import iterate, segments
+from .search import regula_falsi
 from .special import _forcing_derivative
 
 __all__ = ["TangentEnd", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
@@ -166,7 +167,10 @@ def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     if found is None:
         return None
     (lo, e_lo), (hi, e_hi) = found
-    (lo, e_lo), (hi, e_hi) = _illinois(excess, (lo, e_lo), (hi, e_hi), WIDTH * scale)
+    lo, hi, e_lo, e_hi, _ = regula_falsi(
+        lambda mu: _first(excess(mu)), lo, hi, e_lo, e_hi,
+        lambda a, b, fa, fb, last: abs(b - a) <= WIDTH * scale or fa == 0.0 or fb == 0.0,
+        MAX_ILLINOIS)
     mu, e = (lo, e_lo) if abs(e_lo) <= abs(e_hi) else (hi, e_hi)
     at = excess(mu)
     if at is None:
@@ -235,6 +239,11 @@ def _cusp_system(problem, tau, mu, scale):
     return f0, J
 
 
+def _first(got):
+    """E of excess()'s (E, phi_c), or None."""
+    return None if got is None else got[0]
+
+
 def _bracket(excess, a, b, mu0, reach):
     """Secant steps from the two points a, b = (mu, E) until E changes sign; the pair of
     opposite signs, or None (E undefined, no sign change within reach of mu0)."""
@@ -253,30 +262,3 @@ def _bracket(excess, a, b, mu0, reach):
             return None
         a, b = b, (mu, got[0])
     return None
-
-
-def _illinois(excess, a, b, width):
-    """Regula falsi with the Illinois modification on the bracket a, b = (mu, E), E of
-    opposite signs, until it is narrower than width (or E = 0, or MAX_ILLINOIS).  Returns
-    the final bracket with the true values of E (the modification only weights them)."""
-    (ma, ea), (mb, eb) = a, b
-    fa, fb = ea, eb                         # the weighted values the steps use
-    side = 0
-    for _ in range(MAX_ILLINOIS):
-        if abs(mb - ma) <= width or ea == 0.0 or eb == 0.0:
-            break
-        mu = mb - fb * (mb - ma) / (fb - fa)
-        if not min(ma, mb) < mu < max(ma, mb):
-            mu = 0.5 * (ma + mb)
-        got = excess(mu)
-        if got is None:
-            break
-        if np.sign(got[0]) == np.sign(ea):
-            ma, ea, fa = mu, got[0], got[0]
-            fb = 0.5 * fb if side == -1 else fb
-            side = -1
-        else:
-            mb, eb, fb = mu, got[0], got[0]
-            fa = 0.5 * fa if side == 1 else fa
-            side = 1
-    return (ma, ea), (mb, eb)
