@@ -31,13 +31,15 @@ from ...core import _runner as R
 from ...core.model import _real
 from .curves import continue_curve
 from .find import _minimal_period, check_minimal_period
+from .engine import Budget, Detector, Outcome, Settings, Tracer
+from .kinds import End, Ending, Kind
 from .problem import (
     CONTINUOUS,
     Point,
     Problem,
+    bound_ending,
     check_bounds,
     check_parameter,
-    bound_reason,
     first_step,
     value_of,
 )
@@ -110,7 +112,7 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
                     progress=progress)
     if at is not None:
         return _switch(orb, at, parameter, bounds, settings)
-    if isinstance(orb, SpecialPoint) and orb.kind == "tangent-breakaway":
+    if isinstance(orb, SpecialPoint) and orb.kind == Kind.TANGENT_BREAKAWAY:
         return continue_tangent_curve(orb, parameter, bounds, max_points=max_points)
     if isinstance(orb, SpecialPoint):
         return continue_curve(orb, parameter, bounds, ds=ds, ds_max=ds_max,
@@ -147,16 +149,18 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     check_minimal_period(start.walk, "orb")
     bar = _progress(progress, max_points)
     halves, specials = [], []
-    budget = {"points": max_points - 1, "steps": max_steps}
+    steps = _BranchSteps(problem, (lo, hi))
+    tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=DS_DISCONTINUITY, grow=GROW),
+                    Budget(max_points - 1, max_steps, bar=bar), DETECTORS)
     for k, sense in enumerate(senses):
-        if budget.get("closed"):
-            break
         first = Point(u=start.u.copy(), walk=start.walk, r_mu=start.r_mu,
                       tangent=sense * start.tangent)
         share = 0.5 if k < len(senses) - 1 else 1.0
-        pts, spec = _trace(problem, first, (lo, hi), ds, ds_max, budget, bar, share)
+        pts, spec, ending = tracer.trace(steps, first, share)
         halves.append(pts)
-        specials.append(spec)
+        specials.append(spec + [steps.end_point(pts, ending)])
+        if ending.code is End.CLOSED_LOOP:
+            break
     if bar is not None:
         bar.close()
     down, up = halves if len(halves) == 2 else (halves[0][:1], halves[0])
@@ -171,7 +175,7 @@ def _switch(branch, at, parameter, bounds, settings):
     """The period-2p branch born at the period doubling `at` of `branch`."""
     if not isinstance(branch, Branch) or not hasattr(branch, "special"):
         raise ValueError("with at=, the first argument must be the Branch that holds it")
-    if not isinstance(at, SpecialPoint) or at.kind != "period-doubling":
+    if not isinstance(at, SpecialPoint) or at.kind != Kind.PERIOD_DOUBLING:
         raise ValueError(f"at must be a 'period-doubling' SpecialPoint of the branch; got "
                          f"{getattr(at, 'kind', at)!r}")
     # the same point (or a copy of it: kind, parameter and value equal)
@@ -189,25 +193,37 @@ def _switch(branch, at, parameter, bounds, settings):
     return _continue(child, parameter, bounds, (side,), **settings)
 
 
-def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
-    """Continue from a along a.tangent until a bound, a discontinuity or a limit; returns
-    (points, special points) with the 'end' point last."""
-    lo, hi = bounds
-    pts, special = [a], []
-    limit = int(budget["points"] * share) if share < 1 else budget["points"]
-    reason, end_error, end_value = None, 0.0, None
-    while reason is None:
-        if budget["steps"] <= 0:
-            reason = "max_steps reached"
-            break
-        if len(pts) - 1 >= limit:
-            reason = "max_points reached"
-            break
-        budget["steps"] -= 1
+class _BranchSteps:
+    """The periodic orbits of H in one parameter as a problem of the engine: F = R(phi, mu),
+    the Jacobian (R_phi, R_mu) = (m - 1, R_mu), valid where the walk closes; one step is
+    the pseudo-arclength predictor and corrector of ``problem.Problem``, and the ends are
+    the bounds, a discontinuity of H^p (a grazing located by bisection), an orbit of
+    smaller period and a closed loop."""
+
+    def __init__(self, problem, bounds):
+        self.problem, self.bounds = problem, bounds
+
+    def residual(self, u):
+        w = self.problem.walk(u[0], u[1])
+        return None if w is None else w.residual
+
+    def jacobian(self, u):
+        w = self.problem.walk(u[0], u[1])
+        return None if w is None else np.array(
+            [w.multiplier - 1.0, self.problem.r_mu(u[0], u[1], w.residual, w)])
+
+    def valid(self, u) -> bool:
+        w = self.problem.walk(u[0], u[1])
+        return w is not None and w.closes
+
+    def step(self, a, ds, points):
+        """The corrector's point at ds along a's tangent; a landing on the bound the
+        predictor crosses (or the corrector's point passes); None: retry shorter (the
+        corrector failed, or the tangent turned by more than MAX_TURN)."""
+        problem, (lo, hi) = self.problem, self.bounds
         edge = _edge_ahead(a, ds, lo, hi)
         if edge is not None and a.mu == edge:
-            reason = bound_reason(problem.parameter, edge, a.mu)
-            break
+            return Outcome(ending=bound_ending(problem.parameter, edge, a.mu))
         b = problem.correct(a, ds)
         if b is not None and not problem.tangent(b, a.tangent):
             b = None
@@ -215,50 +231,48 @@ def _trace(problem, a, bounds, ds, ds_max, budget, bar, share):
             land = edge     # the predictor left the range (the parameter may be invalid)
         elif b is None or (b.tangent @ a.tangent < math.cos(MAX_TURN)
                            and ds > DS_DISCONTINUITY):
-            if ds > DS_DISCONTINUITY:
-                ds *= 0.5
-                continue
-            # the corrector fails at any step: H^p jumps ahead, the branch ends there
-            graze, last = _grazing(problem, a, ds)
-            pts.append(last)
-            end_error, end_value = graze.error, graze.value
-            if graze.detail.startswith(UNCONFIRMED):
-                reason = graze.detail
-                break
-            special.append(graze)
-            reason = f"H^{problem.p} discontinuous at a {graze.kind} ({GRAZINGS[graze.kind]})"
-            break
+            return None
         else:
             land = None if lo <= b.mu <= hi else (hi if b.mu > hi else lo)
         if land is not None:
             last = problem.at_value(a, land)
             if last is not None and problem.tangent(last, a.tangent):
-                special += _between(problem, a, last)
-                pts.append(last)
-            reason = bound_reason(problem.parameter, land, pts[-1].mu)
-            break
+                return Outcome(point=last, ending=bound_ending(problem.parameter, land, last.mu),
+                               counted=False)
+            return Outcome(ending=bound_ending(problem.parameter, land, points[-1].mu))
         q = _minimal_period(b.walk)
         if q < problem.p:
             # the branch has met the orbit of period q | p traversed p/q times (where that
             # orbit doubles): beyond, its m = m_q^(p/q) would give false folds
-            reason = f"the orbit becomes the period-{q} orbit traversed {problem.p // q} times"
-            break
-        special += _between(problem, a, b)
-        pts.append(b)
-        budget["points"] -= 1
-        if bar is not None:
-            bar.update(1)
-        if _returned(problem, pts, ds):
-            reason = "closed loop (the branch returns to its start)"
-            budget["closed"] = True
-            break
-        if b.tangent @ a.tangent > math.cos(MAX_TURN / 3):
-            ds = min(ds * GROW, ds_max)
-        a = b
-    special.append(SpecialPoint("end", problem.parameter,
-                                pts[-1].mu if end_value is None else end_value,
-                                problem.orbit(pts[-1]), error=end_error, detail=reason))
-    return pts, special
+            return Outcome(ending=Ending(End.SUBPERIOD, f"the orbit becomes the period-{q} "
+                                         f"orbit traversed {problem.p // q} times"))
+        if _returned(problem, points + [b], ds):
+            return Outcome(point=b, ending=Ending(
+                End.CLOSED_LOOP, "closed loop (the branch returns to its start)"))
+        return Outcome(point=b)
+
+    def stuck(self, a, ds, points):
+        """The corrector fails at any step: H^p jumps ahead, the branch ends there."""
+        graze, last, confirmed = _grazing(self.problem, a, ds)
+        if not confirmed:
+            return Outcome(point=last, ending=Ending(End.UNCONFIRMED, graze.detail,
+                                                    graze.value, graze.error),
+                           detect=False, counted=False)
+        message = (f"H^{self.problem.p} discontinuous at a {graze.kind} "
+                   f"({GRAZINGS[graze.kind]})")
+        return Outcome(point=last, special=[graze], detect=False, counted=False,
+                       ending=Ending(End.DISCONTINUITY, message, graze.value, graze.error))
+
+    def may_grow(self, a, b) -> bool:
+        return b.tangent @ a.tangent > math.cos(MAX_TURN / 3)
+
+    def end_point(self, pts, ending) -> SpecialPoint:
+        """The "end" SpecialPoint of a trace."""
+        problem = self.problem
+        return SpecialPoint(Kind.END, problem.parameter,
+                            pts[-1].mu if ending.value is None else ending.value,
+                            problem.orbit(pts[-1]), error=ending.error,
+                            detail=ending.message, code=ending.code)
 
 
 def _edge_ahead(a, ds, lo, hi):
@@ -304,37 +318,58 @@ def _reaches(problem, a, target) -> bool:
     return bool(np.hypot(*(pt.u - target)) < CLOSED)
 
 
-def _between(problem, a, b):
-    """Special points between consecutive converged points a, b (a's tangent, s = t.(b-a))."""
-    s_b = float(a.tangent @ (b.u - a.u))
-    if a.signature != b.signature:
-        return [_grazing(problem, a, s_b)[0]]
-    out = []
-    for kind, shift in (("fold", 1.0), ("period-doubling", -1.0)):
-        if (a.multiplier - shift) * (b.multiplier - shift) < 0:
-            found = locate_root(problem, a, s_b, lambda p, c=shift: p.multiplier - c)
-            if found is None:
-                continue
-            pt, err = found
-            out.append((float(a.tangent @ (pt.u - a.u)),
-                        SpecialPoint(kind, problem.parameter, pt.mu, problem.orbit(pt),
-                                     error=err, detail=f"m = {pt.multiplier:.15g}")))
-    # in their order along the step (both in one step: the nearer to a first)
-    return [sp for _, sp in sorted(out, key=lambda e: e[0])]
+class Crossing(Detector):
+    """A fold (m = +1) or period doubling (m = -1) on a piece of branch of one signature:
+    m - c changes sign between a and b; located on R = 0, m = c by regula falsi
+    (``special.locate_root``)."""
+
+    def __init__(self, kind: Kind):
+        self.kind, self.c = kind, kind.multiplier
+
+    def between(self, steps, a, b) -> list:
+        problem = steps.problem
+        if (a.multiplier - self.c) * (b.multiplier - self.c) >= 0:
+            return []
+        found = locate_root(problem, a, float(a.tangent @ (b.u - a.u)),
+                            lambda p: p.multiplier - self.c)
+        if found is None:
+            return []
+        pt, err = found
+        return [(float(a.tangent @ (pt.u - a.u)),
+                 SpecialPoint(self.kind, problem.parameter, pt.mu, problem.orbit(pt),
+                              error=err, detail=f"m = {pt.multiplier:.15g}"))]
+
+
+class Grazing(Detector):
+    """A change of the orbit's signature between a and b: the switch located by bisection,
+    its kind (a grazing, or a tangent breakaway located on its own defining system) from
+    the grazing functions there (``_grazing``).  Exclusive: the multipliers may jump
+    across the switch without a root of m -+ 1."""
+    exclusive = True
+
+    def between(self, steps, a, b) -> list:
+        if a.signature == b.signature:
+            return []
+        return [(0.0, _grazing(steps.problem, a, float(a.tangent @ (b.u - a.u)))[0])]
+
+
+#: the detectors of a branch of H, in the order they are asked
+DETECTORS = (Grazing(), Crossing(Kind.FOLD), Crossing(Kind.PERIOD_DOUBLING))
 
 
 def _grazing(problem, a, s_b):
     """Where a's signature stops holding between a and the point s_b from it (bisection,
     ``special.locate_switch``), its kind from the grazing functions there; returns (the
-    grazing point, the last point with a's signature)."""
+    grazing point, the last point with a's signature, whether a switching condition
+    holds there: False where the corrector merely stopped, ``UNCONFIRMED``)."""
     good, bad, err = locate_switch(problem, a, s_b, lambda p: p.signature == a.signature)
     kind, z = grazing_kind(problem.oscillator(good.mu), good.walk)
     err = max(err, _extrapolation_gap(problem, a, good, kind, z))
     what = (f"signature '{' '.join(a.signature)}' -> '{' '.join(bad.signature)}'"
             if bad is not None else f"no period-{problem.p} orbit nearby beyond it")
     problem.tangent(good, a.tangent)
-    value, detail = good.mu, f"z = {z:.2e}; {what}"
-    if kind == "tangent-breakaway":
+    value, detail, confirmed = good.mu, f"z = {z:.2e}; {what}", True
+    if kind == Kind.TANGENT_BREAKAWAY:
         # the corrector stops short of it (m ~ 1/G' grows without bound): solve the
         # smooth defining system G' = 0, E = 0 instead (``tangent``)
         end = locate_tangent_breakaway(problem, good, (good.mu - a.mu) or good.tangent[1])
@@ -346,12 +381,13 @@ def _grazing(problem, a, s_b):
                        f"{end.phi:.12f}); the orbit given is the last converged one")
         elif bad is None and z > Z_CONFIRM:
             # no switching condition holds where the corrector stopped: not a grazing
+            confirmed = False
             detail = (f"{UNCONFIRMED} (|R| <= 1e-12 not reached at any step beyond "
                       f"{problem.parameter} = {good.mu:.10f}), and no switching condition "
                       f"holds there: the nearest, a tangent breakaway, is z = {z:.1e} away; "
                       "the orbit may go on")
     return SpecialPoint(kind, problem.parameter, value, problem.orbit(good), error=err,
-                        detail=detail), good
+                        detail=detail), good, confirmed
 
 
 def _extrapolation_gap(problem, a, good, kind, z) -> float:

@@ -43,6 +43,7 @@ from ...core import _runner as R
 from ...core.model import _real
 from ..parameters import oscillators_along
 from .find import TOL, newton, orbit_of
+from .kinds import Kind
 from .problem import (
     CONTINUOUS,
     FD_STEP,
@@ -63,10 +64,10 @@ __all__ = ["continue_curve"]
 M_CURVE = 1e-11           # |m - c| on the curve
 DS_MIN = 1e-8             # a curve ends where Newton fails at every step down to this
 MAX_NEWTON = 20
-KINDS = {"fold": 1.0, "period-doubling": -1.0}
+KINDS = {Kind.FOLD: 1.0, Kind.PERIOD_DOUBLING: -1.0}
 #: grazings whose curve is continued on R = 0, z = 0 (a tangent breakaway has no smooth R
 #: at the curve: its z is not a root of R's family, see ``tangent``)
-GRAZING_CURVES = tuple(k for k in GRAZINGS if k != "tangent-breakaway")
+GRAZING_CURVES = tuple(k for k in GRAZINGS if k != Kind.TANGENT_BREAKAWAY)
 Z_CURVE = 1e-11           # |z - Z_AIM| on a grazing curve
 Z_AIM = 1e-13             # the z a grazing curve's Newton aims at (> 0: the valid side)
 MAX_HALVINGS = 40         # step halvings of one Newton step on a grazing curve
@@ -209,7 +210,7 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         pts, reason, end = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
                                   ds_min)
         halves.append(pts)
-        special.append(SpecialPoint("end", f"{names[0]},{names[1]}", float(pts[-1][0][1]),
+        special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", float(pts[-1][0][1]),
                                     None, error=0.0 if end is None else end.error,
                                     detail=reason))
         if end is not None:

@@ -18,6 +18,7 @@ import numpy as np
 from ...core.model import Oscillator
 from .continuation import continuation
 from .find import find_orbit, periodic_orbits
+from .kinds import Kind
 
 __all__ = ["fig3b_loop", "fig6_cascade", "FEIGENBAUM", "Loop", "Cascade"]
 
@@ -48,7 +49,7 @@ class Cascade:
 def fig3b_loop(eta_mid: float = 2.46) -> Loop:
     osc = Oscillator(eta=2.45, M=1, N=3)
     branch = continuation(find_orbit(osc, period=1), "eta", (2.3, 2.6))
-    ends = sorted((sp for sp in branch.special if sp.kind != "end"), key=lambda sp: sp.value)
+    ends = sorted((sp for sp in branch.special if sp.kind != Kind.END), key=lambda sp: sp.value)
     between = [o for o in periodic_orbits(osc.replace(eta=eta_mid), period=1)
                if _on_branch(branch, o)]
     return Loop(branch=branch, ends=ends, eta_mid=eta_mid, between=between)
@@ -73,7 +74,7 @@ def fig6_cascade(levels: int = 7) -> Cascade:
     doublings, branches = [], []
     for _ in range(levels):
         branches.append(branch)
-        pds = [sp for sp in branch.special if sp.kind == "period-doubling"]
+        pds = [sp for sp in branch.special if sp.kind == Kind.PERIOD_DOUBLING]
         if not pds:
             break
         pd = min(pds, key=lambda sp: sp.value)

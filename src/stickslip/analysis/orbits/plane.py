@@ -22,13 +22,14 @@ from ..parameters import oscillators_along
 from .continuation import continuation
 from .curves import _Curve, _on_edge, continue_curve
 from .find import periodic_orbits
+from .kinds import Kind
 from .problem import value_of
 from .result import branch_attrs
 from .tangent_curve import continue_tangent_curve
 
 __all__ = ["plane_curves", "curves_through", "join_curves", "CURVE_KINDS"]
 
-CURVE_KINDS = ("fold", "period-doubling")
+CURVE_KINDS = (Kind.FOLD, Kind.PERIOD_DOUBLING)
 SAME_MU = 1e-7           # a curve's exact crossing of a line this close in mu1 (and
 SAME_PHI = 1e-5          # rad in phase) to a special point: the point is on that curve
 BRANCH_PHI = 0.05        # rad: a branch's interpolated phase this close to an orbit's
@@ -74,7 +75,7 @@ def curves_through(special, parameters, bounds, max_points: int = 400,
     points = [] if points is None else points
     for sp in sorted(special, key=lambda sp: sp.value):
         if sp.kind in kinds and not _known(curves, points, sp, parameters, bounds):
-            if sp.kind == "tangent-breakaway":
+            if sp.kind == Kind.TANGENT_BREAKAWAY:
                 curves.append(continue_tangent_curve(sp, parameters, bounds,
                                                      max_points=max_points))
             else:
@@ -163,6 +164,6 @@ def join_curves(curves, points, osc, parameters, bounds) -> xr.Dataset:
          "curve_line": ("curve", np.array([value_of(sp.orbit.osc, parameters[1])
                                            for sp in points], float)),
          "curve_ends": ("curve", np.array(["\n".join(sp.detail for sp in c.special
-                                                     if sp.kind == "end")
+                                                     if sp.kind == Kind.END)
                                            for c in curves], dtype=str))},
         attrs=attrs)

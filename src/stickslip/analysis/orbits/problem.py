@@ -19,6 +19,7 @@ import numpy as np
 from ...core.model import Oscillator, _real
 from ..parameters import PARAMETERS, oscillators_along, values_of
 from .find import MAX_HALVINGS, TOL, newton, orbit_of
+from .kinds import End, Ending
 from .residual import Walk, iterate, wrap
 from .shooting import STALL, images, shoot
 
@@ -76,14 +77,21 @@ def check_plane(parameters, labels=("parameters[0]", "parameters[1]")) -> tuple[
     return first, second
 
 
-def bound_reason(name: str, bound: float, value: float) -> str:
-    """The reason of an end at a bound: "reached name = bound" where the last point is on
+def bound_ending(name: str, bound: float, value: float) -> Ending:
+    """The end at a bound: "reached name = bound" (End.BOUND) where the last point is on
     it (to 1e-12 relative), else the value at which the curve stopped short of it (the
-    point on the bound did not converge), to the digits that tell the two apart."""
+    point on the bound did not converge; End.SHORT_OF_BOUND), to the digits that tell the
+    two apart."""
     if abs(value - bound) <= 1e-12 * max(1.0, abs(bound)):
-        return f"reached {name} = {bound:g}"
-    return (f"stopped at {name} = {value:.10g}, short of the bound {bound:g} (the point on "
-            "the bound did not converge)")
+        return Ending(End.BOUND, f"reached {name} = {bound:g}")
+    return Ending(End.SHORT_OF_BOUND,
+                  f"stopped at {name} = {value:.10g}, short of the bound {bound:g} (the "
+                  "point on the bound did not converge)")
+
+
+def bound_reason(name: str, bound: float, value: float) -> str:
+    """The message of ``bound_ending``."""
+    return bound_ending(name, bound, value).message
 
 
 def first_step(ds, ds_max: float, span: float, default: float) -> float:

@@ -9,6 +9,7 @@ import xarray as xr
 
 from ..._version import __version__
 from ...core.model import Oscillator
+from .kinds import End, Kind
 
 
 @dataclass(frozen=True)
@@ -49,20 +50,28 @@ class PeriodicOrbit:
 class SpecialPoint:
     """A special point of a branch.
 
-    kind : "fold" (m = +1), "period-doubling" (m = -1), a grazing kind (see
-        ``special.GRAZINGS``) or "end";
+    kind : a ``Kind`` (a string Enum: ``sp.kind == "fold"`` holds, and it prints as the
+        string): "fold" (m = +1), "period-doubling" (m = -1), a grazing kind (see
+        ``special.GRAZINGS``) or "end"; a plain string is converted;
     parameter, value : the continuation parameter and its value there (located to <= 1e-10);
     orbit : the periodic orbit at the point (a PeriodicOrbit, or a StroboscopicOrbit on a
         branch of the stroboscopic map; for an end: the last one on the branch);
     error : bound on |value - true value| from the final bracket (0 for an end at a bound);
-    detail : the reason of an end, or what happens at a grazing.
+    detail : the reason of an end, or what happens at a grazing (text for people);
+    code : for an end, why it is there (an ``End``: decide on this, not on detail).
     """
-    kind: str
+    kind: Kind
     parameter: str
     value: float
     orbit: object = field(repr=False)
     error: float = 0.0
     detail: str = ""
+    code: End | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", Kind(self.kind))
+        if self.code is not None:
+            object.__setattr__(self, "code", End(self.code))
 
     def __repr__(self) -> str:
         extra = f", {self.detail}" if self.detail else ""

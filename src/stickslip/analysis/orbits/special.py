@@ -25,18 +25,19 @@ from ..._kernels.layout import PER_HI
 from ...core.model import Oscillator
 from ..parameters import oscillators_along
 from .find import _minimal_period, newton, orbit_of
+from .kinds import Kind
 from .residual import Walk, breakaway_x, wrap
 from .search import bisect, regula_falsi
 
 GRAZINGS = {
-    "grazing-slip": "a slip touches belt speed without crossing it (z = the interior "
+    Kind.GRAZING_SLIP: "a slip touches belt speed without crossing it (z = the interior "
                     "minimum of |x' - x_v| over a slip, > 0, or how deep it dips past belt "
                     "speed where it crosses, < 0)",
-    "grazing-stick": "the needed friction touches +-x_fs inside a stick "
+    Kind.GRAZING_STICK: "the needed friction touches +-x_fs inside a stick "
                      "(z = x_fs - interior maximum of |G|; H jumps there)",
-    "stick-reversal": "the needed friction equals x_fs at a belt-speed crossing, so a stick "
+    Kind.STICK_REVERSAL: "the needed friction equals x_fs at a belt-speed crossing, so a stick "
                       "turns into a reversal or back (z = x_fs - |G| at the slip's end)",
-    "tangent-breakaway": "G' = 0 at a breakaway: H' is unbounded there (z = how far G "
+    Kind.TANGENT_BREAKAWAY: "G' = 0 at a breakaway: H' is unbounded there (z = how far G "
                          "would pass x_fs, G'^2 / 2|G''|)",
 }
 MAX_ROOT = 100            # regula falsi iterations
@@ -213,17 +214,17 @@ def segment_grazings(osc: Oscillator, start, events, only: str | None = None) ->
         z = _Only(z, only)
     for mode, r0, x0, v0, dur, end_kind, r1, x1, after in _segments(osc, start, events):
         if mode == 0:
-            if z.wants("grazing-stick"):
-                _keep(z, "grazing-stick", _stick_margin(osc, r0, x0, dur))
+            if z.wants(Kind.GRAZING_STICK):
+                _keep(z, Kind.GRAZING_STICK, _stick_margin(osc, r0, x0, dur))
             if end_kind == STICK_SLIP:
-                _keep(z, "tangent-breakaway", _breakaway_depth(osc, after, r1))
+                _keep(z, Kind.TANGENT_BREAKAWAY, _breakaway_depth(osc, after, r1))
             continue
-        if z.wants("grazing-slip"):
-            _keep(z, "grazing-slip", _slip_margin(osc, mode, r0, x0, v0, dur))
+        if z.wants(Kind.GRAZING_SLIP):
+            _keep(z, Kind.GRAZING_SLIP, _slip_margin(osc, mode, r0, x0, v0, dur))
         if end_kind in (SLIP_STICK, REVERSAL):
             G = -osc.lam * osc.xv - x1 + float(osc.forcing(r1))
-            _keep(z, "stick-reversal", osc.xfs - abs(G))
-            _keep(z, "grazing-slip", _crossing_depth(osc, mode, G, r1))
+            _keep(z, Kind.STICK_REVERSAL, osc.xfs - abs(G))
+            _keep(z, Kind.GRAZING_SLIP, _crossing_depth(osc, mode, G, r1))
     return z
 
 

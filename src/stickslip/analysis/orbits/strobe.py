@@ -23,6 +23,7 @@ from ...core.model import Oscillator, _real
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from ._walk import strobe
+from .kinds import Kind
 from .problem import check_bounds, check_parameter, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch
@@ -199,7 +200,7 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
             if mu in (lo, hi):
                 reason = f"reached {parameter} = {mu:g}"
                 break
-        special.append(SpecialPoint("end", parameter, mus[-1], pts[-1], detail=reason))
+        special.append(SpecialPoint(Kind.END, parameter, mus[-1], pts[-1], detail=reason))
         halves.append((pts, mus))
     (dp, dm), (up, um) = halves
     pts, mus = dp[::-1] + up[1:], dm[::-1] + um[1:]
@@ -239,8 +240,8 @@ def _between(solve, parameter, mu_a, a, mu_b, b):
         good, mu_c, err = _bisect(solve, mu_a, a, mu_b,
                                   lambda o: (np.max(np.abs(o.multipliers)) < 1) == inside)
         lead = good.multipliers[np.argmax(np.abs(good.multipliers))]
-        kind = ("neimark-sacker" if abs(lead.imag) > 1e-8 else
-                "fold" if lead.real > 0 else "period-doubling")
+        kind = (Kind.NEIMARK_SACKER if abs(lead.imag) > 1e-8 else
+                Kind.FOLD if lead.real > 0 else Kind.PERIOD_DOUBLING)
         out.append(SpecialPoint(kind, parameter, mu_c, good, error=err,
                                 detail=f"multiplier {lead:.6g}"))
     return out

@@ -29,6 +29,7 @@ import numpy as np
 
 from ...core import _runner as R
 from ..parameters import oscillators_along
+from .kinds import Kind
 from .problem import Point, Problem, check_bounds, check_parameter, check_plane, value_of
 from .residual import iterate
 from .result import SpecialPoint, branch_attrs, make_branch
@@ -50,7 +51,7 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
     down in mu2) with both parameters, phi (the tangent breakaway's phase), excess (E at
     the located root; residual = |E|, multiplier nan: H' is unbounded there) and error
     (bound on the solved parameter's error); ``special`` holds the two ends."""
-    if not isinstance(point, SpecialPoint) or point.kind != "tangent-breakaway":
+    if not isinstance(point, SpecialPoint) or point.kind != Kind.TANGENT_BREAKAWAY:
         raise ValueError(f"point must be a 'tangent-breakaway' SpecialPoint; got "
                          f"{getattr(point, 'kind', point)!r}")
     osc = point.orbit.osc
@@ -70,7 +71,7 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
     for sense in (-1.0, 1.0):
         pts, reason = tracer.trace(first, sense, max_points // 2)
         halves.append(pts)
-        special.append(SpecialPoint("end", f"{names[0]},{names[1]}", pts[-1]["mu1"], None,
+        special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", pts[-1]["mu1"], None,
                                     detail=reason))
     pts = halves[0][::-1] + halves[1][1:]
     mu = np.array([[q["mu1"], q["mu2"]] for q in pts])
@@ -86,7 +87,7 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
             "residual": ("s", np.abs([q["excess"] for q in pts])),
             "error": ("s", np.array([q["error"] for q in pts]))}
     attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
-                         period=point.orbit.period, curve="tangent-breakaway")
+                         period=point.orbit.period, curve=Kind.TANGENT_BREAKAWAY)
     attrs["bounds"] = str(attrs["bounds"])
     return make_branch(data, {"s": s}, attrs, special)
 
