@@ -42,12 +42,13 @@ import numpy as np
 from ...core import _runner as R
 from ...core.model import _real
 from ..parameters import oscillators_along
+from .engine import Budget, Outcome, Settings, Tracer
 from .find import TOL, newton, orbit_of
-from .kinds import Kind
+from .kinds import End, Ending, Kind
 from .problem import (
     CONTINUOUS,
     FD_STEP,
-    bound_reason,
+    bound_ending,
     check_bounds,
     check_parameter,
     check_plane,
@@ -207,14 +208,15 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         raise ValueError(f"point: the {point.kind} does not converge in two parameters")
     halves, special, met = [], [], []
     for sense in (-1.0, 1.0):
-        pts, reason, end = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
-                                  ds_min)
+        tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=ds_min, grow=1.5, inclusive=True),
+                        Budget(max_points // 2, 4 * (max_points // 2), steps_ending=Ending(
+                            End.MAX_POINTS, "max_points reached")))
+        pts, found, ending = tracer.trace(_CurveSteps(curve, start, sense, box), start[:2])
         halves.append(pts)
         special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", float(pts[-1][0][1]),
-                                    None, error=0.0 if end is None else end.error,
-                                    detail=reason))
-        if end is not None:
-            met.append(end)
+                                    None, error=ending.error, detail=ending.message,
+                                    code=ending.code))
+        met += found
     special += met             # the codimension-two points where the curve ends
     pts = halves[0][::-1] + halves[1][1:]
     u = np.array([p[0] for p in pts])
@@ -322,44 +324,66 @@ def _damped(curve, u, du, F, t, pred):
     return None
 
 
-def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
-    u, w, J = start
-    t = sense * _tangent(J, None)
-    pts = [(u, w)]
-    reason, end = "max_points reached", None
-    for _ in range(4 * limit):
-        if len(pts) > limit:
-            break
+class _CurveSteps:
+    """A two-parameter curve as a problem of the engine: F = (R, m - c) or (R, z - Z_AIM)
+    in u = (phi, mu1, mu2) (``_Curve.f``, ``_Curve.jacobian``), valid where the orbit
+    closes (and, on a grazing curve, keeps its signature).  One step: the predictor along
+    the tangent (null vector of J), moved to the valid side on a grazing curve, and the
+    Newton corrector on (F, t.(u - pred)); the curve ends at the box and, where the
+    corrector fails down to ds_min, where ``_end`` locates why.  Points are (u, walk);
+    the tangent t and Jacobian J of the last one are kept here."""
+
+    def __init__(self, curve, start, sense, box):
+        self.curve, self.box = curve, box
+        self.J = start[2]
+        self.t = sense * _tangent(self.J, None)
+
+    def residual(self, u):
+        got = self.curve.f(u)
+        return None if got is None else got[0]
+
+    def jacobian(self, u):
+        got = self.curve.f(u)
+        return None if got is None else self.curve.jacobian(u, got)
+
+    def valid(self, u) -> bool:
+        return self.curve.f(u) is not None
+
+    def step(self, a, ds, points):
+        curve, t, J = self.curve, self.t, self.J
+        u = a[0]
         pred = u + ds * t
         begin = _valid_side(curve, pred, J) if curve.grazing else pred
         got = None if begin is None else _correct(curve, begin, t, pred)
         if got is None:
-            if ds < ds_min:
-                reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
-                if not curve.grazing:
-                    found = _end(curve, pts, t, ds, box)
-                    if found is not None:
-                        last, reason, end = found
-                        if last is not None:
-                            pts.append(last)
-                break
-            ds *= 0.5
-            continue
+            return None
         u1, w1, J1 = got
+        box = self.box
         out = [j for j, (v, (lo, hi)) in enumerate(zip(u1[1:], box)) if not lo <= v <= hi]
         if out:
             j = out[0]
             edge = min(max(u1[1 + j], box[j][0]), box[j][1])
             last = _on_edge(curve, u, u1, j, edge, J)
-            if last is not None:
-                pts.append(last)
-            reason = bound_reason(curve.names[j], edge, float(pts[-1][0][1 + j]))
-            break
-        t1 = _tangent(J1, t)
-        u, w, t, J = u1, w1, t1, J1
-        pts.append((u, w))
-        ds = min(ds * 1.5, ds_max)
-    return pts, reason, end
+            at = (last if last is not None else a)[0][1 + j]
+            return Outcome(point=last, ending=bound_ending(curve.names[j], edge, float(at)))
+        self.t, self.J = _tangent(J1, t), J1
+        return Outcome(point=(u1, w1))
+
+    def stuck(self, a, ds, points):
+        reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
+        if self.curve.grazing:
+            return Outcome(ending=Ending(End.NEWTON_FAILED, reason))
+        found = _end(self.curve, points, self.t, ds, self.box)
+        if found is None:
+            return Outcome(ending=Ending(End.NEWTON_FAILED, reason))
+        last, reason, end = found
+        if end is None:
+            return Outcome(point=last, ending=Ending(End.NEWTON_FAILED, reason), detect=False)
+        return Outcome(point=last, special=[end], detect=False,
+                       ending=Ending(End.MEETS_GRAZING, reason, error=end.error))
+
+    def may_grow(self, a, b) -> bool:
+        return True
 
 
 # -- where a fold or period-doubling curve ends ---------------------------------------------

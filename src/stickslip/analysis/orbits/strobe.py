@@ -23,8 +23,9 @@ from ...core.model import Oscillator, _real
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from ._walk import strobe
-from .kinds import Kind
-from .problem import check_bounds, check_parameter, first_step, value_of
+from .engine import Budget, Detector, Outcome, Settings, Tracer
+from .kinds import End, Ending, Kind
+from .problem import bound_ending, check_bounds, check_parameter, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch
 from .search import bisect
@@ -176,32 +177,18 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
     step = first_step(step, math.inf, hi - lo, (hi - lo) / 100)
     max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
 
-    def solve(mu, u):
-        osc = oscillators_along(orb.osc, parameter, [mu])[1][0]
-        return find_strobe_orbit(osc, *u, orb.phase, orb.periods)
+    solve = _Solve(orb, parameter)
 
     halves, special = [], []
+    steps = _StrobeSteps(solve, parameter, (lo, hi))
     for sense in (-1.0, 1.0):
-        pts, mus = [orb], [mu0]
-        reason = "max_points reached"
-        while len(pts) < max_points // 2:
-            mu = min(max(mus[-1] + sense * step, lo), hi)
-            guess = np.array([pts[-1].x, pts[-1].v])
-            if len(pts) > 1:
-                guess = 2 * guess - np.array([pts[-2].x, pts[-2].v])
-            try:
-                o = solve(mu, guess)
-            except ValueError as e:
-                reason = f"Newton failed at {parameter} = {mu:.12g} ({e})"
-                break
-            special += _between(solve, parameter, mus[-1], pts[-1], mu, o)
-            pts.append(o)
-            mus.append(mu)
-            if mu in (lo, hi):
-                reason = f"reached {parameter} = {mu:g}"
-                break
-        special.append(SpecialPoint(Kind.END, parameter, mus[-1], pts[-1], detail=reason))
-        halves.append((pts, mus))
+        steps.sense = sense
+        tracer = Tracer(Settings(ds=step), Budget(max_points // 2 - 1), DETECTORS)
+        trace, found, ending = tracer.trace(steps, (mu0, orb))
+        special += found
+        special.append(SpecialPoint(Kind.END, parameter, trace[-1][0], trace[-1][1],
+                                    detail=ending.message, code=ending.code))
+        halves.append(([o for _, o in trace], [mu for mu, _ in trace]))
     (dp, dm), (up, um) = halves
     pts, mus = dp[::-1] + up[1:], dm[::-1] + um[1:]
     special.sort(key=lambda sp: sp.value)
@@ -223,28 +210,105 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
     return make_branch(data, {}, attrs, special)
 
 
-def _between(solve, parameter, mu_a, a, mu_b, b):
-    """Special points between consecutive points a (at mu_a) and b (at mu_b)."""
-    out = []
-    if a.signature != b.signature:
-        good, mu_g, err = _bisect(solve, mu_a, a, mu_b, lambda o: o.signature == a.signature)
+class _Solve:
+    """The fixed point of P^k of orb's family at a parameter value, from a guess."""
+
+    def __init__(self, orb, parameter):
+        self.base, self.parameter = orb.osc, parameter
+        self.phase, self.periods = orb.phase, orb.periods
+
+    def osc(self, mu):
+        return oscillators_along(self.base, self.parameter, [mu])[1][0]
+
+    def __call__(self, mu, u):
+        return find_strobe_orbit(self.osc(mu), *u, self.phase, self.periods)
+
+
+class _StrobeSteps:
+    """Fixed points of P^k in one parameter as a problem of the engine: F = P^k(u) - u,
+    Jacobian DP^k - I, valid where the run reaches k T; natural continuation, a step of
+    ds in the parameter towards `sense` (clamped to the bounds) with Newton from the last
+    two points extrapolated.  Points are (mu, StroboscopicOrbit)."""
+
+    def __init__(self, solve, parameter, bounds):
+        self.solve, self.parameter, self.bounds, self.sense = solve, parameter, bounds, 1.0
+
+    def residual(self, u):
+        p_u, _, _, reason = stroboscopic_map(self.solve.osc(u[2]), u[0], u[1],
+                                             self.solve.phase, self.solve.periods)
+        return None if reason is not None else p_u - u[:2]
+
+    def jacobian(self, u):
+        _, jac, _, reason = stroboscopic_map(self.solve.osc(u[2]), u[0], u[1],
+                                             self.solve.phase, self.solve.periods)
+        return None if reason is not None else jac - np.eye(2)
+
+    def valid(self, u) -> bool:
+        return self.residual(u) is not None
+
+    def step(self, a, ds, points):
+        lo, hi = self.bounds
+        mu = min(max(a[0] + self.sense * ds, lo), hi)
+        guess = np.array([points[-1][1].x, points[-1][1].v])
+        if len(points) > 1:
+            guess = 2 * guess - np.array([points[-2][1].x, points[-2][1].v])
+        try:
+            o = self.solve(mu, guess)
+        except ValueError as e:
+            return Outcome(ending=Ending(End.NEWTON_FAILED, f"Newton failed at "
+                                         f"{self.parameter} = {mu:.12g} ({e})"))
+        at_bound = bound_ending(self.parameter, mu, mu) if mu in (lo, hi) else None
+        return Outcome(point=(mu, o), ending=at_bound)
+
+    def stuck(self, a, ds, points):
+        raise AssertionError("a natural step ends the trace where it fails")
+
+    def may_grow(self, a, b) -> bool:
+        return True
+
+
+class Grazing(Detector):
+    """A change of signature between a and b (e.g. where stops begin: stop_margin = 0),
+    located by bisection on the parameter to MU_TOL, named by the grazing function closest
+    to 0.  Exclusive: the multipliers may jump across the switch, not a crossing."""
+    exclusive = True
+
+    def between(self, steps, a, b) -> list:
+        (mu_a, a), (mu_b, b) = a, b
+        if a.signature == b.signature:
+            return []
+        good, mu_g, err = _bisect(steps.solve, mu_a, a, mu_b,
+                                  lambda o: o.signature == a.signature)
         z = segment_grazings(good.osc, *good.motion)
         kind = min(z, key=lambda k: abs(z[k]))
-        out.append(SpecialPoint(kind, parameter, mu_g, good, error=err,
-                                detail=f"z = {z[kind]:.2e}; signature "
-                                       f"'{' '.join(a.signature)}' -> '{' '.join(b.signature)}'"))
-        return out          # the multipliers may jump across the switch: not a crossing
-    ma, mb = np.max(np.abs(a.multipliers)), np.max(np.abs(b.multipliers))
-    if (ma - 1) * (mb - 1) < 0:
+        return [(0.0, SpecialPoint(kind, steps.parameter, mu_g, good, error=err,
+                                   detail=f"z = {z[kind]:.2e}; signature "
+                                          f"'{' '.join(a.signature)}' -> "
+                                          f"'{' '.join(b.signature)}'"))]
+
+
+class Floquet(Detector):
+    """max |multiplier| crossing 1 between a and b, located by bisection on the parameter:
+    a fold (+1), period doubling (-1) or Neimark-Sacker point (a complex pair), named by
+    the leading multiplier there."""
+
+    def between(self, steps, a, b) -> list:
+        (mu_a, a), (mu_b, b) = a, b
+        ma, mb = np.max(np.abs(a.multipliers)), np.max(np.abs(b.multipliers))
+        if not (ma - 1) * (mb - 1) < 0:
+            return []
         inside = ma < 1
-        good, mu_c, err = _bisect(solve, mu_a, a, mu_b,
+        good, mu_c, err = _bisect(steps.solve, mu_a, a, mu_b,
                                   lambda o: (np.max(np.abs(o.multipliers)) < 1) == inside)
         lead = good.multipliers[np.argmax(np.abs(good.multipliers))]
         kind = (Kind.NEIMARK_SACKER if abs(lead.imag) > 1e-8 else
                 Kind.FOLD if lead.real > 0 else Kind.PERIOD_DOUBLING)
-        out.append(SpecialPoint(kind, parameter, mu_c, good, error=err,
-                                detail=f"multiplier {lead:.6g}"))
-    return out
+        return [(0.0, SpecialPoint(kind, steps.parameter, mu_c, good, error=err,
+                                   detail=f"multiplier {lead:.6g}"))]
+
+
+#: the detectors of a stroboscopic branch, in the order they are asked
+DETECTORS = (Grazing(), Floquet())
 
 
 def _bisect(solve, mu_a, a, mu_b, good):
