@@ -232,7 +232,7 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
              for v, w in zip(u, walks)]
         data["z"] = ("s", np.array(z))
     attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
-                         period=curve.p, curve=point.kind)
+                         period=curve.p, curve=str(point.kind))
     attrs["bounds"] = str(attrs["bounds"])
     return make_branch(data, {"s": s}, attrs, special)
 

@@ -29,8 +29,17 @@ import numpy as np
 
 from ...core import _runner as R
 from ..parameters import oscillators_along
-from .kinds import Kind
-from .problem import Point, Problem, check_bounds, check_parameter, check_plane, value_of
+from .engine import Budget, Outcome, Settings, Tracer
+from .kinds import End, Ending, Kind
+from .problem import (
+    Point,
+    Problem,
+    bound_ending,
+    check_bounds,
+    check_parameter,
+    check_plane,
+    value_of,
+)
 from .residual import iterate
 from .result import SpecialPoint, branch_attrs, make_branch
 from .tangent import locate_tangent_breakaway
@@ -62,17 +71,18 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
     box = [check_bounds(b, v, n) for n, b, v in
            zip(names, bounds, (point.value, value_of(osc, names[1])))]
     max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
-    tracer = _Tracer(point, names, box)
-    first = tracer.solve(value_of(osc, names[1]), point.value, tracer.template(point.orbit))
+    tracer = _TangentSteps(point, names, box)
+    tracer.walk0 = tracer.template(point.orbit)
+    first = tracer.solve(value_of(osc, names[1]), point.value, tracer.walk0)
     if first is None:
         raise ValueError("point: the tangent breakaway does not solve again in two "
                          "parameters")
     halves, special = [], []
     for sense in (-1.0, 1.0):
-        pts, reason = tracer.trace(first, sense, max_points // 2)
+        pts, ending = tracer.trace(first, sense, max_points // 2)
         halves.append(pts)
         special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", pts[-1]["mu1"], None,
-                                    detail=reason))
+                                    detail=ending.message, code=ending.code))
     pts = halves[0][::-1] + halves[1][1:]
     mu = np.array([[q["mu1"], q["mu2"]] for q in pts])
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(mu, axis=0).T))])
@@ -87,18 +97,25 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
             "residual": ("s", np.abs([q["excess"] for q in pts])),
             "error": ("s", np.array([q["error"] for q in pts]))}
     attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
-                         period=point.orbit.period, curve=Kind.TANGENT_BREAKAWAY)
+                         period=point.orbit.period, curve=str(Kind.TANGENT_BREAKAWAY))
     attrs["bounds"] = str(attrs["bounds"])
     return make_branch(data, {"s": s}, attrs, special)
 
 
-class _Tracer:
+class _TangentSteps:
+    """The curve of tangent breakaways as a problem of the engine: F = (G', E) in (mu1, mu2),
+    solved in one parameter with the other held (``solve``: the tangency phase by Newton,
+    E by secant steps and regula falsi); natural continuation with the parameter switched
+    (``step``).  Points are dicts (mu1, mu2, phi, excess, error, walk)."""
+
     def __init__(self, point, names, box):
         orb = point.orbit
         self.base, self.p = orb.osc, orb.period
         self.names, self.box = names, box
         self.span = np.array([hi - lo for lo, hi in box])
         self.cusp = None          # (mu1, mu2) of the last double root met (``solve``)
+        self.walk0 = None         # the start's walk: the structure residual() keeps
+        self.t = None             # the trace's unit tangent, in box-scaled units
 
     def template(self, orb):
         """A walk of the orbit's structure: from its first breakaway."""
@@ -137,50 +154,64 @@ class _Tracer:
                 "error": end.error, "walk": nxt}
 
     def trace(self, first, sense, limit):
-        """Natural continuation with the parameter switched: each step moves the parameter
-        along which the curve (scaled by the box) runs faster, by h of its range, and
-        solves for the other, so that the curve's turns in either are passed."""
-        lo, hi = np.array(self.box).T
-        pts = [first]
+        """Natural continuation with the parameter switched (``step``), by the engine's
+        tracer: h grows by GROW after a step, halves after a failure down to H_MIN.
+        Returns (points, ending)."""
         self.cusp = None
-        t = np.array([0.0, sense])                 # unit tangent, in box-scaled units
-        h = H_FIRST
-        reason = "max_points reached"
-        while len(pts) <= limit:
-            a = pts[-1]
-            here = np.array([a["mu1"], a["mu2"]])
-            free = int(np.argmax(np.abs(t)))
-            target = here[free] + np.sign(t[free]) * h * self.span[free]
-            if not lo[free] <= target <= hi[free]:
-                edge = hi[free] if t[free] > 0 else lo[free]
-                if here[free] == edge:
-                    reason = f"reached {self.names[free]} = {edge:g}"
-                    break
-                target = edge
-            guess = here[1 - free] + (target - here[free]) * (
-                t[1 - free] * self.span[1 - free]) / (t[free] * self.span[free])
-            got = self.solve(target, guess, a["walk"], free)
-            moved = None if got is None else (np.array([got["mu1"], got["mu2"]]) - here)
-            if moved is None or np.linalg.norm(moved / self.span) > 4 * h:
-                h *= 0.5
-                if h < H_MIN and self.cusp is not None:
-                    reason = (f"meets the curve where the tangency itself is born (F' = x_v "
-                              f"at a maximum of F', G' = G'' = 0) at ({self.names[0]}, "
-                              f"{self.names[1]}) = ({a['mu1']:.10g}, {a['mu2']:.10g})")
-                    break
-                if h < H_MIN:
-                    reason = (f"no tangent breakaway of this orbit's structure beyond "
-                              f"({self.names[0]}, {self.names[1]}) = ({a['mu1']:.10g}, "
-                              f"{a['mu2']:.10g}) (steps down to {H_MIN:.0e} of the range "
-                              "fail): another switching condition reaches the orbit")
-                    break
-                continue
-            other = 1 - free
-            if not lo[other] <= moved[other] + here[other] <= hi[other]:
-                reason = f"left {self.names[other]} in [{lo[other]:g}, {hi[other]:g}]"
-                break
-            step = moved / self.span
-            t = step / np.linalg.norm(step)
-            pts.append(got)
-            h = min(h * GROW, H_MAX)
-        return pts, reason
+        self.t = np.array([0.0, sense])            # unit tangent, in box-scaled units
+        tracer = Tracer(Settings(ds=H_FIRST, ds_max=H_MAX, ds_min=2 * H_MIN, grow=GROW,
+                                 inclusive=True), Budget(limit))
+        pts, _, ending = tracer.trace(self, first)
+        return pts, ending
+
+    def residual(self, u):
+        """E at the tangency phase for (mu1, mu2) = u, the structure of the start's walk."""
+        got = self.solve(u[1], u[0], self.walk0, 1)
+        return None if got is None else got["excess"]
+
+    def jacobian(self, u):
+        raise NotImplementedError("solved in one parameter at a time (secant, regula falsi)")
+
+    def valid(self, u) -> bool:
+        return self.residual(u) is not None
+
+    def step(self, a, h, points):
+        """Move the parameter along which the curve (scaled by the box) runs faster by h of
+        its range and solve for the other, so that the curve's turns in either are
+        passed; None where the solution is not found or lies more than 4 h away."""
+        lo, hi = np.array(self.box).T
+        t = self.t
+        here = np.array([a["mu1"], a["mu2"]])
+        free = int(np.argmax(np.abs(t)))
+        target = here[free] + np.sign(t[free]) * h * self.span[free]
+        if not lo[free] <= target <= hi[free]:
+            edge = hi[free] if t[free] > 0 else lo[free]
+            if here[free] == edge:
+                return Outcome(ending=bound_ending(self.names[free], edge, edge))
+            target = edge
+        guess = here[1 - free] + (target - here[free]) * (
+            t[1 - free] * self.span[1 - free]) / (t[free] * self.span[free])
+        got = self.solve(target, guess, a["walk"], free)
+        moved = None if got is None else (np.array([got["mu1"], got["mu2"]]) - here)
+        if moved is None or np.linalg.norm(moved / self.span) > 4 * h:
+            return None
+        other = 1 - free
+        if not lo[other] <= moved[other] + here[other] <= hi[other]:
+            return Outcome(ending=Ending(End.LEFT_BOX, f"left {self.names[other]} in "
+                                         f"[{lo[other]:g}, {hi[other]:g}]"))
+        step = moved / self.span
+        self.t = step / np.linalg.norm(step)
+        return Outcome(point=got)
+
+    def stuck(self, a, h, points):
+        where = f"({self.names[0]}, {self.names[1]}) = ({a['mu1']:.10g}, {a['mu2']:.10g})"
+        if self.cusp is not None:
+            return Outcome(ending=Ending(End.MEETS_CUSP, (
+                f"meets the curve where the tangency itself is born (F' = x_v at a maximum "
+                f"of F', G' = G'' = 0) at {where}")))
+        return Outcome(ending=Ending(End.STRUCTURE_CHANGES, (
+            f"no tangent breakaway of this orbit's structure beyond {where} (steps down to "
+            f"{H_MIN:.0e} of the range fail): another switching condition reaches the orbit")))
+
+    def may_grow(self, a, b) -> bool:
+        return True
