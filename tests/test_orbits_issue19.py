@@ -12,7 +12,7 @@ from test_orbits import HYST, wrap
 from stickslip import Oscillator, continuation, find_orbit, periodic_orbits, stick_slip_map
 from stickslip.analysis.orbits import find_strobe_orbit
 from stickslip.analysis.orbits.continuation import _returned
-from stickslip.analysis.orbits.problem import Point, Problem, bound_reason
+from stickslip.analysis.orbits.problem import BranchPoint, Problem, bound_reason
 from stickslip.analysis.orbits.result import SpecialPoint
 from stickslip.analysis.orbits.special import born_orbit
 from stickslip.face.cli import main
@@ -108,7 +108,7 @@ def test_a_first_step_longer_than_the_range_is_refused():
 
 
 def _point(problem, phi, mu):
-    pt = problem.at_value(Point(u=np.array([phi, mu]), walk=None), mu)
+    pt = problem.at_value(BranchPoint(u=np.array([phi, mu]), walk=None), mu)
     assert pt is not None and problem.tangent(pt, np.array([0.0, 1.0]))
     return pt
 

@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from ...core import _runner as R
+from ...core import _runner
 from ...core.model import _real
 from .curves import continue_curve
 from .find import _minimal_period, check_minimal_period
@@ -35,11 +35,11 @@ from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
 from .problem import (
     CONTINUOUS,
-    Point,
+    BranchPoint,
     Problem,
     bound_ending,
     check_bounds,
-    check_parameter,
+    check_continuable,
     first_step,
     value_of,
 )
@@ -129,20 +129,20 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
 def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps, progress):
     """continuation of a PeriodicOrbit along the given senses of the tangent (-1: towards
     smaller parameter values at the start, +1: larger)."""
-    parameter = check_parameter(orb.osc, parameter)
+    parameter = check_continuable(orb.osc, parameter)
     lo, hi = check_bounds(bounds, value_of(orb.osc, parameter), parameter)
     span = hi - lo
     ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / 20
     ds = first_step(ds, ds_max, span, span / 200)
-    max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**7)
     max_steps = (4 * max_points if max_steps is None
-                 else R.check_count("max_steps", max_steps, lo=1, hi=10**8))
+                 else _runner.check_count("max_steps", max_steps, lo=1, hi=10**8))
 
     problem = Problem(orb.osc, parameter, orb.period, int(orb.direction[0]))
     for b in (lo, hi):
         problem.oscillator(b)          # a ValueError naming the parameter if out of range
     problem.checked = (lo, hi) if parameter in CONTINUOUS else None
-    start = problem.at_value(Point(u=np.array([orb.phi[0], value_of(orb.osc, parameter)]),
+    start = problem.at_value(BranchPoint(u=np.array([orb.phi[0], value_of(orb.osc, parameter)]),
                                    walk=None), value_of(orb.osc, parameter))
     if start is None or not problem.tangent(start, None):
         raise ValueError("orb: the orbit does not converge again at its own parameter value")
@@ -153,7 +153,7 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=DS_DISCONTINUITY, grow=GROW),
                     Budget(max_points - 1, max_steps, bar=bar), DETECTORS)
     for k, sense in enumerate(senses):
-        first = Point(u=start.u.copy(), walk=start.walk, r_mu=start.r_mu,
+        first = BranchPoint(u=start.u.copy(), walk=start.walk, r_mu=start.r_mu,
                       tangent=sense * start.tangent)
         share = 0.5 if k < len(senses) - 1 else 1.0
         pts, spec, ending = tracer.trace(steps, first, share)

@@ -39,18 +39,18 @@ import math
 
 import numpy as np
 
-from ...core import _runner as R
+from ...core import _runner
 from ...core.model import _real
 from ..parameters import oscillators_along
 from .engine import Budget, Outcome, Settings, Tracer
 from .find import TOL, newton, orbit_of
-from .kinds import End, Ending, Kind
+from .kinds import CROSSINGS, End, Ending, Kind
 from .problem import (
     CONTINUOUS,
     FD_STEP,
     bound_ending,
     check_bounds,
-    check_parameter,
+    check_continuable,
     check_plane,
     first_step,
     value_of,
@@ -65,7 +65,6 @@ __all__ = ["continue_curve"]
 M_CURVE = 1e-11           # |m - c| on the curve
 DS_MIN = 1e-8             # a curve ends where Newton fails at every step down to this
 MAX_NEWTON = 20
-KINDS = {Kind.FOLD: 1.0, Kind.PERIOD_DOUBLING: -1.0}
 #: grazings whose curve is continued on R = 0, z = 0 (a tangent breakaway has no smooth R
 #: at the curve: its z is not a root of R's family, see ``tangent``)
 GRAZING_CURVES = tuple(k for k in GRAZINGS if k != Kind.TANGENT_BREAKAWAY)
@@ -92,7 +91,7 @@ class _Curve:
         self.base, self.p, self.d = orb.osc, orb.period, int(orb.direction[0])
         self.kind = point.kind
         self.grazing = point.kind in GRAZING_CURVES
-        self.c = KINDS.get(point.kind, 0.0)
+        self.c = 0.0 if self.grazing else point.kind.multiplier
         self.tol = Z_CURVE if self.grazing else M_CURVE
         self.signature = orb.signature
         self.names = parameters
@@ -182,9 +181,9 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     at each end where it meets one (kind: the grazing kind, value: name1, detail: name2
     and what happens beyond; module docstring).
     """
-    if not isinstance(point, SpecialPoint) or point.kind not in (*KINDS, *GRAZING_CURVES):
+    if not isinstance(point, SpecialPoint) or point.kind not in (*CROSSINGS, *GRAZING_CURVES):
         raise ValueError(f"a two-parameter curve starts at a SpecialPoint of kind "
-                         f"{', '.join(map(repr, (*KINDS, *GRAZING_CURVES)))}; got "
+                         f"{', '.join(map(repr, (*CROSSINGS, *GRAZING_CURVES)))}; got "
                          f"{getattr(point, 'kind', point)!r}")
     parameters = check_plane(parameters)
     if isinstance(bounds, str) or len(bounds) != 2:
@@ -194,12 +193,12 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         raise ValueError(f"parameters[0] must be the branch's parameter {point.parameter!r}; "
                          f"got {parameters[0]!r}")
     osc = point.orbit.osc
-    names = tuple(check_parameter(osc, p) for p in parameters)
+    names = tuple(check_continuable(osc, p) for p in parameters)
     box = [check_bounds(b, value_of(osc, n), n) for n, b in zip(names, bounds)]
     span = min(hi - lo for lo, hi in box)
     ds_max = span / 10 if ds_max is None else _real("ds_max", ds_max, 0.0, lo_open=True)
     ds = first_step(ds, ds_max, span, span / 100)
-    max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**6)
     ds_min = _real("ds_min", ds_min, 0.0, lo_open=True)
     curve = _Curve(point, names, box)
     u0 = np.array([point.orbit.phi[0], *(value_of(osc, n) for n in names)])

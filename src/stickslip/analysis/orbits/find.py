@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ...core import _runner as R
+from ...core import _runner
 from ...core.maps import stick_slip_map
 from ...core.model import Oscillator, _real
 from .residual import (
@@ -124,9 +124,9 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     never sticks (no breakaway: slip with reversals only), the message points to
     ``find_strobe_orbit``, the orbit as a fixed point of the stroboscopic map.
     """
-    osc = R.check_oscillator(osc)
+    osc = _runner.check_oscillator(osc)
     p = check_period(period)
-    transient = R.check_count("transient", transient, lo=0)
+    transient = _runner.check_count("transient", transient, lo=0)
     if phi is None:
         att = stick_slip_map(osc, 1, transient=transient)
         if len(att.phi) == 0:
@@ -180,9 +180,9 @@ def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048) -> lis
     sorted by that phase and direction.  Roots where R touches 0 without changing sign
     (exactly at a fold) are not found.
     """
-    osc = R.check_oscillator(osc)
+    osc = _runner.check_oscillator(osc)
     p = check_period(period)
-    n_grid = R.check_count("n_grid", n_grid, lo=16, hi=10**6)
+    n_grid = _runner.check_count("n_grid", n_grid, lo=16, hi=10**6)
     orbits = []
     for d in (1, -1):
         for a, b in _brackets(osc, d, p, n_grid):

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-__all__ = ["Kind", "End", "Ending"]
+__all__ = ["Kind", "End", "Ending", "CROSSINGS"]
 
 
 class _Name(str, Enum):
@@ -42,9 +42,8 @@ class Kind(_Name):
         return {Kind.FOLD: 1.0, Kind.PERIOD_DOUBLING: -1.0}[self]
 
 
-#: the grazing kinds, in the order ``special.GRAZINGS`` describes them
-GRAZING_KINDS = (Kind.GRAZING_SLIP, Kind.GRAZING_STICK, Kind.STICK_REVERSAL,
-                 Kind.TANGENT_BREAKAWAY)
+#: the kinds located by a multiplier crossing c (m - c = 0 with c = ``Kind.multiplier``)
+CROSSINGS = (Kind.FOLD, Kind.PERIOD_DOUBLING)
 
 
 class End(_Name):

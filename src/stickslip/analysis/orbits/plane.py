@@ -22,14 +22,13 @@ from ..parameters import oscillators_along
 from .continuation import continuation
 from .curves import _Curve, _on_edge, continue_curve
 from .find import periodic_orbits
-from .kinds import Kind
+from .kinds import CROSSINGS, Kind
 from .problem import value_of
 from .result import branch_attrs
 from .tangent_curve import continue_tangent_curve
 
-__all__ = ["plane_curves", "curves_through", "join_curves", "CURVE_KINDS"]
+__all__ = ["plane_curves", "curves_through", "join_curves"]
 
-CURVE_KINDS = (Kind.FOLD, Kind.PERIOD_DOUBLING)
 SAME_MU = 1e-7           # a curve's exact crossing of a line this close in mu1 (and
 SAME_PHI = 1e-5          # rad in phase) to a special point: the point is on that curve
 BRANCH_PHI = 0.05        # rad: a branch's interpolated phase this close to an orbit's
@@ -64,7 +63,7 @@ def plane_curves(osc, parameters, bounds, lines, periods=(1, 2, 3), starts: int 
 
 
 def curves_through(special, parameters, bounds, max_points: int = 400,
-                   ds_min: float = 1e-8, curves=None, points=None, kinds=CURVE_KINDS):
+                   ds_min: float = 1e-8, curves=None, points=None, kinds=CROSSINGS):
     """The curve through each special point of the given kinds (default: each fold and
     period doubling; ``curves.GRAZING_CURVES`` for the grazings) among the special points
     of a branch, in the plane parameters over bounds, skipping a point on a curve already

@@ -35,7 +35,7 @@ SECANT_DR = 1e-9          # a change of R this small says nothing of R_mu (round
 CACHE = 8                 # oscillators kept (the corrector and R_mu reuse a few values)
 
 
-def check_parameter(osc: Oscillator, parameter) -> str:
+def check_continuable(osc: Oscillator, parameter) -> str:
     """A parameter that can be continued: a real Oscillator field or a harmonic."""
     if parameter in ("M", "N"):
         raise ValueError(f"parameter {parameter!r} takes integer values and cannot be "
@@ -133,7 +133,7 @@ def _secant_r_mu(r_mu, du, w, trial) -> float:
 
 
 @dataclass
-class Point:
+class BranchPoint:
     """A converged point of a branch: u = (phi, mu), the walk there, R_mu and the tangent."""
     u: np.ndarray
     walk: Walk
@@ -238,7 +238,7 @@ class Problem:
             h /= FD_SHRINK
         return None
 
-    def tangent(self, pt: Point, previous: np.ndarray | None, sense: float = 1.0) -> bool:
+    def tangent(self, pt: BranchPoint, previous: np.ndarray | None, sense: float = 1.0) -> bool:
         """Fill pt.r_mu and the unit tangent t ⟂ (R_phi, R_mu), oriented along `previous`
         (or with t_mu of sign `sense` at the start).  False if R_mu cannot be evaluated."""
         pt.r_mu = self.r_mu(pt.u[0], pt.mu, pt.walk.residual, pt.walk)
@@ -250,7 +250,7 @@ class Problem:
         pt.tangent = t if t @ ref >= 0 else -t
         return True
 
-    def correct(self, base: Point, s: float, tight: bool = False) -> Point | None:
+    def correct(self, base: BranchPoint, s: float, tight: bool = False) -> BranchPoint | None:
         """The branch point on the hyperplane t.(u - base.u) = s, t = base.tangent: chord
         Newton on (R, t.(u - pred)) with R_mu from base, each step halved until |R|
         decreases (R jumps where H does: a full step could land across); None if |R| <=
@@ -268,7 +268,7 @@ class Problem:
         for _ in range(MAX_CORRECTOR + POLISH):
             r = w.residual
             if abs(r) <= TOL:
-                best = Point(u=u.copy(), walk=w)
+                best = BranchPoint(u=u.copy(), walk=w)
                 extra += 1
                 if not tight or r == 0.0 or extra > POLISH:
                     break
@@ -295,7 +295,7 @@ class Problem:
             got = shoot(w, self.oscillator, float(u[1]), TOL, row=t,
                         target=s + t @ base.u - t[0] * lift)
             if got is not None and got[0].closes:
-                best = Point(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
+                best = BranchPoint(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
                              walk=got[0])
         if best is not None and np.hypot(*(best.u - base.u - s * t)) > DRIFT * abs(s):
             # the hyperplane meets the solution set again far away (the branch beyond a
@@ -303,7 +303,7 @@ class Problem:
             return None
         return best
 
-    def at_value(self, base: Point, mu: float) -> Point | None:
+    def at_value(self, base: BranchPoint, mu: float) -> BranchPoint | None:
         """The branch point at parameter mu near base (Newton in phi at fixed mu)."""
         phi = base.u[0] + (mu - base.mu) * base.tangent[0] / base.tangent[1] \
             if base.tangent is not None and base.tangent[1] != 0 else base.u[0]
@@ -316,7 +316,7 @@ class Problem:
         except ValueError:
             return None
         lifted = base.u[0] + float(np.mod(w.phi[0] - base.u[0] + math.pi, 2 * math.pi) - math.pi)
-        return Point(u=np.array([lifted, mu]), walk=w)
+        return BranchPoint(u=np.array([lifted, mu]), walk=w)
 
-    def orbit(self, pt: Point):
+    def orbit(self, pt: BranchPoint):
         return orbit_of(self.oscillator(pt.mu), pt.walk)

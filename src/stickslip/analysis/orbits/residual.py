@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._kernels import engine as _eng
-from ...core import _runner as R
+from ...core import _runner
 from ...core.model import Oscillator
 from ...core.solution import stop_reason
 from ._walk import walk, walk_batch
@@ -32,7 +32,7 @@ TWO_PI = 2.0 * math.pi
 EVENTS_KEPT = 64          # switching events recorded per breakaway (for the signature);
 #                           a walk with more switches between two breakaways stops there
 #                           ("no breakaway"): such motion is left to the stroboscopic map
-MAX_PERIOD = 1000         # longest orbit (in breakaways) the solvers accept
+MAX_ORBIT_PERIOD = 1000         # longest orbit (in breakaways) the solvers accept
 
 
 def wrap(angle):
@@ -41,7 +41,7 @@ def wrap(angle):
 
 
 def check_period(period) -> int:
-    return R.check_count("period", period, lo=1, hi=MAX_PERIOD)
+    return _runner.check_count("period", period, lo=1, hi=MAX_ORBIT_PERIOD)
 
 
 def check_direction(direction) -> int:
@@ -132,8 +132,8 @@ def iterate(osc: Oscillator, phi: float, direction: int, period: int) -> Walk:
     ev = np.empty((3, cap))                     # k, r, x
     ev_i = np.empty((2, cap), np.int64)         # kind, mode
     found, status, n_ev = walk(osc._row, phi, direction, p, out[0], dirs, out[1], out[2],
-                               ev_i[0], ev[0], ev[1], ev[2], ev_i[1], R.MAX_STEPS,
-                               R.s_cap(osc), EVENTS_KEPT)
+                               ev_i[0], ev[0], ev[1], ev[2], ev_i[1], _runner.MAX_STEPS,
+                               _runner.s_cap(osc), EVENTS_KEPT)
     reason = stop_reason(status) if found < p else None
     if reason is None and n_ev > cap:
         reason = f"more than {cap} switching events in {p} breakaways"
@@ -167,7 +167,7 @@ def residual_grid(osc: Oscillator, phis: np.ndarray, directions: np.ndarray, per
     phis = np.mod(np.asarray(phis, dtype=float), TWO_PI)
     walk_batch(osc._row, phis,
                np.ascontiguousarray(directions, dtype=np.int64), p, *out, found, status,
-               R.MAX_STEPS, R.s_cap(osc), EVENTS_KEPT)
+               _runner.MAX_STEPS, _runner.s_cap(osc), EVENTS_KEPT)
     good = (found == p) & (out[1][:, -1] == directions)
     res = np.where(good, wrap(out[0][:, -1] - phis), np.nan)
     slope = np.where(good, np.prod(out[2], axis=1) - 1.0, np.nan)

@@ -18,14 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..._kernels.engine import REVERSAL, SLIP_STICK, resolve_start
-from ...core import _runner as R
+from ...core import _runner
 from ...core.model import Oscillator, _real
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from ._walk import strobe
 from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
-from .problem import bound_ending, check_bounds, check_parameter, first_step, value_of
+from .problem import bound_ending, check_bounds, check_continuable, first_step, value_of
 from .residual import EVENTS_KEPT, segments
 from .result import SpecialPoint, branch_attrs, make_branch
 from .search import bisect
@@ -90,9 +90,9 @@ def stroboscopic_map(osc: Oscillator, x: float, v: float, phase: float = 0.0,
         ev = (np.empty(cap, np.int64), np.empty(cap), np.empty(cap), np.empty(cap),
               np.empty(cap, np.int64))
         st, _k, _r, x1, v1, _m, dx, dv, n_ev = strobe(row, *state[:4], int(state[4]), span,
-                                                      dx0, dv0, *ev, R.MAX_STEPS,
-                                                      R.s_cap(osc),
-                                                      R.MAX_EVENTS_PER_ITERATE * periods)
+                                                      dx0, dv0, *ev, _runner.MAX_STEPS,
+                                                      _runner.s_cap(osc),
+                                                      _runner.MAX_EVENTS_PER_ITERATE * periods)
         if st != 0:
             return None, None, None, stop_reason(st)
         if n_ev > cap:
@@ -108,8 +108,8 @@ def find_strobe_orbit(osc: Oscillator, x: float, v: float, phase: float = 0.0,
     """The fixed point of P^k near (x, v) by Newton on P^k(u) - u with the Jacobian DP^k - I
     (steps halved until the residual decreases); ValueError giving the residual if it does
     not converge."""
-    R.check_oscillator(osc)
-    periods = R.check_count("periods", periods, lo=1, hi=1000)
+    _runner.check_oscillator(osc)
+    periods = _runner.check_count("periods", periods, lo=1, hi=1000)
     u = np.array([_real("x", x), _real("v", v)])
     phase = _real("phase", phase)
     p_u, jac, events, reason = stroboscopic_map(osc, *u, phase, periods)
@@ -171,11 +171,11 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
     that stick).  Returns a Branch along ``point`` with the parameter, the fixed point (x, v),
     the multipliers, stability, signature, stop_margin, residual and x_extreme (the largest
     |x| at a reversal: the amplitude of a motion that turns round without stopping)."""
-    parameter = check_parameter(orb.osc, parameter)
+    parameter = check_continuable(orb.osc, parameter)
     mu0 = value_of(orb.osc, parameter)
     lo, hi = check_bounds(bounds, mu0, parameter)
     step = first_step(step, math.inf, hi - lo, (hi - lo) / 100)
-    max_points = R.check_count("max_points", max_points, lo=2, hi=10**7)
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**7)
 
     solve = _Solve(orb, parameter)
 

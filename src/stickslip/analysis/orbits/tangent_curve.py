@@ -27,16 +27,16 @@ import math
 
 import numpy as np
 
-from ...core import _runner as R
+from ...core import _runner
 from ..parameters import oscillators_along
 from .engine import Budget, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
 from .problem import (
-    Point,
+    BranchPoint,
     Problem,
     bound_ending,
     check_bounds,
-    check_parameter,
+    check_continuable,
     check_plane,
     value_of,
 )
@@ -64,13 +64,13 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
         raise ValueError(f"point must be a 'tangent-breakaway' SpecialPoint; got "
                          f"{getattr(point, 'kind', point)!r}")
     osc = point.orbit.osc
-    names = tuple(check_parameter(osc, p) for p in check_plane(parameters))
+    names = tuple(check_continuable(osc, p) for p in check_plane(parameters))
     if names[0] != point.parameter:
         raise ValueError(f"parameters must be a pair whose first is the branch's parameter "
                          f"{point.parameter!r}; got {parameters!r}")
     box = [check_bounds(b, v, n) for n, b, v in
            zip(names, bounds, (point.value, value_of(osc, names[1])))]
-    max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**6)
     tracer = _TangentSteps(point, names, box)
     tracer.walk0 = tracer.template(point.orbit)
     first = tracer.solve(value_of(osc, names[1]), point.value, tracer.walk0)
@@ -131,7 +131,7 @@ class _TangentSteps:
             problem = Problem(osc, solved, self.p, int(walk.direction[0]))
         except ValueError:
             return None
-        good = Point(u=np.array([walk.phi[0], guess]), walk=walk)
+        good = BranchPoint(u=np.array([walk.phi[0], guess]), walk=walk)
         end = locate_tangent_breakaway(problem, good, 1.0)
         if end is not None and not math.isfinite(end.excess):
             # the tangency itself is born here (G' = G'' = 0): the end of a branch, but on
