@@ -43,7 +43,14 @@ from .problem import (
     first_step,
     value_of,
 )
-from .result import Branch, PeriodicOrbit, SpecialPoint, branch_attrs, make_branch
+from .result import (
+    Branch,
+    PeriodicOrbit,
+    SpecialPoint,
+    branch_attrs,
+    end_point,
+    make_branch,
+)
 from .special import (
     GRAZINGS,
     born_orbit,
@@ -269,10 +276,7 @@ class _BranchSteps:
     def end_point(self, pts, ending) -> SpecialPoint:
         """The "end" SpecialPoint of a trace."""
         problem = self.problem
-        return SpecialPoint(Kind.END, problem.parameter,
-                            pts[-1].mu if ending.value is None else ending.value,
-                            problem.orbit(pts[-1]), error=ending.error,
-                            detail=ending.message, code=ending.code)
+        return end_point(problem.parameter, pts[-1].mu, problem.orbit(pts[-1]), ending)
 
 
 def _edge_ahead(a, ds, lo, hi):

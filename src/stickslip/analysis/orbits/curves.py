@@ -56,7 +56,7 @@ from .problem import (
     value_of,
 )
 from .residual import iterate, wrap
-from .result import SpecialPoint, branch_attrs, make_branch
+from .result import SpecialPoint, branch_attrs, end_point, make_branch
 from .search import bisect
 from .special import GRAZINGS, grazing_functions
 
@@ -212,9 +212,8 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
                             End.MAX_POINTS, "max_points reached")))
         pts, found, ending = tracer.trace(_CurveSteps(curve, start, sense, box), start[:2])
         halves.append(pts)
-        special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", float(pts[-1][0][1]),
-                                    None, error=ending.error, detail=ending.message,
-                                    code=ending.code))
+        special.append(end_point(f"{names[0]},{names[1]}", float(pts[-1][0][1]), None,
+                                 ending))
         met += found
     special += met             # the codimension-two points where the curve ends
     pts = halves[0][::-1] + halves[1][1:]

@@ -78,6 +78,13 @@ class SpecialPoint:
         return f"SpecialPoint({self.kind!r}, {self.parameter}={self.value:.12g}{extra})"
 
 
+def end_point(parameter: str, value: float, orbit, ending) -> SpecialPoint:
+    """The "end" SpecialPoint of a trace that ended with `ending` (an ``Ending``): at
+    `value` (the last point's), or where the ending places the end."""
+    return SpecialPoint(Kind.END, parameter, value if ending.value is None else ending.value,
+                        orbit, error=ending.error, detail=ending.message, code=ending.code)
+
+
 class Branch(xr.Dataset):
     """An xarray.Dataset of a branch with ``special``, the list of its SpecialPoints
     (also stored as variables along the ``special`` dimension, for files)."""

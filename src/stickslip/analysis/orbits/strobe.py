@@ -27,7 +27,7 @@ from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
 from .problem import bound_ending, check_bounds, check_continuable, first_step, value_of
 from .residual import EVENTS_KEPT, segments
-from .result import SpecialPoint, branch_attrs, make_branch
+from .result import SpecialPoint, branch_attrs, end_point, make_branch
 from .search import bisect
 from .special import segment_grazings
 
@@ -186,8 +186,7 @@ def continue_strobe(orb: StroboscopicOrbit, parameter: str, bounds, step=None,
         tracer = Tracer(Settings(ds=step), Budget(max_points // 2 - 1), DETECTORS)
         trace, found, ending = tracer.trace(steps, (mu0, orb))
         special += found
-        special.append(SpecialPoint(Kind.END, parameter, trace[-1][0], trace[-1][1],
-                                    detail=ending.message, code=ending.code))
+        special.append(end_point(parameter, trace[-1][0], trace[-1][1], ending))
         halves.append(([o for _, o in trace], [mu for mu, _ in trace]))
     (dp, dm), (up, um) = halves
     pts, mus = dp[::-1] + up[1:], dm[::-1] + um[1:]

@@ -41,7 +41,7 @@ from .problem import (
     value_of,
 )
 from .residual import iterate
-from .result import SpecialPoint, branch_attrs, make_branch
+from .result import SpecialPoint, branch_attrs, end_point, make_branch
 from .tangent import locate_tangent_breakaway
 
 __all__ = ["continue_tangent_curve"]
@@ -81,8 +81,7 @@ def continue_tangent_curve(point: SpecialPoint, parameters, bounds,
     for sense in (-1.0, 1.0):
         pts, ending = tracer.trace(first, sense, max_points // 2)
         halves.append(pts)
-        special.append(SpecialPoint(Kind.END, f"{names[0]},{names[1]}", pts[-1]["mu1"], None,
-                                    detail=ending.message, code=ending.code))
+        special.append(end_point(f"{names[0]},{names[1]}", pts[-1]["mu1"], None, ending))
     pts = halves[0][::-1] + halves[1][1:]
     mu = np.array([[q["mu1"], q["mu2"]] for q in pts])
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(mu, axis=0).T))])
