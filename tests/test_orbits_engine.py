@@ -256,3 +256,35 @@ def test_detect_orders_by_position_and_an_exclusive_detector_wins():
     got = detect([At(0.5, "grazing-stick", exclusive=True), At(0.2, "fold")], None, None,
                  None)
     assert [sp.kind for sp in got] == ["grazing-stick"]
+
+
+# -- the problem protocol of the orbit problems --------------------------------------------
+
+def test_the_orbit_problems_answer_the_protocol_on_their_own_points():
+    """F, its Jacobian and the validity test of the H-branch and the curve problems, at
+    points they traced: F ~ 0 there, valid, and J annihilates the step to the next point
+    to second order (it is the tangent's normal)."""
+    from stickslip.analysis.orbits.continuation import _BranchSteps
+    from stickslip.analysis.orbits.curves import _correct, _Curve, _CurveSteps
+    from stickslip.analysis.orbits.problem import Problem
+
+    branch = continuation(find_orbit(HYST, period=1), "eta", (2.3, 2.6))
+    steps = _BranchSteps(Problem(HYST, "eta", 1, int(branch.direction_all.values[0, 0])),
+                         (2.3, 2.6))
+    u = np.column_stack([np.unwrap(branch.phi.values), branch.eta.values])
+    for k in (3, len(u) // 2, len(u) - 4):
+        assert abs(steps.residual(u[k])) <= 1e-12 and steps.valid(u[k])
+        J, du = steps.jacobian(u[k]), u[k + 1] - u[k]
+        assert abs(J @ du) <= 1e-2 * np.linalg.norm(J) * np.linalg.norm(du)
+    assert not steps.valid(np.array([u[3, 0], -1.0]))          # eta < 0: no oscillator
+
+    fold = min((sp for sp in branch.special if sp.kind == Kind.FOLD), key=lambda s: s.value)
+    box = [(2.0, 3.0), (0.15, 0.4)]
+    curve = _Curve(fold, ("eta", "u0"), box)
+    u0 = np.array([fold.orbit.phi[0], fold.value, fold.orbit.osc.u0])
+    start = _correct(curve, u0, None, u0)
+    cs = _CurveSteps(curve, start, 1.0, box)
+    F = cs.residual(start[0])
+    assert cs.valid(start[0]) and abs(F[0]) <= 1e-12 and abs(F[1]) <= 1e-11
+    assert cs.jacobian(start[0]).shape == (2, 3)
+    assert np.linalg.norm(cs.jacobian(start[0]) @ cs.t) < 1e-6 * np.linalg.norm(start[2])

@@ -5,12 +5,15 @@ parameter, locate their folds, period doublings and grazings (issue 12).
     find_orbit(osc, phi, period, direction)   Newton from a guess (or from the attractor)
     continuation(orb, parameter, (lo, hi))    pseudo-arclength branch, xarray.Dataset
     find_strobe_orbit(osc, x, v, phase, periods)  an orbit that never sticks (map P)
+    Kind, End                              special-point kinds and end codes (string Enums)
 """
 
 from .continuation import continuation
 from .find import find_orbit, periodic_orbits
+from .kinds import End, Kind
 from .result import Branch, PeriodicOrbit, SpecialPoint
 from .strobe import StroboscopicOrbit, find_strobe_orbit, stroboscopic_map
 
 __all__ = ["find_orbit", "periodic_orbits", "continuation", "Branch", "PeriodicOrbit",
-           "SpecialPoint", "StroboscopicOrbit", "find_strobe_orbit", "stroboscopic_map"]
+           "SpecialPoint", "StroboscopicOrbit", "find_strobe_orbit", "stroboscopic_map", "Kind",
+           "End"]
