@@ -10,7 +10,8 @@ so the branch turns around folds (there t_mu = 0, R_phi = 0 and natural continua
 breaks).  Step control: ds grows by GROW after a point that converged in <= 3 iterations and
 the tangent turned less than MAX_TURN, and is halved after a failure or a larger turn.
 
-Between consecutive points A, B the branch is checked for
+The branch is a problem of the engine (``_BranchSteps``, traced by ``engine.Tracer``).
+Between consecutive points A, B its detectors (``DETECTORS``) check for
     a signature change (grazing)       -> located by bisection, kind from the grazing functions
     sgn(m - 1) change, same signature  -> fold, located on R = 0, m = 1
     sgn(m + 1) change, same signature  -> period doubling, located on R = 0, m = -1
@@ -149,8 +150,8 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     for b in (lo, hi):
         problem.oscillator(b)          # a ValueError naming the parameter if out of range
     problem.checked = (lo, hi) if parameter in CONTINUOUS else None
-    start = problem.at_value(BranchPoint(u=np.array([orb.phi[0], value_of(orb.osc, parameter)]),
-                                   walk=None), value_of(orb.osc, parameter))
+    mu0 = value_of(orb.osc, parameter)
+    start = problem.at_value(BranchPoint(u=np.array([orb.phi[0], mu0]), walk=None), mu0)
     if start is None or not problem.tangent(start, None):
         raise ValueError("orb: the orbit does not converge again at its own parameter value")
     check_minimal_period(start.walk, "orb")
@@ -161,7 +162,7 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
                     Budget(max_points - 1, max_steps, bar=bar), DETECTORS)
     for k, sense in enumerate(senses):
         first = BranchPoint(u=start.u.copy(), walk=start.walk, r_mu=start.r_mu,
-                      tangent=sense * start.tangent)
+                            tangent=sense * start.tangent)
         share = 0.5 if k < len(senses) - 1 else 1.0
         pts, spec, ending = tracer.trace(steps, first, share)
         halves.append(pts)

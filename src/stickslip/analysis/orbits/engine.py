@@ -44,7 +44,7 @@ class Problem(Protocol):
         ``Outcome`` (None: the step failed, try a shorter one); points is the trace so far;
     stuck(a, ds, points) : the Outcome once a step of ds <= ds_min has failed (why the
         trace ends there, and the point where it ends);
-    may_grow(a, b) : the step may grow after the step a -> b (default: always).
+    may_grow(a, b) : the step may grow after the step a -> b.
     """
 
     def residual(self, u): ...
@@ -56,6 +56,8 @@ class Problem(Protocol):
     def step(self, a, ds: float, points: list) -> Outcome | None: ...
 
     def stuck(self, a, ds: float, points: list) -> Outcome: ...
+
+    def may_grow(self, a, b) -> bool: ...
 
 
 @dataclass(frozen=True)

@@ -295,8 +295,8 @@ class Problem:
             got = shoot(w, self.oscillator, float(u[1]), TOL, row=t,
                         target=s + t @ base.u - t[0] * lift)
             if got is not None and got[0].closes:
-                best = BranchPoint(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
-                             walk=got[0])
+                best = BranchPoint(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]),
+                                               got[1]]), walk=got[0])
         if best is not None and np.hypot(*(best.u - base.u - s * t)) > DRIFT * abs(s):
             # the hyperplane meets the solution set again far away (the branch beyond a
             # jump of H, another branch): not the point next to base; a smaller step
