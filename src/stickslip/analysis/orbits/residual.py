@@ -32,7 +32,7 @@ TWO_PI = 2.0 * math.pi
 EVENTS_KEPT = 64          # switching events recorded per breakaway (for the signature);
 #                           a walk with more switches between two breakaways stops there
 #                           ("no breakaway"): such motion is left to the stroboscopic map
-MAX_SOLVED_PERIOD = 1000         # longest orbit (in breakaways) the solvers accept
+MAX_SOLVED_PERIOD = 1000  # longest orbit (in breakaways) the solvers accept
 
 
 def wrap(angle):
