@@ -288,3 +288,37 @@ def test_the_orbit_problems_answer_the_protocol_on_their_own_points():
     assert cs.valid(start[0]) and abs(F[0]) <= 1e-12 and abs(F[1]) <= 1e-11
     assert cs.jacobian(start[0]).shape == (2, 3)
     assert np.linalg.norm(cs.jacobian(start[0]) @ cs.t) < 1e-6 * np.linalg.norm(start[2])
+
+
+def test_the_strobe_and_tangent_problems_answer_the_protocol_on_their_own_points():
+    """The same for the stroboscopic branch (F = P(u) - u) and the tangent-breakaway curve
+    (F = E(mu1, mu2) for the start's orbit structure)."""
+    from stickslip import Oscillator, periodic_orbits
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from stickslip.analysis.orbits.strobe import _Solve, _StrobeSteps
+    from stickslip.analysis.orbits.tangent_curve import _TangentSteps
+
+    osc = Oscillator.general(0.8, (1.0,), (1,), lam=0.0, xfk=0.6, xfs=0.6, xv=0.0)
+    orb = find_strobe_orbit(osc, 1.0, 0.5)
+    branch = continuation(orb, "eta", (0.55, 0.95), ds=0.01)
+    steps = _StrobeSteps(_Solve(orb, "eta"), "eta", (0.55, 0.95))
+    for k in (0, branch.sizes["point"] // 2, -1):
+        u = np.array([branch.x.values[k], branch.v.values[k], branch.eta.values[k]])
+        assert steps.valid(u) and np.max(np.abs(steps.residual(u))) <= 1e-12
+        assert steps.jacobian(u).shape == (2, 2)
+
+    start = Oscillator(eta=2.5, M=1, N=1)
+    o = min(periodic_orbits(start, period=1), key=lambda o: abs(o.phi[0] - 1.09))
+    end = next(sp for sp in continuation(o, "eta", (2.3, 3.0)).special
+               if sp.kind == Kind.TANGENT_BREAKAWAY)
+    box = [(2.3, 3.0), (0.05, 0.6)]
+    curve = continuation(end, ("eta", "u0"), box)
+    ts = _TangentSteps(end, ("eta", "u0"), box)
+    ts.walk0 = ts.template(end.orbit)
+    k0 = int(np.flatnonzero(curve.s.values == 0.0)[0])
+    u = np.column_stack([curve.eta.values, curve.u0.values])
+    for k in (k0, k0 + 1, k0 - 1):
+        assert ts.valid(u[k]) and abs(ts.residual(u[k])) <= 1e-9
+    J = ts.jacobian(u[k0])
+    assert abs(J @ (u[k0 + 1] - u[k0])) <= 1e-2 * np.linalg.norm(J) * np.linalg.norm(
+        u[k0 + 1] - u[k0])

@@ -38,7 +38,7 @@ from .residual import iterate, segments
 from .search import regula_falsi
 from .special import _forcing_derivative
 
-__all__ = ["TangentEnd", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
+__all__ = ["TangentEnd", "Excess", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
 
 MAX_TANGENT = 30          # Newton iterations for the tangency phase F'(tau) = x_v
 MAX_SECANT = 20           # secant steps looking for a sign change of E
@@ -128,30 +128,47 @@ def _critical(osc, w) -> int:
     return int(np.argmin(depth))
 
 
+class Excess:
+    """E as a function of the oscillator, for the structure of the orbit of walk w at osc:
+    its breakaway j closest to tangency (direction d, near phase guess), K forcing
+    periods, and the signature of the walk from that breakaway (``rotated``)."""
+
+    def __init__(self, osc, w, p: int):
+        self.osc, self.p = osc, p
+        self.j = _critical(osc, w)
+        self.d, self.K = int(w.direction[self.j]), w.forcing_periods
+        self.guess = float(w.phi[self.j])
+        self.rotated = iterate(osc, self.guess, self.d, p).signature()
+
+    def at(self, o, shift: float = 0.0):
+        """(E, phi_c) at the oscillator o (phi_c its tangency phase near the structure's,
+        E of the walk from phi_c + shift), or None where there is no tangency phase, the
+        walk does not reach its return stick, or it changes signature."""
+        phi_c = tangent_phase(o, self.guess * self.osc.omega / o.omega, self.d)
+        if phi_c is None:
+            return None
+        got = stick_excess(o, phi_c + shift, self.d, self.p, self.K)
+        if got is None or got[1] != self.rotated:
+            return None
+        return got[0], phi_c
+
+
 def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     """Solve the defining system (module docstring) next to the converged branch point
     `good` (the branch heading towards sign(sense) in mu).  None where it does not apply:
     no breakaway of the orbit is close to tangency, the walk from the tangency phase
     changes signature, or no sign change of E lies within REACH."""
-    p, w = problem.p, good.walk
+    p = problem.p
     osc = problem.oscillator(good.mu)
-    j = _critical(osc, w)
-    d, K = int(w.direction[j]), w.forcing_periods
-    guess = float(w.phi[j])
-    rotated = iterate(osc, guess, d, p).signature()
+    structure = Excess(osc, good.walk, p)
+    j, d, guess = structure.j, structure.d, structure.guess
 
     def excess(mu, shift=0.0):
         try:
             o = problem.oscillator(mu)
         except ValueError:
             return None
-        phi_c = tangent_phase(o, guess * osc.omega / o.omega, d)
-        if phi_c is None:
-            return None
-        got = stick_excess(o, phi_c + shift, d, p, K)
-        if got is None or got[1] != rotated:
-            return None
-        return got[0], phi_c
+        return structure.at(o, shift)
 
     mu0 = good.mu
     first = excess(mu0)

@@ -42,7 +42,7 @@ from .problem import (
 )
 from .residual import iterate
 from .result import SpecialPoint, branch_attrs, end_point, make_branch
-from .tangent import locate_tangent_breakaway
+from .tangent import FD_MU, Excess, locate_tangent_breakaway
 
 __all__ = ["continue_tangent_curve"]
 
@@ -164,12 +164,28 @@ class _TangentSteps:
         return pts, ending
 
     def residual(self, u):
-        """E at the tangency phase for (mu1, mu2) = u, the structure of the start's walk."""
-        got = self.solve(u[1], u[0], self.walk0, 1)
-        return None if got is None else got["excess"]
+        """E at (mu1, mu2) = u for the structure of the start's orbit (``tangent.Excess``),
+        or None."""
+        try:
+            o = self.base
+            for name, v in zip(self.names, u):
+                o = oscillators_along(o, name, [float(v)])[1][0]
+        except ValueError:
+            return None
+        got = Excess(self.base, self.walk0, self.p).at(o)
+        return None if got is None else got[0]
 
     def jacobian(self, u):
-        raise NotImplementedError("solved in one parameter at a time (secant, regula falsi)")
+        """(E_mu1, E_mu2) by central differences (steps FD_MU of the box's spans)."""
+        cols = []
+        for k, h in enumerate(FD_MU * self.span):
+            e = np.zeros(2)
+            e[k] = h
+            up, down = self.residual(u + e), self.residual(u - e)
+            if up is None or down is None:
+                return None
+            cols.append((up - down) / (2 * h))
+        return np.array(cols)
 
     def valid(self, u) -> bool:
         return self.residual(u) is not None
