@@ -90,8 +90,11 @@ def test_regula_falsi_finds_known_roots(f, a, b, root):
 
 def test_regula_falsi_illinois_beats_the_stale_end():
     """f = x^10 - 0.5 on [0, 1] is convex: plain regula falsi keeps the end at 1 for ever
-    and creeps (1000 steps leave the bracket wider than 1e-13); halving the stale end's weight closes the bracket."""
-    f = lambda x: x ** 10 - 0.5                                  # noqa: E731
+    and creeps (1000 steps leave the bracket wider than 1e-13); halving the stale end's
+    weight closes the bracket."""
+    def f(x):
+        return x ** 10 - 0.5
+
     g, calls = _count(f)
     lo, hi, *_ = regula_falsi(g, 0.0, 1.0, f(0.0), f(1.0),
                               lambda a, b, fa, fb, last: abs(b - a) <= 1e-13, 200)
