@@ -39,22 +39,25 @@ import math
 
 import numpy as np
 
-from ...core import _runner as R
+from ...core import _runner
 from ...core.model import _real
 from ..parameters import oscillators_along
+from .engine import Budget, Outcome, Settings, Tracer
 from .find import TOL, newton, orbit_of
+from .kinds import CROSSINGS, End, Ending, Kind
 from .problem import (
     CONTINUOUS,
     FD_STEP,
-    bound_reason,
+    bound_ending,
     check_bounds,
-    check_parameter,
+    check_continuable,
     check_plane,
     first_step,
     value_of,
 )
 from .residual import iterate, wrap
-from .result import SpecialPoint, branch_attrs, make_branch
+from .result import SpecialPoint, branch_attrs, end_point, make_branch
+from .search import bisect
 from .special import GRAZINGS, grazing_functions
 
 __all__ = ["continue_curve"]
@@ -62,10 +65,9 @@ __all__ = ["continue_curve"]
 M_CURVE = 1e-11           # |m - c| on the curve
 DS_MIN = 1e-8             # a curve ends where Newton fails at every step down to this
 MAX_NEWTON = 20
-KINDS = {"fold": 1.0, "period-doubling": -1.0}
 #: grazings whose curve is continued on R = 0, z = 0 (a tangent breakaway has no smooth R
 #: at the curve: its z is not a root of R's family, see ``tangent``)
-GRAZING_CURVES = tuple(k for k in GRAZINGS if k != "tangent-breakaway")
+GRAZING_CURVES = tuple(k for k in GRAZINGS if k != Kind.TANGENT_BREAKAWAY)
 Z_CURVE = 1e-11           # |z - Z_AIM| on a grazing curve
 Z_AIM = 1e-13             # the z a grazing curve's Newton aims at (> 0: the valid side)
 MAX_HALVINGS = 40         # step halvings of one Newton step on a grazing curve
@@ -75,6 +77,7 @@ VALID_TRIES = 16          # offsets 1e-10 4^k (in z) of a predictor across a gra
 # where a fold or period-doubling curve ends (``_end``)
 END_PROBES = 1e-4         # trials at ds, 2 ds, 4 ds, ... beyond the last point, up to this
 END_WIDTH = 1e-10         # the end is bracketed to this width in arclength
+MAX_END_BISECT = 200      # bisections of that bracket (~20 from END_PROBES)
 END_REACH = 10.0          # a trial converging farther than this times its step: not good
 END_Z = 1e-8              # a grazing function this close to 0 at the end names it
 MAX_CHORD = 30            # chord-Newton iterations of one trial
@@ -88,7 +91,7 @@ class _Curve:
         self.base, self.p, self.d = orb.osc, orb.period, int(orb.direction[0])
         self.kind = point.kind
         self.grazing = point.kind in GRAZING_CURVES
-        self.c = KINDS.get(point.kind, 0.0)
+        self.c = 0.0 if self.grazing else point.kind.multiplier
         self.tol = Z_CURVE if self.grazing else M_CURVE
         self.signature = orb.signature
         self.names = parameters
@@ -178,9 +181,9 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
     at each end where it meets one (kind: the grazing kind, value: name1, detail: name2
     and what happens beyond; module docstring).
     """
-    if not isinstance(point, SpecialPoint) or point.kind not in (*KINDS, *GRAZING_CURVES):
+    if not isinstance(point, SpecialPoint) or point.kind not in (*CROSSINGS, *GRAZING_CURVES):
         raise ValueError(f"a two-parameter curve starts at a SpecialPoint of kind "
-                         f"{', '.join(map(repr, (*KINDS, *GRAZING_CURVES)))}; got "
+                         f"{', '.join(map(repr, (*CROSSINGS, *GRAZING_CURVES)))}; got "
                          f"{getattr(point, 'kind', point)!r}")
     parameters = check_plane(parameters)
     if isinstance(bounds, str) or len(bounds) != 2:
@@ -190,12 +193,12 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         raise ValueError(f"parameters[0] must be the branch's parameter {point.parameter!r}; "
                          f"got {parameters[0]!r}")
     osc = point.orbit.osc
-    names = tuple(check_parameter(osc, p) for p in parameters)
+    names = tuple(check_continuable(osc, p) for p in parameters)
     box = [check_bounds(b, value_of(osc, n), n) for n, b in zip(names, bounds)]
     span = min(hi - lo for lo, hi in box)
     ds_max = span / 10 if ds_max is None else _real("ds_max", ds_max, 0.0, lo_open=True)
     ds = first_step(ds, ds_max, span, span / 100)
-    max_points = R.check_count("max_points", max_points, lo=2, hi=10**6)
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**6)
     ds_min = _real("ds_min", ds_min, 0.0, lo_open=True)
     curve = _Curve(point, names, box)
     u0 = np.array([point.orbit.phi[0], *(value_of(osc, n) for n in names)])
@@ -204,14 +207,14 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
         raise ValueError(f"point: the {point.kind} does not converge in two parameters")
     halves, special, met = [], [], []
     for sense in (-1.0, 1.0):
-        pts, reason, end = _trace(curve, start, sense, ds, ds_max, max_points // 2, box,
-                                  ds_min)
+        tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=ds_min, grow=1.5, inclusive=True),
+                        Budget(max_points // 2, 4 * (max_points // 2), steps_ending=Ending(
+                            End.MAX_POINTS, "max_points reached")))
+        pts, found, ending = tracer.trace(_CurveSteps(curve, start, sense, box), start[:2])
         halves.append(pts)
-        special.append(SpecialPoint("end", f"{names[0]},{names[1]}", float(pts[-1][0][1]),
-                                    None, error=0.0 if end is None else end.error,
-                                    detail=reason))
-        if end is not None:
-            met.append(end)
+        special.append(end_point(f"{names[0]},{names[1]}", float(pts[-1][0][1]), None,
+                                 ending))
+        met += found
     special += met             # the codimension-two points where the curve ends
     pts = halves[0][::-1] + halves[1][1:]
     u = np.array([p[0] for p in pts])
@@ -227,7 +230,7 @@ def continue_curve(point: SpecialPoint, parameters, bounds, ds=None, ds_max=None
              for v, w in zip(u, walks)]
         data["z"] = ("s", np.array(z))
     attrs = branch_attrs(osc, f"{names[0]},{names[1]}", [list(b) for b in box],
-                         period=curve.p, curve=point.kind)
+                         period=curve.p, curve=str(point.kind))
     attrs["bounds"] = str(attrs["bounds"])
     return make_branch(data, {"s": s}, attrs, special)
 
@@ -319,44 +322,66 @@ def _damped(curve, u, du, F, t, pred):
     return None
 
 
-def _trace(curve, start, sense, ds, ds_max, limit, box, ds_min):
-    u, w, J = start
-    t = sense * _tangent(J, None)
-    pts = [(u, w)]
-    reason, end = "max_points reached", None
-    for _ in range(4 * limit):
-        if len(pts) > limit:
-            break
+class _CurveSteps:
+    """A two-parameter curve as a problem of the engine: F = (R, m - c) or (R, z - Z_AIM)
+    in u = (phi, mu1, mu2) (``_Curve.f``, ``_Curve.jacobian``), valid where the orbit
+    closes (and, on a grazing curve, keeps its signature).  One step: the predictor along
+    the tangent (null vector of J), moved to the valid side on a grazing curve, and the
+    Newton corrector on (F, t.(u - pred)); the curve ends at the box and, where the
+    corrector fails down to ds_min, where ``_end`` locates why.  Points are (u, walk);
+    the tangent t and Jacobian J of the last one are kept here."""
+
+    def __init__(self, curve, start, sense, box):
+        self.curve, self.box = curve, box
+        self.J = start[2]
+        self.t = sense * _tangent(self.J, None)
+
+    def residual(self, u):
+        got = self.curve.f(u)
+        return None if got is None else got[0]
+
+    def jacobian(self, u):
+        got = self.curve.f(u)
+        return None if got is None else self.curve.jacobian(u, got)
+
+    def valid(self, u) -> bool:
+        return self.curve.f(u) is not None
+
+    def step(self, a, ds, points):
+        curve, t, J = self.curve, self.t, self.J
+        u = a[0]
         pred = u + ds * t
         begin = _valid_side(curve, pred, J) if curve.grazing else pred
         got = None if begin is None else _correct(curve, begin, t, pred)
         if got is None:
-            if ds < ds_min:
-                reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
-                if not curve.grazing:
-                    found = _end(curve, pts, t, ds, box)
-                    if found is not None:
-                        last, reason, end = found
-                        if last is not None:
-                            pts.append(last)
-                break
-            ds *= 0.5
-            continue
+            return None
         u1, w1, J1 = got
+        box = self.box
         out = [j for j, (v, (lo, hi)) in enumerate(zip(u1[1:], box)) if not lo <= v <= hi]
         if out:
             j = out[0]
             edge = min(max(u1[1 + j], box[j][0]), box[j][1])
             last = _on_edge(curve, u, u1, j, edge, J)
-            if last is not None:
-                pts.append(last)
-            reason = bound_reason(curve.names[j], edge, float(pts[-1][0][1 + j]))
-            break
-        t1 = _tangent(J1, t)
-        u, w, t, J = u1, w1, t1, J1
-        pts.append((u, w))
-        ds = min(ds * 1.5, ds_max)
-    return pts, reason, end
+            at = (last if last is not None else a)[0][1 + j]
+            return Outcome(point=last, ending=bound_ending(curve.names[j], edge, float(at)))
+        self.t, self.J = _tangent(J1, t), J1
+        return Outcome(point=(u1, w1))
+
+    def stuck(self, a, ds, points):
+        reason = f"Newton failed (step {ds:.1e}): a cusp, a grazing or the range edge"
+        if self.curve.grazing:
+            return Outcome(ending=Ending(End.NEWTON_FAILED, reason))
+        found = _end(self.curve, points, self.t, ds, self.box)
+        if found is None:
+            return Outcome(ending=Ending(End.NEWTON_FAILED, reason))
+        last, reason, end = found
+        if end is None:
+            return Outcome(point=last, ending=Ending(End.NEWTON_FAILED, reason), detect=False)
+        return Outcome(point=last, special=[end], detect=False,
+                       ending=Ending(End.MEETS_GRAZING, reason, error=end.error))
+
+    def may_grow(self, a, b) -> bool:
+        return True
 
 
 # -- where a fold or period-doubling curve ends ---------------------------------------------
@@ -406,16 +431,9 @@ def _end(curve, pts, t, ds, box):
     n1, n2 = curve.names
     if s_bad is None:
         return _unreached(curve, pts, t, ds, J, good[1])
-    while s_bad - good[1] > END_WIDTH:
-        s = 0.5 * (good[1] + s_bad)
-        if not good[1] < s < s_bad:
-            break
-        ok, got, _ = good_at(s, good)
-        if ok:
-            good = (got, s)
-        else:
-            bad, s_bad = got, s
-    (ug, wg), sg = good
+    sg, s_bad, (ug, wg), bad = bisect(lambda s, s_good, got: good_at(s, (got, s_good))[:2],
+                                      good[1], s_bad, good[0], END_WIDTH, MAX_END_BISECT,
+                                      bad=bad)
     osc = curve.osc(ug[1:])
     z = {k: v for k, v in grazing_functions(osc, wg).items() if math.isfinite(v)}
     kind = min(z, key=lambda k: abs(z[k])) if z else None

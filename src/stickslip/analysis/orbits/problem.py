@@ -19,6 +19,7 @@ import numpy as np
 from ...core.model import Oscillator, _real
 from ..parameters import PARAMETERS, oscillators_along, values_of
 from .find import MAX_HALVINGS, TOL, newton, orbit_of
+from .kinds import End, Ending
 from .residual import Walk, iterate, wrap
 from .shooting import STALL, images, shoot
 
@@ -34,7 +35,7 @@ SECANT_DR = 1e-9          # a change of R this small says nothing of R_mu (round
 CACHE = 8                 # oscillators kept (the corrector and R_mu reuse a few values)
 
 
-def check_parameter(osc: Oscillator, parameter) -> str:
+def check_continuable(osc: Oscillator, parameter) -> str:
     """A parameter that can be continued: a real Oscillator field or a harmonic."""
     if parameter in ("M", "N"):
         raise ValueError(f"parameter {parameter!r} takes integer values and cannot be "
@@ -76,14 +77,21 @@ def check_plane(parameters, labels=("parameters[0]", "parameters[1]")) -> tuple[
     return first, second
 
 
-def bound_reason(name: str, bound: float, value: float) -> str:
-    """The reason of an end at a bound: "reached name = bound" where the last point is on
+def bound_ending(name: str, bound: float, value: float) -> Ending:
+    """The end at a bound: "reached name = bound" (End.BOUND) where the last point is on
     it (to 1e-12 relative), else the value at which the curve stopped short of it (the
-    point on the bound did not converge), to the digits that tell the two apart."""
+    point on the bound did not converge; End.SHORT_OF_BOUND), to the digits that tell the
+    two apart."""
     if abs(value - bound) <= 1e-12 * max(1.0, abs(bound)):
-        return f"reached {name} = {bound:g}"
-    return (f"stopped at {name} = {value:.10g}, short of the bound {bound:g} (the point on "
-            "the bound did not converge)")
+        return Ending(End.BOUND, f"reached {name} = {bound:g}")
+    return Ending(End.SHORT_OF_BOUND,
+                  f"stopped at {name} = {value:.10g}, short of the bound {bound:g} (the "
+                  "point on the bound did not converge)")
+
+
+def bound_reason(name: str, bound: float, value: float) -> str:
+    """The message of ``bound_ending``."""
+    return bound_ending(name, bound, value).message
 
 
 def first_step(ds, ds_max: float, span: float, default: float) -> float:
@@ -125,7 +133,7 @@ def _secant_r_mu(r_mu, du, w, trial) -> float:
 
 
 @dataclass
-class Point:
+class BranchPoint:
     """A converged point of a branch: u = (phi, mu), the walk there, R_mu and the tangent."""
     u: np.ndarray
     walk: Walk
@@ -230,7 +238,7 @@ class Problem:
             h /= FD_SHRINK
         return None
 
-    def tangent(self, pt: Point, previous: np.ndarray | None, sense: float = 1.0) -> bool:
+    def tangent(self, pt: BranchPoint, previous: np.ndarray | None, sense: float = 1.0) -> bool:
         """Fill pt.r_mu and the unit tangent t ⟂ (R_phi, R_mu), oriented along `previous`
         (or with t_mu of sign `sense` at the start).  False if R_mu cannot be evaluated."""
         pt.r_mu = self.r_mu(pt.u[0], pt.mu, pt.walk.residual, pt.walk)
@@ -242,7 +250,7 @@ class Problem:
         pt.tangent = t if t @ ref >= 0 else -t
         return True
 
-    def correct(self, base: Point, s: float, tight: bool = False) -> Point | None:
+    def correct(self, base: BranchPoint, s: float, tight: bool = False) -> BranchPoint | None:
         """The branch point on the hyperplane t.(u - base.u) = s, t = base.tangent: chord
         Newton on (R, t.(u - pred)) with R_mu from base, each step halved until |R|
         decreases (R jumps where H does: a full step could land across); None if |R| <=
@@ -260,7 +268,7 @@ class Problem:
         for _ in range(MAX_CORRECTOR + POLISH):
             r = w.residual
             if abs(r) <= TOL:
-                best = Point(u=u.copy(), walk=w)
+                best = BranchPoint(u=u.copy(), walk=w)
                 extra += 1
                 if not tight or r == 0.0 or extra > POLISH:
                     break
@@ -287,15 +295,15 @@ class Problem:
             got = shoot(w, self.oscillator, float(u[1]), TOL, row=t,
                         target=s + t @ base.u - t[0] * lift)
             if got is not None and got[0].closes:
-                best = Point(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]), got[1]]),
-                             walk=got[0])
+                best = BranchPoint(u=np.array([u[0] + wrap(got[0].phi[0] - w.phi[0]),
+                                               got[1]]), walk=got[0])
         if best is not None and np.hypot(*(best.u - base.u - s * t)) > DRIFT * abs(s):
             # the hyperplane meets the solution set again far away (the branch beyond a
             # jump of H, another branch): not the point next to base; a smaller step
             return None
         return best
 
-    def at_value(self, base: Point, mu: float) -> Point | None:
+    def at_value(self, base: BranchPoint, mu: float) -> BranchPoint | None:
         """The branch point at parameter mu near base (Newton in phi at fixed mu)."""
         phi = base.u[0] + (mu - base.mu) * base.tangent[0] / base.tangent[1] \
             if base.tangent is not None and base.tangent[1] != 0 else base.u[0]
@@ -308,7 +316,7 @@ class Problem:
         except ValueError:
             return None
         lifted = base.u[0] + float(np.mod(w.phi[0] - base.u[0] + math.pi, 2 * math.pi) - math.pi)
-        return Point(u=np.array([lifted, mu]), walk=w)
+        return BranchPoint(u=np.array([lifted, mu]), walk=w)
 
-    def orbit(self, pt: Point):
+    def orbit(self, pt: BranchPoint):
         return orbit_of(self.oscillator(pt.mu), pt.walk)

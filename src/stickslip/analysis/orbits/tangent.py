@@ -34,9 +34,10 @@ import numpy as np
 
 from ...core._engine import PER_HI, SLIP_STICK, STICK_SLIP
 from .residual import iterate, segments
+from .search import regula_falsi
 from .special import _forcing_derivative
 
-__all__ = ["TangentEnd", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
+__all__ = ["TangentEnd", "Excess", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
 
 MAX_TANGENT = 30          # Newton iterations for the tangency phase F'(tau) = x_v
 MAX_SECANT = 20           # secant steps looking for a sign change of E
@@ -126,30 +127,47 @@ def _critical(osc, w) -> int:
     return int(np.argmin(depth))
 
 
+class Excess:
+    """E as a function of the oscillator, for the structure of the orbit of walk w at osc:
+    its breakaway j closest to tangency (direction d, near phase guess), K forcing
+    periods, and the signature of the walk from that breakaway (``rotated``)."""
+
+    def __init__(self, osc, w, p: int):
+        self.osc, self.p = osc, p
+        self.j = _critical(osc, w)
+        self.d, self.K = int(w.direction[self.j]), w.forcing_periods
+        self.guess = float(w.phi[self.j])
+        self.rotated = iterate(osc, self.guess, self.d, p).signature()
+
+    def at(self, o, shift: float = 0.0):
+        """(E, phi_c) at the oscillator o (phi_c its tangency phase near the structure's,
+        E of the walk from phi_c + shift), or None where there is no tangency phase, the
+        walk does not reach its return stick, or it changes signature."""
+        phi_c = tangent_phase(o, self.guess * self.osc.omega / o.omega, self.d)
+        if phi_c is None:
+            return None
+        got = stick_excess(o, phi_c + shift, self.d, self.p, self.K)
+        if got is None or got[1] != self.rotated:
+            return None
+        return got[0], phi_c
+
+
 def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     """Solve the defining system (module docstring) next to the converged branch point
     `good` (the branch heading towards sign(sense) in mu).  None where it does not apply:
     no breakaway of the orbit is close to tangency, the walk from the tangency phase
     changes signature, or no sign change of E lies within REACH."""
-    p, w = problem.p, good.walk
+    p = problem.p
     osc = problem.oscillator(good.mu)
-    j = _critical(osc, w)
-    d, K = int(w.direction[j]), w.forcing_periods
-    guess = float(w.phi[j])
-    rotated = iterate(osc, guess, d, p).signature()
+    structure = Excess(osc, good.walk, p)
+    j, d, guess = structure.j, structure.d, structure.guess
 
     def excess(mu, shift=0.0):
         try:
             o = problem.oscillator(mu)
         except ValueError:
             return None
-        phi_c = tangent_phase(o, guess * osc.omega / o.omega, d)
-        if phi_c is None:
-            return None
-        got = stick_excess(o, phi_c + shift, d, p, K)
-        if got is None or got[1] != rotated:
-            return None
-        return got[0], phi_c
+        return structure.at(o, shift)
 
     mu0 = good.mu
     first = excess(mu0)
@@ -165,7 +183,10 @@ def locate_tangent_breakaway(problem, good, sense: float) -> TangentEnd | None:
     if found is None:
         return None
     (lo, e_lo), (hi, e_hi) = found
-    (lo, e_lo), (hi, e_hi) = _illinois(excess, (lo, e_lo), (hi, e_hi), WIDTH * scale)
+    lo, hi, e_lo, e_hi, _ = regula_falsi(
+        lambda mu: _first(excess(mu)), lo, hi, e_lo, e_hi,
+        lambda a, b, fa, fb, last: abs(b - a) <= WIDTH * scale or fa == 0.0 or fb == 0.0,
+        MAX_ILLINOIS)
     mu, e = (lo, e_lo) if abs(e_lo) <= abs(e_hi) else (hi, e_hi)
     at = excess(mu)
     if at is None:
@@ -234,6 +255,11 @@ def _cusp_system(problem, tau, mu, scale):
     return f0, J
 
 
+def _first(got):
+    """E of excess()'s (E, phi_c), or None."""
+    return None if got is None else got[0]
+
+
 def _bracket(excess, a, b, mu0, reach):
     """Secant steps from the two points a, b = (mu, E) until E changes sign; the pair of
     opposite signs, or None (E undefined, no sign change within reach of mu0)."""
@@ -252,30 +278,3 @@ def _bracket(excess, a, b, mu0, reach):
             return None
         a, b = b, (mu, got[0])
     return None
-
-
-def _illinois(excess, a, b, width):
-    """Regula falsi with the Illinois modification on the bracket a, b = (mu, E), E of
-    opposite signs, until it is narrower than width (or E = 0, or MAX_ILLINOIS).  Returns
-    the final bracket with the true values of E (the modification only weights them)."""
-    (ma, ea), (mb, eb) = a, b
-    fa, fb = ea, eb                         # the weighted values the steps use
-    side = 0
-    for _ in range(MAX_ILLINOIS):
-        if abs(mb - ma) <= width or ea == 0.0 or eb == 0.0:
-            break
-        mu = mb - fb * (mb - ma) / (fb - fa)
-        if not min(ma, mb) < mu < max(ma, mb):
-            mu = 0.5 * (ma + mb)
-        got = excess(mu)
-        if got is None:
-            break
-        if np.sign(got[0]) == np.sign(ea):
-            ma, ea, fa = mu, got[0], got[0]
-            fb = 0.5 * fb if side == -1 else fb
-            side = -1
-        else:
-            mb, eb, fb = mu, got[0], got[0]
-            fa = 0.5 * fa if side == 1 else fa
-            side = 1
-    return (ma, ea), (mb, eb)
