@@ -98,10 +98,63 @@ def test_ctrl_c_writes_what_finished(tmp_path, monkeypatch):
 
     def interrupted(*a, **kw):
         raise KeyboardInterrupt
-    monkeypatch.setattr(R, "bifurcation", interrupted)
+    monkeypatch.setattr(R, "diagram", interrupted)
     rep = R.reproduce(tmp_path, quick=True, only=("8", "3a"))
     assert rep.interrupted and "3a" not in rep.diagrams
     assert (tmp_path / "fig8a.png").exists() and (tmp_path / "fig8.nc").exists()
     text = (tmp_path / "report.md").read_text()
     assert "Interrupted" in text and "not computed" in text
     assert "Fig. 8, M/N = 4/17" in text
+
+
+def _ctrl_c_in_every_bifurcation(monkeypatch):
+    """Ctrl-C in every bifurcation(): it returns what it finished (nothing) flagged
+    attrs["interrupted"] = 1, as a real Ctrl-C in its kernel calls does."""
+    import importlib
+    bif_mod = importlib.import_module("stickslip.analysis.bifurcation")   # name shadowed
+
+    def interrupting(*a, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(bif_mod, "map_batch", interrupting)
+
+
+@pytest.mark.parametrize("stage, figure", [("3a", "fig3a"), ("3b_loop", "fig3b_loop"),
+                                           ("6_cascade", "fig6_cascade")])
+def test_every_stage_passes_ctrl_c_on(stage, figure, tmp_path, monkeypatch):
+    """A stage whose bifurcation() was interrupted stops the run (issue 19, item 9: the
+    cascade drew its figure without its diagram and the run went on to exit 0): the run is
+    reported interrupted, the stage keeps nothing, and no later stage runs."""
+    import stickslip.face.reproduce.run as R
+    _ctrl_c_in_every_bifurcation(monkeypatch)
+    rep = R.reproduce(tmp_path, quick=True, only=(stage, "curves"), progress=False)
+    assert rep.interrupted
+    assert stage not in rep.diagrams and stage not in rep.orbits and "curves" not in rep.orbits
+    assert not list(tmp_path.glob(f"{figure}.*")) and rep.files == [tmp_path / "report.md"]
+    assert "Interrupted" in (tmp_path / "report.md").read_text()
+
+
+def test_real_ctrl_c_in_a_stage_s_diagram_is_one_line_and_exit_130(tmp_path):
+    """`stickslip reproduce --quick` with a real SIGINT, sent at a known moment: from inside
+    the first kernel call of the cascade's background diagram (where it was swallowed)."""
+    import subprocess
+    import sys
+    script = """if True:
+        import importlib, os, signal, sys
+        B = importlib.import_module("stickslip.analysis.bifurcation")
+        import stickslip.face.reproduce.run as R
+        real = B.map_batch
+        def ctrl_c(*a, **kw):
+            os.kill(os.getpid(), signal.SIGINT)       # delivered before kill() returns
+            return real(*a, **kw)
+        B.map_batch = ctrl_c
+        R.POINTS, R.DIAGRAMS = (), ()                 # the cascade's stage only
+        R.ORBITS = tuple(o for o in R.ORBITS if o.key == "6_cascade")
+        from stickslip.face.cli import main
+        sys.exit(main(sys.argv[1:]))
+    """
+    p = subprocess.run([sys.executable, "-c", script, "reproduce", "--quick", "--out",
+                        str(tmp_path / "figs")], capture_output=True, text=True, timeout=300)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 130, p.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("stickslip: interrupted: kept the 1 file")
+    assert not (tmp_path / "figs" / "fig6_cascade.png").exists()

@@ -21,7 +21,6 @@ import time
 import numpy as np
 import xarray as xr
 
-from ...analysis.bifurcation import bifurcation
 from ...analysis.orbits.paper import FEIGENBAUM, fig3b_loop, fig6_cascade
 from ...analysis.orbits.plane import join_curves, plane_curves
 from ...core.metadata import describe
@@ -30,6 +29,7 @@ from ...plots import new_axes, plot_map
 from ...plots.orbits import cascade_zoom, draw_branch, draw_cascade, draw_curves
 from ...sweeps import sweep
 from .figures import CURVES_PLANE, DIAGRAMS
+from .stages import diagram
 
 __all__ = ["run_orbits"]
 
@@ -59,14 +59,14 @@ def _plain(branch) -> xr.Dataset:
 
 def _loop(rep, study, settings):
     loop = fig3b_loop(**settings)
-    rep.orbits[study.key] = loop
     jump = rep.diagrams.get("3b_jump")
     if jump is None:             # only= without the diagram: the same one, not saved
         d = next(d for d in DIAGRAMS if d.key == "3b_jump")
         g = d.quick if rep.quick else d.full
-        jump = bifurcation(d.oscillator(), d.parameter, np.linspace(d.lo, d.hi, g.values),
-                           n=g.n, transient=g.transient, follow=d.follow, lyapunov=False,
-                           progress=False)
+        jump = diagram(d.oscillator(), d.parameter, np.linspace(d.lo, d.hi, g.values),
+                       n=g.n, transient=g.transient, follow=d.follow, lyapunov=False,
+                       progress=False)
+    rep.orbits[study.key] = loop         # (only now: Ctrl-C above keeps nothing of it)
     ds = _plain(loop.branch)
     orbs = loop.between
     ds["orbit_phi"] = ("orbit", np.array([o.phi[0] for o in orbs]))
@@ -88,7 +88,10 @@ def _loop(rep, study, settings):
 
 def _cascade(rep, study, settings):
     c = fig6_cascade(**settings)
-    rep.orbits[study.key] = c
+    window = cascade_zoom(c.doublings)
+    under = (cascade_diagram(CASCADE_WINDOW),
+             None if window is None else cascade_diagram(window, CASCADE_ZOOM))
+    rep.orbits[study.key] = c            # (only now: Ctrl-C above keeps nothing of it)
     ends = [cascade_end(b) for b in c.branches]
     ds = xr.Dataset(
         {"doubling_period": ("doubling", np.array([p for p, _, _ in c.doublings], np.int32)),
@@ -105,11 +108,8 @@ def _cascade(rep, study, settings):
                  "continuation and branch switching", figure=study.title)
     path = rep.out / "fig6_cascade.nc"
     ds.to_netcdf(path, engine="scipy")
-    window = cascade_zoom(c.doublings)
-    fig = draw_cascade(c, cascade_diagram(CASCADE_WINDOW),
-                       None if window is None else cascade_diagram(window, CASCADE_ZOOM),
-                       title=f"{study.title}: the branches over brute force, and the gaps "
-                             "between doublings")
+    fig = draw_cascade(c, *under, title=f"{study.title}: the branches over brute force, "
+                       "and the gaps between doublings")
     rep.files += [path, *rep.save(fig, "fig6_cascade")]
 
 
@@ -117,8 +117,8 @@ def cascade_diagram(window, grid=None):
     """The brute-force diagram of M = N = 1 under the cascade's figure, over eta in
     window: grid (values, kept iterates, transient), default CASCADE_GRID."""
     values, n, transient = grid or CASCADE_GRID
-    return bifurcation(Oscillator(M=1, N=1), "eta", np.linspace(*window, values), n=n,
-                       transient=transient, lyapunov=False, progress=False)
+    return diagram(Oscillator(M=1, N=1), "eta", np.linspace(*window, values), n=n,
+                   transient=transient, lyapunov=False, progress=False)
 
 
 def doubling_of(branch):

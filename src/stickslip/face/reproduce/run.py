@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from ... import plots
-from ...analysis.bifurcation import bifurcation
 from ...analysis.exponents import lyapunov
 from ...analysis.sections import poincare_section
 from ...core.metadata import describe, start_attrs
@@ -23,6 +22,7 @@ from .figures import DIAGRAMS, LYAPUNOV_STARTS, ORBITS, POINTS, Diagram
 from .orbits import run_orbits
 from .report import write_report
 from .report_orbits import orbit_sections
+from .stages import diagram
 
 __all__ = ["reproduce", "Reproduction"]
 
@@ -89,8 +89,8 @@ def reproduce(out="stickslip-figures", quick: bool = False, progress: bool | Non
     """Compute every figure of the paper, save data (NetCDF) and pictures into ``out``, and
     write ``out/report.md`` (see :mod:`.report`).  ``only``: figure keys to do
     (default all; the diagrams', "4", "8", and the orbit studies "3b_loop", "6_cascade",
-    "curves").  Ctrl-C stops after the current sweep; what finished is saved and
-    reported.
+    "curves").  Ctrl-C stops the run: the figures finished before are saved and reported
+    (``rep.interrupted``), the one being computed is left out.
 
     format : "png" (default), "pdf" or "svg".  dpi : pixels per inch of a PNG (default
     plots.STYLE["dpi"], 110) or of the rasterized point clouds of a PDF / SVG (default
@@ -114,13 +114,11 @@ def reproduce(out="stickslip-figures", quick: bool = False, progress: bool | Non
         for d in diagrams:
             _diagram(rep, d, None if progress is not False else False)
             bar.step(f"fig{d.key}", rep.seconds[d.key])
-            if rep.interrupted:
-                break
         # after the diagrams: the Fig. 3(b) loop is drawn over the followed diagram
-        for o in studies if not rep.interrupted else ():
+        for o in studies:
             run_orbits(rep, o)
             bar.step(f"fig{o.key}", rep.seconds[o.key])
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:       # the one place: every stage passes Ctrl-C on (.stages)
         rep.interrupted = True
     finally:
         bar.close()
@@ -133,11 +131,10 @@ def _diagram(rep: Reproduction, d: Diagram, progress):
     g = d.quick if rep.quick else d.full
     t0 = time.perf_counter()
     values = np.linspace(d.lo, d.hi, g.values)
-    ds = bifurcation(d.oscillator(), d.parameter, values, n=g.n, transient=g.transient,
-                     follow=d.follow, lyapunov=g.lyapunov, progress=progress)
+    ds = diagram(d.oscillator(), d.parameter, values, n=g.n, transient=g.transient,
+                 follow=d.follow, lyapunov=g.lyapunov, progress=progress)
     describe(ds, ds.attrs["title"], figure=d.title)
     rep.diagrams[d.key] = ds
-    rep.interrupted = bool(ds.attrs["interrupted"])
     data = rep.out / f"fig{d.key}.nc"
     ds.to_netcdf(data, engine="scipy")
     ax = plots.plot_bifurcation(ds, title=d.title)
