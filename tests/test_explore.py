@@ -215,6 +215,42 @@ def test_newest_request_wins_and_stale_ones_are_not_run():
     assert got[-1].error.startswith("missing fields")
 
 
+
+def test_results_reach_the_page_through_the_event_loop_never_from_the_worker():
+    """A worker hands its outcome to the event loop, which adds it to the document: the
+    document is never touched from the worker (Bokeh lost a callback added there while
+    Panel's hold of the document was being released: a view then waited for ever, issue
+    19 item 16).  A page closed meanwhile drops it quietly."""
+    from tornado.ioloop import IOLoop
+    from stickslip.face.explore.app import Explorer
+
+    class Doc:
+        def __init__(self, closed=False):
+            self.threads, self.closed = [], closed
+
+        def add_next_tick_callback(self, cb):
+            self.threads.append(threading.current_thread())
+            if self.closed:
+                raise RuntimeError("Attempting to add session callback to already-destroyed "
+                                   "Document")
+            cb()
+    loop = IOLoop()
+    try:
+        for closed in (False, True):
+            ex = Explorer.__new__(Explorer)          # only the delivery, not a whole page
+            ex.doc, ex.loop, got = Doc(closed), loop, []
+            ex._arrived = lambda kind, outcome: got.append((kind, outcome))
+            worker = threading.Thread(target=ex._deliver, args=("plane", "outcome"))
+            worker.start()
+            worker.join()
+            assert ex.doc.threads == []            # nothing done to the document there
+            loop.add_callback(loop.stop)
+            loop.start()
+            assert ex.doc.threads == [threading.current_thread()]
+            assert got == ([] if closed else [("plane", "outcome")])
+    finally:
+        loop.close()
+
 # Fig. 3(b): M = 1, N = 3 at eta = 2.46, two stable period-1 orbits and an unstable one
 # between, on one branch that turns at two folds (located by stickslip.continuation; their
 # brute-force check is tests/test_orbits_continuation.py)

@@ -15,7 +15,8 @@
     export            the chosen view as PNG, NetCDF and Python snippet
 
 Every computation runs in :mod:`.jobs` workers; results come back to the page through the
-document's next-tick callback.  Elements that tests (and users' scripts) find carry stable
+event loop (never the document from a worker thread), then the document's next-tick
+callback.  Elements that tests (and users' scripts) find carry stable
 CSS classes (``ss-...``) and Bokeh model names (``ss-...``).
 """
 
@@ -85,7 +86,9 @@ class Explorer:
     """One page: its widgets, figures, current point, diagram window and history."""
 
     def __init__(self, fields: dict | None = None, store=None):
+        from tornado.ioloop import IOLoop
         self.doc = pn.state.curdoc
+        self.loop = IOLoop.current()          # the server's event loop (built on it)
         self.store = store
         self.point: C.Point | None = None
         self.window: C.Window | None = None
@@ -119,7 +122,22 @@ class Explorer:
         self.doc.add_next_tick_callback(partial(fn, *args))
 
     def _deliver(self, kind, outcome):
-        self.doc.add_next_tick_callback(partial(self._arrived, kind, outcome))
+        """(In a worker thread.)  Hand the outcome to the event loop, which passes it on to
+        the document: never the document itself from here.  Panel holds the document
+        ("combine") while it runs a callback, and Bokeh queues a callback added meanwhile
+        in the held events; unhold() in the loop's thread swaps that list for a new one
+        without a lock, so a callback added from another thread at that moment landed in
+        the new list and was never run: the view waited for its result for ever (the
+        flaky browser tests of issue 19, item 16).  The loop's add_callback is
+        thread-safe."""
+        self.loop.add_callback(self._hand_over, kind, outcome)
+
+    def _hand_over(self, kind, outcome):
+        """(On the event loop.)  The outcome to the document, with its lock held."""
+        try:
+            self.doc.add_next_tick_callback(partial(self._arrived, kind, outcome))
+        except RuntimeError:                 # the page was closed meanwhile
+            pass
 
     def _arrived(self, kind, outcome):
         if outcome.ticket != self.jobs[kind].newest:
