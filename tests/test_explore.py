@@ -358,17 +358,19 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_server(*args):
+def _start_server(*args, stderr_apart=False):
     """The explorer's server in a subprocess, once its port accepts connections (a GET of the
     page would open a session, and start computing, before the browser's); its output goes
-    to a temporary file (a pipe nobody reads would fill up and stop the server)."""
+    to a temporary file (a pipe nobody reads would fill up and stop the server); its stderr
+    to another one, proc.err, when stderr_apart."""
     import tempfile
     port = _free_port()
     log = tempfile.TemporaryFile(mode="w+")
+    err = tempfile.TemporaryFile(mode="w+") if stderr_apart else subprocess.STDOUT
     proc = subprocess.Popen([sys.executable, "-m", "stickslip", "explore", "--no-browser",
-                             "--port", str(port), *args], cwd=ROOT, stdout=log,
-                            stderr=subprocess.STDOUT, text=True)
-    proc.log = log
+                             "--port", str(port), *args], cwd=ROOT, stdout=log, stderr=err,
+                            text=True)
+    proc.log, proc.err = log, err
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:          # bounded: the server starts or we fail
         if proc.poll() is not None:
@@ -737,11 +739,60 @@ def test_store_map_shows_the_store_and_a_click_picks_its_point(store, page):
         _stop(proc)
 
 
+@pytest.mark.browser
+@pytest.mark.parametrize("moment", ["computing", "diagram shown", "every view shown"])
+def test_ctrl_c_with_a_page_connected_is_one_line_and_exit_130(page, moment):
+    """Ctrl-C with a browser connected ends the server at once: one line, exit code 130
+    (issue 19 item 10: Panel's own SIGINT handler only stopped the loop, so it exited 0
+    without a word, after waiting for the computation running in a worker).  Sent while
+    the page's views are computing, after its diagram came, and with every view shown."""
+    import signal
+    proc, url = _start_server("--transient", "200", stderr_apart=True)
+    try:
+        page.goto(url)
+        if moment == "diagram shown":
+            page.locator(".ss-bifurcation-info").filter(has_text="values x").wait_for(
+                timeout=150_000)
+        elif moment == "every view shown":
+            _ready(page)
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(30)          # a bound, not a timing: Ctrl-C ignored fails here
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    proc.err.seek(0)
+    err = proc.err.read()
+    proc.err.close()
+    proc.log.close()
+    assert rc == 130, err[-2000:]
+    assert err.count("stickslip:") == 1 and "Traceback" not in err, err[-2000:]
+    assert err.strip().splitlines()[-1] == ("stickslip: interrupted: the explorer stopped "
+                                            "(its server writes no files); run the same "
+                                            "command to start it again")
+
+
+def test_a_port_in_use_says_so_and_to_choose_another(capsys):
+    """One line naming --port (issue 19 item 12: it said to check a path)."""
+    from stickslip.face.cli import main
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(SystemExit) as e:
+            main(["explore", "--no-browser", "--port", str(port)])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and len(err.splitlines()) == 1, err
+    assert err == (f"stickslip: error: --port {port}: the port is in use on 127.0.0.1 "
+                   "(another explorer or program listens there); choose another --port")
+
+
 def test_server_binds_localhost_and_warns_elsewhere(monkeypatch, capsys):
     import panel as pn
     from stickslip.face.explore import server
     calls = []
     monkeypatch.setattr(pn, "serve", lambda *a, **kw: calls.append(kw))
+    monkeypatch.setattr(server, "_until_ctrl_c", lambda s: s)     # nothing to run
     server.serve(port=5999, show=False)
     assert calls[-1]["address"] == "127.0.0.1" and capsys.readouterr().err == ""
     server.serve(host="0.0.0.0", port=5999, show=False)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .options import (add_length_options, add_oscillator_options, fail, oscillator_from,
-                      subcommand)
+from .options import (Interrupted, add_length_options, add_oscillator_options, fail,
+                      oscillator_from, subcommand)
 
 __all__ = ["register"]
 
@@ -27,7 +27,17 @@ def cmd_explore(args):
     if not 1 <= args.port <= 65535:
         raise ValueError(f"--port must be in [1, 65535]; got {args.port}")
     compute.parse_point(dict(compute.DEFAULTS, **fields))     # a bad --n fails here
-    serve(fields, store=args.store, host=args.host, port=args.port, show=not args.no_browser)
+    try:
+        serve(fields, store=args.store, host=args.host, port=args.port,
+              show=not args.no_browser)
+    except KeyboardInterrupt:
+        # at once: a page's computation may be running in a worker (seconds), and the
+        # server wrote no files (exports go to the browser), so there is nothing to wait for
+        raise Interrupted(STOPPED, at_once=True) from None
+
+
+STOPPED = "the explorer stopped (its server writes no files); run the same command to " \
+          "start it again"
 
 
 def _oscillator(args):

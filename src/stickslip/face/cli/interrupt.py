@@ -25,7 +25,8 @@ import threading
 
 import numpy as np
 
-__all__ = ["LONG_RUN", "NOTHING_KEPT", "exit_at_once", "restore", "kept_interrupts"]
+__all__ = ["LONG_RUN", "NOTHING_KEPT", "exit_at_once", "restore", "kept_interrupts",
+           "end_now"]
 
 LONG_RUN = 10**6          # breakaways, periods or samples: about a second of kernel time
 NOTHING_KEPT = "nothing was written; run the same command again"
@@ -75,6 +76,16 @@ def restore() -> None:
     if _previous:
         libc, old, _ = _previous.pop()
         libc.signal(signal.SIGINT, old)
+
+
+def end_now(code: int) -> None:
+    """End the process now, with exit code `code`, without waiting for its other threads:
+    the interpreter's exit joins every worker thread, and one in a long kernel call cannot
+    be stopped (the explorer after Ctrl-C, whose server writes no files, so nothing is
+    lost).  Python's output buffers are flushed first."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _libc():

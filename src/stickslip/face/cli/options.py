@@ -49,7 +49,12 @@ def fail(message, code=2):
 
 class Interrupted(Exception):
     """Ctrl-C stopped a command: the message says what was kept and how to go on
-    (``run`` prints it as one line, exit code 130)."""
+    (``run`` prints it as one line, exit code 130).  at_once: the process ends right after
+    that line (``interrupt.end_now``), not once its other threads have finished."""
+
+    def __init__(self, message: str, at_once: bool = False):
+        super().__init__(message)
+        self.at_once = at_once
 
 
 @contextlib.contextmanager
@@ -86,6 +91,8 @@ def run(args) -> int:
     except (KeyboardInterrupt, Interrupted) as e:
         said = str(e) if isinstance(e, Interrupted) else interrupt.NOTHING_KEPT
         print(f"stickslip: interrupted: {said}", file=sys.stderr)
+        if getattr(e, "at_once", False):
+            interrupt.end_now(130)
         raise SystemExit(130) from None
     finally:
         interrupt.restore()
