@@ -71,9 +71,9 @@ def _until_ctrl_c(server):
 
     Panel's own SIGINT handler (installed by pn.serve) only stops the loop: serve then
     returned as if the server had finished, and the command exited 0 without a word.  This
-    handler records the Ctrl-C and stops the loop (from the loop: the handler runs between
-    two bytecodes of whatever the main thread does), and the KeyboardInterrupt is raised
-    here, once the loop has stopped, not inside a callback that might swallow it.
+    handler records the Ctrl-C and only asks the loop to stop (it runs between two
+    bytecodes of whatever the main thread does); the KeyboardInterrupt is raised here, once
+    the loop has stopped, not inside a callback that might swallow it.
     """
     loop, pressed = server.io_loop, []
 
