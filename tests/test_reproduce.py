@@ -118,6 +118,7 @@ def _ctrl_c_in_every_bifurcation(monkeypatch):
     monkeypatch.setattr(bif_mod, "map_batch", interrupting)
 
 
+@pytest.mark.filterwarnings("ignore:bifurcation sweep interrupted")
 @pytest.mark.parametrize("stage, figure", [("3a", "fig3a"), ("3b_loop", "fig3b_loop"),
                                            ("6_cascade", "fig6_cascade")])
 def test_every_stage_passes_ctrl_c_on(stage, figure, tmp_path, monkeypatch):
