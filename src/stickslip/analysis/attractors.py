@@ -68,6 +68,7 @@ from ..core.maps import BatchRun, TailStats
 from ..core.metadata import describe
 from ..core.model import Oscillator
 from ..core.periods import MAX_PERIOD, circle_distance, period_window
+from ..core.physics import stuck_bound
 from ..core.simulate import simulate
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
 
@@ -244,8 +245,7 @@ def start_box(osc: Oscillator) -> tuple[float, float]:
     X = x_fs + sum|a_k| + |lam x_v| bounds every position where the mass can stay stuck
     (|G| = |-lam x_v - x + F| <= x_fs); V = X is the velocity of a free oscillation of
     amplitude X (natural frequency 1)."""
-    amps = osc.harmonics()[0]
-    X = osc.xfs + float(sum(amps)) + abs(osc.lam * osc.xv)
+    X = stuck_bound(osc)
     return X, X
 
 

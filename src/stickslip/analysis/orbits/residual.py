@@ -51,12 +51,6 @@ def check_direction(direction) -> int:
     return int(direction)
 
 
-def breakaway_x(osc: Oscillator, phi, direction):
-    """Position at a breakaway (eq. 19): x = -lam x_v - d x_fs + F(phi/omega)."""
-    phi = np.asarray(phi, dtype=float)
-    return -osc.lam * osc.xv - np.asarray(direction) * osc.xfs + osc.forcing(phi / osc.omega)
-
-
 @dataclass(frozen=True)
 class Walk:
     """p iterates of H from the breakaway (phi[0], direction[0]).

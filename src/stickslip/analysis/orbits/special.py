@@ -22,10 +22,12 @@ import numpy as np
 
 from ...core._engine import PER_HI, REVERSAL, SLIP_STICK, STICK_SLIP, segment_state
 from ...core.model import Oscillator
+from ...core.physics import (breakaway_x, needed_friction, needed_friction_along,
+                              needed_friction_derivative, slip_at_belt_speed, stick_margin)
 from ..parameters import oscillators_along
 from .find import _minimal_period, newton, orbit_of
 from .kinds import Kind
-from .residual import Walk, breakaway_x, wrap
+from .residual import Walk, wrap
 from .search import bisect, regula_falsi
 
 GRAZINGS = {
@@ -221,8 +223,8 @@ def segment_grazings(osc: Oscillator, start, events, only: str | None = None) ->
         if z.wants(Kind.GRAZING_SLIP):
             _keep(z, Kind.GRAZING_SLIP, _slip_margin(osc, mode, r0, x0, v0, dur))
         if end_kind in (SLIP_STICK, REVERSAL):
-            G = -osc.lam * osc.xv - x1 + float(osc.forcing(r1))
-            _keep(z, Kind.STICK_REVERSAL, osc.xfs - abs(G))
+            G = needed_friction(osc, r1, x1)
+            _keep(z, Kind.STICK_REVERSAL, stick_margin(osc, G))
             _keep(z, Kind.GRAZING_SLIP, _crossing_depth(osc, mode, G, r1))
     return z
 
@@ -308,14 +310,12 @@ def _slip_margin(osc, mode, r0, x0, v0, dur):
 
 def _stick_margin(osc, r0, x0, dur):
     """x_fs - max over the stick's interior of |G| (> 0; 0 when G touches +-x_fs)."""
-    harmonics = [(a, n * osc.omega, p) for a, n, p in zip(*osc.harmonics())]
-    c = -osc.lam * osc.xv - x0
+    G = needed_friction_along(osc, r0, x0)
 
     def neg_abs_g(s):
-        t = r0 + s
-        return -abs(c - osc.xv * s + sum(a * math.cos(om * t + p) for a, om, p in harmonics))
+        return -abs(G(s))
     maxima = _interior_extrema(neg_abs_g, dur)
-    return osc.xfs + min(maxima) if maxima else math.inf
+    return stick_margin(osc, -min(maxima)) if maxima else math.inf
 
 
 def _crossing_depth(osc, sig, G, r):
@@ -324,9 +324,9 @@ def _crossing_depth(osc, sig, G, r):
     the crossing becomes a tangency, linearly in the parameter, while g1 -> 0 only as its
     square root).  g1 = sig x'', g2 = sig x''' with x'' = G - sig x_fk and
     x''' = -lam x'' - x_v + F' at belt speed."""
-    acc = G - sig * osc.xfk
+    acc, jerk = slip_at_belt_speed(osc, r, G, sig)
     g1 = sig * acc
-    g2 = sig * (-osc.lam * acc - osc.xv + _forcing_derivative(osc, r, 1))
+    g2 = sig * jerk
     return -g1 * g1 / (2.0 * g2) if g2 > 0 else -math.inf
 
 
@@ -334,18 +334,6 @@ def _breakaway_depth(osc, d, tau):
     """How far the needed friction G would have gone past d x_fs at a breakaway, had it
     stayed stuck: G1^2 / (2 |G2|) with G1 = F' - x_v, G2 = F'' (> 0; -> 0 linearly as the
     breakaway becomes tangent, G1 = 0)."""
-    g1 = d * (_forcing_derivative(osc, tau, 1) - osc.xv)
-    g2 = d * _forcing_derivative(osc, tau, 2)
+    g1 = d * needed_friction_derivative(osc, tau, 1)
+    g2 = d * needed_friction_derivative(osc, tau, 2)
     return g1 * g1 / (2.0 * -g2) if g2 < 0 else math.inf
-
-
-def _forcing_derivative(osc, tau, k):
-    """d^k F / d tau^k (k = 1, 2, 3)."""
-    amps, mults, phases = osc.harmonics()
-    total = 0.0
-    for a, n, p in zip(amps, mults, phases):
-        om = n * osc.omega
-        arg = om * tau + p
-        total += a * om ** k * (-math.sin(arg) if k == 1 else -math.cos(arg) if k == 2
-                                else math.sin(arg))
-    return total

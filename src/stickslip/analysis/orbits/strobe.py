@@ -20,6 +20,7 @@ import numpy as np
 from ...core._engine import REVERSAL, SLIP_STICK, resolve_start, strobe
 from ...core import _runner
 from ...core.model import Oscillator, _real
+from ...core.physics import needed_friction, state_dimension, stick_margin
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from .engine import Budget, Detector, Outcome, Settings, Tracer
@@ -120,7 +121,7 @@ def find_strobe_orbit(osc: Oscillator, x: float, v: float, phase: float = 0.0,
         if res <= TOL:
             return _orbit(osc, phase, periods, u, jac, events, res)
         try:
-            du = np.linalg.solve(jac - np.eye(2), -f)
+            du = np.linalg.solve(jac - np.eye(state_dimension(osc)), -f)
         except np.linalg.LinAlgError:
             break
         for _ in range(MAX_HALVINGS):
@@ -141,8 +142,7 @@ def _orbit(osc, phase, periods, u, jac, events, res):
     kinds, _ks, rs, xs, modes, mode0 = events
     mult = np.linalg.eigvals(jac)
     ends = (kinds == REVERSAL) | (kinds == SLIP_STICK)
-    need = -osc.lam * osc.xv - xs[ends] + osc.forcing(rs[ends])
-    margins = osc.xfs - np.abs(need)
+    margins = stick_margin(osc, needed_friction(osc, rs[ends], xs[ends]))
     margin = float(margins[np.argmin(np.abs(margins))]) if len(margins) else math.inf
     start = (float(np.mod(phase, 2 * math.pi)) / osc.omega, float(u[0]), float(u[1]), mode0)
     return StroboscopicOrbit(osc=osc, phase=phase, periods=periods, x=float(u[0]),
@@ -237,9 +237,10 @@ class _StrobeSteps:
         return None if reason is not None else p_u - u[:2]
 
     def jacobian(self, u):
-        _, jac, _, reason = stroboscopic_map(self.solve.osc(u[2]), u[0], u[1],
-                                             self.solve.phase, self.solve.periods)
-        return None if reason is not None else jac - np.eye(2)
+        osc = self.solve.osc(u[2])
+        _, jac, _, reason = stroboscopic_map(osc, u[0], u[1], self.solve.phase,
+                                             self.solve.periods)
+        return None if reason is not None else jac - np.eye(state_dimension(osc))
 
     def valid(self, u) -> bool:
         return self.residual(u) is not None

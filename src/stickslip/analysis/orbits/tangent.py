@@ -33,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core._engine import PER_HI, SLIP_STICK, STICK_SLIP
+from ...core.physics import breakaway_excess, needed_friction, needed_friction_derivative
 from .residual import iterate, segments
 from .search import regula_falsi
-from .special import _forcing_derivative
 
 __all__ = ["TangentEnd", "Excess", "tangent_phase", "stick_excess", "locate_tangent_breakaway"]
 
@@ -78,8 +78,8 @@ def tangent_phase(osc, phi: float, d: int) -> float | None:
     om = osc.omega
     tau = phi / om
     for _ in range(MAX_TANGENT):
-        f1 = _forcing_derivative(osc, tau, 1) - osc.xv
-        f2 = _forcing_derivative(osc, tau, 2)
+        f1 = needed_friction_derivative(osc, tau, 1)
+        f2 = needed_friction_derivative(osc, tau, 2)
         if f2 == 0.0 or not math.isfinite(f1 / f2):
             return None
         step = f1 / f2
@@ -88,7 +88,7 @@ def tangent_phase(osc, phi: float, d: int) -> float | None:
             break
     else:
         return None
-    if d * _forcing_derivative(osc, tau, 2) >= 0.0 or abs(om * tau - phi) > 0.5:
+    if d * needed_friction_derivative(osc, tau, 2) >= 0.0 or abs(om * tau - phi) > 0.5:
         return None
     return om * tau
 
@@ -112,8 +112,8 @@ def stick_excess(osc, phi_c: float, d: int, p: int, K: int):
     dur = (K - ks[i]) * osc._row[PER_HI] + (r_c - rs[i])
     if dur <= 0.0:
         return None
-    G = -osc.lam * osc.xv - (xs[i] + osc.xv * dur) + float(osc.forcing(r_c))
-    return d * G - osc.xfs, segments(d, kinds[:i + 1], modes[:i + 1])
+    G = needed_friction(osc, r_c, xs[i] + osc.xv * dur)
+    return breakaway_excess(osc, G, d), segments(d, kinds[:i + 1], modes[:i + 1])
 
 
 def _critical(osc, w) -> int:
@@ -121,8 +121,8 @@ def _critical(osc, w) -> int:
     depth = []
     for phi, d in zip(w.phi[:-1], w.direction[:-1]):
         tau = phi / osc.omega
-        g1 = d * (_forcing_derivative(osc, tau, 1) - osc.xv)
-        g2 = d * _forcing_derivative(osc, tau, 2)
+        g1 = d * needed_friction_derivative(osc, tau, 1)
+        g2 = d * needed_friction_derivative(osc, tau, 2)
         depth.append(g1 * g1 / (-2.0 * g2) if g2 < 0 else math.inf)
     return int(np.argmin(depth))
 
@@ -243,15 +243,15 @@ def _cusp_system(problem, tau, mu, scale):
     """((F' - x_v, F''), its Jacobian in (tau, mu)) at (tau, mu), or (None, None)."""
     def f(m):
         o = problem.oscillator(m)
-        return np.array([_forcing_derivative(o, tau, 1) - o.xv,
-                         _forcing_derivative(o, tau, 2)]), o
+        return np.array([needed_friction_derivative(o, tau, 1),
+                         needed_friction_derivative(o, tau, 2)]), o
     h = FD_MU * scale
     try:
         (f0, o), (fp, _), (fm, _) = f(mu), f(mu + h), f(mu - h)
     except ValueError:
         return None, None
     J = np.array([[f0[1], (fp[0] - fm[0]) / (2 * h)],
-                  [_forcing_derivative(o, tau, 3), (fp[1] - fm[1]) / (2 * h)]])
+                  [needed_friction_derivative(o, tau, 3), (fp[1] - fm[1]) / (2 * h)]])
     return f0, J
 
 
