@@ -165,6 +165,88 @@ def test_the_compiled_code_test_sees_compilers():
     assert not compiled_code("stickslip.face.explore.app")  # np.vectorize is not numba's
 
 
+# The model's formulas live in core (core/physics.py) and the kernels: above core, no
+# arithmetic or comparison may take an operand built from the damping or friction
+# coefficients (the fields lam, xfk, xfs, or names so called) or from the forcing (a call of
+# forcing, harmonics or forcing_derivative).  The belt speed xv is not in the list: it is
+# also the stuck velocity, which start states and plots use as a coordinate.
+MODEL_COEFFICIENTS = {"lam", "xfk", "xfs"}
+MODEL_CALLS = {"forcing", "harmonics", "forcing_derivative"}
+
+
+def _model_term(node) -> bool:
+    """Whether the expression `node` contains a model coefficient or a forcing call."""
+    for n in ast.walk(node):
+        if isinstance(n, ast.Attribute) and n.attr in MODEL_COEFFICIENTS or \
+                isinstance(n, ast.Name) and n.id in MODEL_COEFFICIENTS:
+            return True
+        if isinstance(n, ast.Call):
+            f = n.func
+            name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
+            if name.lstrip("_") in MODEL_CALLS:
+                return True
+    return False
+
+
+def model_formulas(source: str) -> list[str]:
+    """'line: expression' for each line of `source` holding an arithmetic operation or a
+    comparison with a model term as an operand (the widest such expression per line);
+    docstrings, comments and parameter names as strings are not code and never match."""
+    found = {}
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.BinOp):
+            operands = [node.left, node.right]
+        elif isinstance(node, ast.UnaryOp):
+            operands = [node.operand]
+        elif isinstance(node, ast.AugAssign):
+            operands = [node.target, node.value]
+        elif isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+        else:
+            continue
+        if any(_model_term(o) for o in operands):
+            text = ast.unparse(node)
+            if len(text) > len(found.get(node.lineno, "")):
+                found[node.lineno] = text
+    return [f"{line}: {text}" for line, text in sorted(found.items())]
+
+
+def test_no_model_formula_above_core():
+    """The needed friction, breakaway state, stick limit and forcing terms are written once,
+    in core/physics.py (docs/architecture.md): a second friction law or an n-DOF model then
+    changes core, not the analysis, sweeps, plots or faces."""
+    bad = {m: model_formulas(MODULES[m].read_text()) for m in PACKAGE
+           if layer(m) > LAYERS["core"]}
+    bad = {m: where for m, where in bad.items() if where}
+    assert not bad, f"formulas of the model above core (use stickslip.core.physics): {bad}"
+
+
+def test_the_model_formula_test_sees_formulas():
+    """The checker itself: the formulas that analysis used to write out are found, in any
+    spelling; coordinates, parameter bounds, names and text are not."""
+    formulas = ["G = -osc.lam * osc.xv - x1 + float(osc.forcing(r1))",
+                "E = d * G - osc.xfs",
+                "acc = G - sig * p.xfk",
+                "ok = abs(G) <= self.osc.xfs",
+                "X = xfs + float(sum(amps)) + abs(lam * xv)",
+                "g1 = d * (_forcing_derivative(osc, tau, 1) - osc.xv)",
+                "X = sum(osc.harmonics()[0]) + 1.0",
+                "total += osc.lam"]
+    for code in formulas:
+        assert model_formulas(code), code
+    found = model_formulas("\n".join(formulas))                 # one entry per line
+    assert found[0] == "1: -osc.lam * osc.xv - x1 + float(osc.forcing(r1))"
+    assert len(found) == len(formulas)
+    fine = ['"""G = -lam x_v - x + F(tau), stuck while |G| <= x_fs"""',
+            "v = osc.xv + 1e-9 * direction",             # a start state beside the belt
+            "hi = min(hi, point.osc.xfs)",                # a parameter's allowed range
+            'floor = {"xfs": point.osc.xfk}',
+            'ok = parameter == "xfk"',
+            "G = needed_friction(osc, r1, x1)",
+            "m = stick_margin(osc, G) - 1.0"]
+    assert model_formulas("\n".join(fine)) == []
+
+
 def test_the_layer_test_sees_imports():
     """The checker itself: it must see relative, function-level and `from .. import mod`
     imports, or the two tests above prove nothing."""
