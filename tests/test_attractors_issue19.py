@@ -212,7 +212,7 @@ def test_interrupted_store_resumes_bit_identical(tmp_path, monkeypatch, where):
     kw = dict(x0=np.linspace(-7, 7, 23), v0=np.linspace(-6, 8, 21), t0=0.0, n=80,
               transient=40)
     mem = B.basins(OSC, **kw)
-    monkeypatch.setattr(A, "BATCH_BYTES", 2 * 40 * 120 * 17)     # 17 starts a batch
+    monkeypatch.setattr(A.tails, "BATCH_BYTES", 2 * 40 * 120 * 17)   # 17 starts a batch
     monkeypatch.setattr(B._Store, "STRIP_CELLS", 21 * 3)
     done, computed = B._Store.done, []
 

@@ -292,7 +292,7 @@ def test_store_on_disk_equals_in_memory(tmp_path, monkeypatch):
     kw = dict(x0=np.linspace(-7, 7, 23), v0=np.linspace(-6, 8, 21), t0=0.0, n=80,
               transient=40)
     mem = basins(OSC, **kw)
-    monkeypatch.setattr(A, "BATCH_BYTES", 2 * 40 * 120 * 17)     # 17 starts a batch
+    monkeypatch.setattr(A.tails, "BATCH_BYTES", 2 * 40 * 120 * 17)   # 17 starts a batch
     monkeypatch.setattr(B._Store, "STRIP_CELLS", 21 * 3)          # 3 rows a chunk
     disk = basins(OSC, **kw, store=tmp_path / "b.zarr")
     for v in ("attractor", "convergence"):

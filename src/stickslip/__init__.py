@@ -11,7 +11,7 @@ reproduce).  This module re-exports the public API.
 
 from ._version import __version__  # noqa: F401  (stickslip.__version__)
 from .analysis import bifurcation, lyapunov, poincare_section
-from .analysis.attractors import attractors
+from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
@@ -22,4 +22,4 @@ from .sweeps import sweep
 __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_section",
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
-           "continuation", "attractors", "basins", "BackendUnavailable"]
+           "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable"]

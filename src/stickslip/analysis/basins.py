@@ -3,8 +3,8 @@
 A plane through the start space (x0, v0, t0) is spanned by two of them, the third fixed:
 (x0, v0) at a given t0, (x0, t0) stuck on the belt (v0 = None: v0 = x_v), or any other pair.
 Every grid start runs transient + n breakaways through the batch kernel (one parameter row
-repeated, all cores, in batches of bounded memory); its tail is identified with an attractor
-exactly as in :mod:`.attractors` (the grid's C order is the canonical order), and the
+repeated, all cores, in batches of bounded memory); an :class:`.attractors.AttractorMapper`
+maps its tail to an attractor (the grid's C order is the canonical order), and the
 catalogue is sorted canonically at the end.  The labels are held in memory (8 bytes a
 start) or, with ``store=``, written to a Zarr store as the batches finish and renumbered
 there strip by strip, so that memory stays flat in the number of starts; such a store
@@ -25,8 +25,8 @@ from ..core import _runner as R
 from ..core.metadata import STUCK
 from ..core.progress import PROGRESS, create_done, done_array, done_marks, spec_differences
 from ..core.model import Oscillator, _real
-from .attractors import (MAX_PERIOD, Catalogue, Labels, _Entry, check_run, check_size,
-                         collect, described, settings)
+from ..core.periods import MAX_PERIOD
+from .attractors import AttractorMapper, Labels, check_run, check_size, described
 from .fractality import DAZA_BOX, fractality
 
 __all__ = ["basins", "catalogue_of"]
@@ -128,7 +128,7 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     the basin entropy S_b, the boundary basin entropy S_bb, the box and the uncertainty
     exponent alpha (:mod:`.fractality`; when the grid holds at least one box), the fixed
     start coordinate, the settings and every oscillator parameter.  Besides the labels,
-    memory holds the orbits of two kernel batches (attractors.BATCH_BYTES, 64 MiB).
+    memory holds the orbits of two kernel batches (attractors.tails.BATCH_BYTES, 64 MiB).
     """
     osc = R.check_oscillator(osc)
     axes, values, fixed = plane(x0, v0, t0)
@@ -137,15 +137,12 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     shape = tuple(len(v) for v in values)
     m = int(np.prod(shape))
     _check_size(axes, shape, n, transient, store)
-    spec = {**settings(osc, n, transient, max_period),
-            **{k: STUCK if v is None else v for k, v in fixed.items()}}
+    mapper = AttractorMapper(osc, n, transient, max_period)
+    spec = {**mapper.settings, **{k: STUCK if v is None else v for k, v in fixed.items()}}
     sink = _InMemory(axes, values) if store is None else _Store(store, axes, values, spec)
-    col = collect(osc, _grid_starts(osc, axes, values, fixed), m, n, transient, max_period,
-                  progress, "basins", sink)
-    atts, unresolved, new = col.finish(m)
+    mapper.map_batches(_grid_starts(osc, axes, values, fixed), m, sink, progress, "basins")
+    cat, new = mapper.finish()
     sink.relabel(new)
-    cat = Catalogue(attractors=atts, labels=None, convergence=None, starts=None,
-                    unresolved=unresolved, settings=settings(osc, n, transient, max_period))
     attrs = {k: STUCK if v is None else v for k, v in fixed.items()}
     attrs.update(cat.netcdf_attrs())
     if min(shape) >= box:
@@ -271,8 +268,8 @@ class _Store:
                              "start over")
 
     def resume(self, batches, per_batch):
-        """(first batch to compute, the entries collected before it): the marks of a
-        resumed store, or none (a new one: its mark array is sized here)."""
+        """(first batch to compute, the mapper's records of the catalogue before it): the
+        marks of a resumed store, or none (a new one: its mark array is sized here)."""
         done = done_array(self.group)
         if done.shape == (0,):
             done.resize((batches,))
@@ -283,11 +280,10 @@ class _Store:
         first = int(np.argmin(np.append(done[...], 0)))      # marked in order: a prefix
         if first == 0:
             return 0, None
-        recs = self.group[PROGRESS].attrs["entries"]
-        return first, [_Entry.from_record(r) for r in recs]
+        return first, self.group[PROGRESS].attrs["entries"]
 
-    def done(self, k, entries):
-        self.group[PROGRESS].attrs.update(entries=[e.record() for e in entries])
+    def done(self, k, mapper):
+        self.group[PROGRESS].attrs.update(entries=mapper.records())
         done_array(self.group)[k] = 1                  # last: marks the batch as finished
 
     @property

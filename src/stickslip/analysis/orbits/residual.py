@@ -109,15 +109,16 @@ class Walk:
 def segments(mode0, kinds, modes) -> tuple:
     """Segment names from a start in mode0 (0 stick, +-1 slip) through events (kind, mode
     after it); a reversal is named between its two slips."""
-    segs = [_segment(mode0)]
+    segs = [segment(mode0)]
     for kind, mode in zip(kinds, modes):
         if kind == _eng.REVERSAL:
             segs.append("reversal")
-        segs.append(_segment(mode))
+        segs.append(segment(mode))
     return tuple(segs)
 
 
-def _segment(mode) -> str:
+def segment(mode) -> str:
+    """The name of the motion in engine mode ``mode``: 0 "stick", +1 "slip+", -1 "slip-"."""
     return "stick" if mode == 0 else ("slip+" if mode > 0 else "slip-")
 
 
