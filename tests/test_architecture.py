@@ -189,3 +189,29 @@ def test_every_module_imports_alone():
                          timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.startswith("ok")
+
+
+def private_imports(module: str, package: str) -> list[str]:
+    """The private names (a leading underscore) that `module` imports from `package` or its
+    modules: 'line: name'."""
+    found = []
+    for node in ast.walk(ast.parse(MODULES[module].read_text())):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                pkg = _package_of(module).split(".")
+                base = ".".join(pkg[:len(pkg) - node.level + 1] + ([base] if base else []))
+            if base == package or base.startswith(package + "."):
+                found += [f"{node.lineno}: {a.name}" for a in node.names
+                          if a.name.startswith("_")]
+    return found
+
+
+def test_the_attractor_mapper_is_used_through_its_public_names():
+    """Issue 20: basins and the sweeps map their starts through the public AttractorMapper,
+    never the catalogue's internals (before: basins imported _Entry and collect)."""
+    pkg = "stickslip.analysis.attractors"
+    bad = {m: private_imports(m, pkg) for m in PACKAGE if not m.startswith(pkg)}
+    bad = {m: found for m, found in bad.items() if found}
+    assert not bad, f"private names of {pkg} imported from outside it: {bad}"
+    assert private_imports("stickslip.analysis.attractors.mapper", pkg)   # the checker sees them

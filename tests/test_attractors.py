@@ -374,3 +374,39 @@ def test_cli_sweep_starts_and_plot_map(multi, tmp_path):
     with pytest.raises(ValueError, match="starts=k"):     # a store made without starts
         from stickslip.plots.maps import plot_map
         plot_map(multi[2], "n_attractors")
+
+
+# -- issue 20: the public attractor mapper and one signature for every orbit ----------------
+def test_mapper_labels_grow_and_renumber_to_attractors():
+    """stickslip.AttractorMapper: its labels, in the order found, renumbered by finish(), are
+    those of attractors() on the same starts (in canonical order); a label, once given,
+    stays: the same start mapped again gets it, and the catalogue does not change."""
+    osc = ss.Oscillator(eta=2.46, M=1, N=3)
+    pts = random_starts(osc, 24, seed=1)
+    pts = pts[A.canonical_order(pts)]
+    mapper = ss.AttractorMapper(osc, n=300, transient=300)
+    labels, conv = mapper.map(pts)
+    cat = attractors(osc, starts=pts, n=300, transient=300)
+    found, new = mapper.finish()
+    np.testing.assert_array_equal(new[labels], cat.labels)
+    np.testing.assert_array_equal(conv, cat.convergence)
+    assert [a.name for a in found] == [a.name for a in cat] and len(mapper) == len(cat) >= 2
+    # the first label is that of the first start; mapping it again gives the same label
+    assert labels[0] == 0 and mapper(pts[0]) == 0 and len(mapper) == len(cat)
+    atts = mapper.extract_attractors()
+    assert sorted(atts) == list(range(len(cat)))
+    assert {a.name for a in atts.values()} == {a.name for a in cat}
+    assert mapper.mapped == 25
+    with pytest.raises(ValueError, match="n must be"):
+        ss.AttractorMapper(osc, n=2)
+
+
+def test_attractor_signature_names_reversals_as_its_periodic_orbit_does():
+    """At eta = 1.5, u0 = 2 the period-1 attractor's slip turns at belt speed without a stick:
+    its signature names the reversal, exactly as the periodic orbit of H through it does
+    (before: an exact simulation's modes, ('slip-', 'slip+', 'stick'))."""
+    osc = ss.Oscillator(eta=1.5, u0=2.0)
+    a = attractors(osc, starts=8, n=200, transient=300)[0]
+    assert a.kind == "periodic" and a.period == 1
+    orb = ss.find_orbit(osc, phi=a.orbit[0], period=1, direction=int(a.direction[0]))
+    assert a.signature == orb.signature == ("slip-", "reversal", "slip+", "stick")
