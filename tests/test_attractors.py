@@ -410,3 +410,9 @@ def test_attractor_signature_names_reversals_as_its_periodic_orbit_does():
     assert a.kind == "periodic" and a.period == 1
     orb = ss.find_orbit(osc, phi=a.orbit[0], period=1, direction=int(a.direction[0]))
     assert a.signature == orb.signature == ("slip-", "reversal", "slip+", "stick")
+    # drawn at its breakaways: the axes say so (a reversal axis is a slip-only orbit's)
+    import matplotlib
+    matplotlib.use("Agg")
+    from stickslip import plots
+    ax = plots.plot_attractors(attractors(osc, starts=2, n=200, transient=300))
+    assert ax.get_xlabel().startswith("breakaway phase")

@@ -90,7 +90,9 @@ def plot_attractors(cat, ax=None, title=None):
     if title is None:
         title = parameter_title(cat.attrs if _is_dataset(cat) else cat.settings["oscillator"])
     # a slip-only orbit with reversals shows its reversals (it has no breakaway)
-    what = "breakaway / reversal" if any("reversal" in a["signature"] for a in records) \
-        else "breakaway"
+    # (a periodic attractor's signature names its reversals too, but it is drawn at its
+    # breakaways)
+    what = "breakaway / reversal" if any(a["kind"] == "permanent slip" and "reversal" in
+                                         a["signature"] for a in records) else "breakaway"
     return _finish(ax, rf"{what} phase $\varphi$ (eq. 16)", rf"{what} position $x$ (eq. 19)",
                    title)

@@ -60,7 +60,7 @@ class _Entry:
 
 class _Collector:
     """Assigns tails to entries in the order given, creating an entry for a tail that
-    matches none (module docstring: identification); entries are sorted at the end."""
+    matches none (package docstring: identification); entries are sorted at the end."""
 
     def __init__(self, osc):
         self.osc = osc
