@@ -7,7 +7,7 @@ import re
 
 import numpy as np
 
-from ...analysis.orbits.continuation import UNCONFIRMED
+from ...analysis.orbits import End
 from ...analysis.orbits.paper import FEIGENBAUM
 from .figures import ORBITS
 from .orbits import CASCADE_GRID, CASCADE_WINDOW, CASCADE_ZOOM, cascade_end, doubling_of
@@ -128,7 +128,7 @@ def _plain_end(branch) -> str:
     """How a branch ends that does not end at a switching point: its bounds, or where the
     corrector stopped (with the parameter value)."""
     last = [sp for sp in branch.special if sp.kind == "end"][-1:]
-    if last and last[0].detail.startswith(UNCONFIRMED):
+    if last and last[0].code is End.UNCONFIRMED:
         return f"the corrector stopped at eta = {last[0].value:.10f} (no switch there)"
     return "at its bounds"
 
