@@ -18,7 +18,8 @@ import numpy as np
 
 from ..analysis.classify import MOTIONS, classify_motion
 
-__all__ = ["plot_map", "save_map", "MAP_VARIABLES", "MULTISTART_VARIABLES"]
+__all__ = ["plot_map", "save_map", "MAP_VARIABLES", "MULTISTART_VARIABLES", "colour_limits",
+           "significant_exponent"]
 
 MAP_VARIABLES = ("lyapunov", "period", "motion", "lyapunov_error", "last_x")
 MULTISTART_VARIABLES = ("n_attractors", "largest_basin")   # of a sweep made with starts=k
@@ -82,6 +83,11 @@ def _limit(z, sign):
     return sign * (float(np.percentile(side, 99)) if side.size else 1e-3)
 
 
+def colour_limits(z) -> tuple[float, float]:
+    """(lo < 0 < hi): the exponent map's colour limits, each side by :func:`_limit`."""
+    return _limit(z, -1), _limit(z, +1)
+
+
 def plot_map(ds, var: str = "lyapunov", ax=None):
     """Draw one variable of a 2-D sweep Dataset on ax (a new figure if None); returns ax."""
     import matplotlib.pyplot as plt
@@ -110,8 +116,8 @@ def plot_map(ds, var: str = "lyapunov", ax=None):
         cmap = cmap.with_extremes(bad="0.85")
         norm = ticks = None
         if var == "lyapunov":
-            z = _significant_exponent(ds, z)
-            lo, hi = _limit(z, -1), _limit(z, +1)
+            z = significant_exponent(ds, z.T).T
+            lo, hi = colour_limits(z)
             norm = colors.TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
             ticks = _two_sided_ticks(lo, hi)
         mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
@@ -127,18 +133,19 @@ def plot_map(ds, var: str = "lyapunov", ax=None):
     return ax
 
 
-def _significant_exponent(ds, z):
-    """The exponent plane as drawn: A > 0 kept only where the motion is "chaotic".
+def significant_exponent(ds, z):
+    """The exponent plane as drawn: A > 0 kept only where the motion is "chaotic"; z and
+    the result indexed as ds's own variables (x, y).
 
     A positive exponent that does not exceed its convergence error cannot be told from 0
     (issue 19: a quasi-periodic point with A = 8.3e-4 +- 5.2e-3 was drawn darkest red).  The
     motion is the store's own label; a Dataset without one is classified here by the rule
     that labelled the sweeps."""
     if "motion" in ds:
-        motion = _plane(ds, "motion")[2]
+        motion = np.asarray(ds["motion"].values)
     else:
-        err = _plane(ds, "lyapunov_error")[2] if "lyapunov_error" in ds else None
-        period = _plane(ds, "period")[2] if "period" in ds else np.zeros(z.shape)
+        err = np.asarray(ds["lyapunov_error"].values) if "lyapunov_error" in ds else None
+        period = np.asarray(ds["period"].values) if "period" in ds else np.zeros(z.shape)
         motion = classify_motion(period.ravel(), z.ravel(),
                                  None if err is None else err.ravel()).reshape(z.shape)
     return np.where((z > 0) & (motion != "chaotic"), 0.0, z)

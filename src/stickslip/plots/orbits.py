@@ -23,13 +23,25 @@ from ..analysis.orbits.paper import FEIGENBAUM
 from .figures import STYLE, _finish, label, new_axes, plot_bifurcation
 
 __all__ = ["draw_branch", "draw_curves", "draw_cascade", "cascade_zoom", "curve_pieces",
-           "check_same_oscillator", "SPECIAL_MARKS", "CURVE_STYLE", "PERIOD_STYLE",
+           "check_same_oscillator", "SPECIAL_MARKS", "special_mark", "special_colour",
+           "CURVE_STYLE", "PERIOD_STYLE",
            "CASCADE_COLOURS"]
 
 #: (marker, colour) of each kind of special point; a grazing kind not listed: a diamond
 SPECIAL_MARKS = {"fold": ("o", "tab:red"), "period-doubling": ("s", "tab:purple"),
                  "end": ("x", "0.3")}
 _GRAZING_MARK = ("D", "tab:orange")
+
+
+def special_mark(kind: str) -> tuple[str, str]:
+    """(marker, colour) of a special point of this kind (a grazing kind: a diamond)."""
+    return SPECIAL_MARKS.get(kind, _GRAZING_MARK)
+
+
+def special_colour(kind: str) -> str:
+    """The colour of :func:`special_mark` as "#rrggbb" (for a web page: the explorer)."""
+    from matplotlib.colors import to_hex
+    return to_hex(special_mark(kind)[1])
 #: colour of each kind of curve in a plane, and line style of each period (all drawn on a
 #: white halo, so that they show on every colour of a map)
 CURVE_STYLE = {"fold": "black", "period-doubling": "#C00000"}
@@ -54,7 +66,7 @@ def draw_branch(branch, diagram=None, title=None, ax=None, values=True):
     for sp in getattr(branch, "special", ()):
         if sp.orbit is None:
             continue
-        marker, colour = SPECIAL_MARKS.get(sp.kind, _GRAZING_MARK)
+        marker, colour = special_mark(sp.kind)
         ax.plot([sp.value] * sp.orbit.period, sp.orbit.x, marker, color=colour, ms=6,
                 mfc="none", mew=1.5)
         if sp.kind != "end":             # an end at a grazing carries the grazing's label
