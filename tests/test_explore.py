@@ -118,7 +118,7 @@ def test_orbit_view_is_the_api():
     assert np.all(traj.v[~view.stuck] != pt.osc.xv)
 
 
-def test_live_plane_is_one_bifurcation_per_row_and_levels_respect_the_limit():
+def test_live_plane_is_one_bifurcation_per_row():
     pt = _point(n="30", transient="20")
     xs, ys = np.linspace(2.1, 2.4, 5), np.linspace(0.2, 0.3, 3)
     view = C.plane_view(pt, "eta", xs, "u0", ys)
@@ -126,12 +126,78 @@ def test_live_plane_is_one_bifurcation_per_row_and_levels_respect_the_limit():
         ref = stickslip.bifurcation(pt.osc.replace(u0=y), "eta", xs, n=30, transient=20)
         np.testing.assert_array_equal(view.ds["lyapunov"].values[:, j], ref["lyapunov"].values)
         np.testing.assert_array_equal(view.ds["motion"].values[:, j], ref["motion"].values)
-    levels, note = C.grid_levels(_point(n="200", transient="500"))
-    assert all(a * b * 700 <= C.LIMITS.work for a, b in levels)
-    a, b = levels[-1]
-    assert 4 * a * b * 700 > C.LIMITS.work and "limit hit" in note
     with pytest.raises(ValueError, match="two different parameters"):
         C.plane_view(pt, "eta", xs, "eta", ys)
+    with pytest.raises(ValueError, match="exceeds 4,000,000 breakaways"):
+        C.plane_view(_point(n="100000", transient="100000"), "eta", np.linspace(2, 3, 7),
+                     "u0", ys)
+
+
+def _fake_tile(tile):
+    """A tile's plane without computing it: lyapunov = x + 10 y, every point periodic."""
+    import xarray as xr
+    x, y = np.meshgrid(tile.xs, tile.ys, indexing="ij")
+    ds = xr.Dataset({"lyapunov": ((tile.xname, tile.yname), x + 10 * y),
+                     "motion": ((tile.xname, tile.yname), np.full(x.shape, "periodic"))},
+                    coords={tile.xname: tile.xs, tile.yname: tile.ys})
+    return tile, C.PlaneView(ds, "live", "")
+
+
+@pytest.mark.parametrize("n, transient", [("200", "500"), ("100000", "100000")])
+def test_plane_refines_to_the_finest_grid_in_bounded_requests(n, transient):
+    """The live plane goes on, level after level, to 128 x 96 (it stopped at 64 x 48 at
+    n + transient = 700, where 128 x 96 is 8.6 M breakaways: more than one request may
+    do), each request within LIMITS.work; every level drawn is the whole grid, in order."""
+    from stickslip.face.explore.refine import Refinement, State
+    pt = _point(n=n, transient=transient)
+    ref = Refinement()
+    tile, drawn, works = ref.start(pt, "eta", (2.0, 2.5), "u0", (0.1, 0.4)), [], []
+    while tile is not None:
+        works.append(tile.work)
+        step = ref.take(*_fake_tile(tile), seconds=0.5)
+        tile = step.next
+        if step.finished is not None:
+            drawn.append((step.finished, step.last))
+    assert max(works) <= C.LIMITS.work and ref.state is State.DONE
+    assert [v.ds["lyapunov"].shape for v, _ in drawn] == [(16, 12), (32, 24), (64, 48),
+                                                         (128, 96)]
+    assert [last for _, last in drawn] == [False, False, False, True]
+    finest = drawn[-1][0].ds
+    np.testing.assert_array_equal(finest["eta"].values, np.linspace(2.0, 2.5, 128))
+    np.testing.assert_array_equal(finest["u0"].values, np.linspace(0.1, 0.4, 96))
+    np.testing.assert_array_equal(finest["lyapunov"].values,
+                                  finest["eta"].values[:, None] + 10 * finest["u0"].values)
+
+
+def test_a_new_plane_request_cancels_the_refinement():
+    """The next request starts a new run: a tile of the old run that comes back is refused
+    (not drawn, no further tile of the old run asked for)."""
+    from stickslip.face.explore.refine import Refinement, State
+    pt, ref = _point(), Refinement()
+    old = ref.start(pt, "eta", (2.0, 2.5), "u0", (0.1, 0.4))
+    new = ref.start(pt, "eta", (2.2, 2.3), "u0", (0.1, 0.4))
+    assert ref.take(*_fake_tile(old)) is None
+    step = ref.take(*_fake_tile(new))
+    assert step.finished is not None and step.finished.ds["eta"].values[0] == 2.2
+    ref.stop()
+    assert ref.take(*_fake_tile(step.next)) is None and ref.state is State.IDLE
+
+
+def test_plane_red_means_chaos_as_in_plot_map():
+    """The plane colours A as plot_map does: a positive exponent of a point not classified
+    chaotic is drawn as 0 (white), and the colour limits are plot_map's."""
+    import xarray as xr
+    from stickslip.face.explore.plane import plane_image
+    from stickslip.plots.maps import colour_limits
+    lyap = np.array([[-0.8, 0.02], [0.05, -0.1]])
+    motion = np.array([["periodic", "quasi-periodic"], ["chaotic", "periodic"]])
+    ds = xr.Dataset({"lyapunov": (("eta", "u0"), lyap), "motion": (("eta", "u0"), motion),
+                     "period": (("eta", "u0"), np.array([[1, 0], [0, 2]]))},
+                    coords={"eta": [2.0, 2.1], "u0": [0.1, 0.2]})
+    shown, planes, (lo, hi) = plane_image(ds, "lyapunov")
+    assert shown[0, 1] == 0 and shown[1, 0] == 1 and shown[0, 0] == -1
+    assert (lo, hi) == colour_limits(np.where(motion == "chaotic", lyap, np.minimum(lyap, 0)))
+    np.testing.assert_array_equal(planes["lyapunov"], lyap)      # hover: the exponent itself
 
 
 def _exec(code: str) -> dict:
@@ -502,7 +568,8 @@ def test_page_loads_with_all_views(server, page, shots):
                 ".ss-series-fig", ".ss-phase-fig", ".ss-lyap-fig"):
         assert page.locator(f"{css} canvas").first.is_visible(), css
     if os.environ.get("STICKSLIP_SCREENSHOTS"):       # for docs/figures: the finest map
-        page.locator(".ss-plane-info").filter(has_text="limit hit").wait_for(timeout=90_000)
+        page.locator(".ss-plane-info").filter(has_text="map 128 x 96,").wait_for(
+            timeout=90_000)
     page.screenshot(path=shots / "explore_page.png", full_page=True)
 
 

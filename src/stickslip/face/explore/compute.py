@@ -16,7 +16,8 @@ and the phase of the Poincare section.  The views:
                   (:func:`stickslip.simulate`) over the kept breakaways, stick marked;
     plane         lyapunov / period / motion over two parameters: a sweep store
                   (:func:`stickslip.sweeps.open_sweep`) or a live grid, row by row with
-                  :func:`stickslip.bifurcation` (same numbers as the diagram).
+                  :func:`stickslip.bifurcation` (same numbers as the diagram), refined
+                  tile by tile (:mod:`.refine`).
     orbits        the period-p orbits of H at the point (:func:`stickslip.periodic_orbits`),
                   each continued over the diagram's window (:func:`stickslip.continuation`):
                   the branches drawn over the diagram, with their special points;
@@ -52,8 +53,7 @@ from ...core.solution import LyapunovResult, PoincareSection, Trajectory
 __all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABLES", "Point",
            "Window", "BifurcationView", "OrbitView", "PlaneView", "parse_point",
            "check_parameter", "default_window", "bifurcation_view", "raster", "orbit_view",
-           "time_series_window", "parse_count", "parse_range", "grid_levels", "plane_view",
-           "plane_blocks", "join_planes", "store_fields",
+           "time_series_window", "parse_count", "parse_range", "plane_view", "store_fields",
            "store_plane_view", "MAX_ORBIT_PERIOD", "OrbitsView", "orbits_view",
            "branch_lines", "special_marks", "BasinView", "basin_axes", "basin_view"]
 
@@ -341,7 +341,6 @@ def _time_series(point: Point, t_a: float, t_b: float, dt: float):
 
 # -- the parameter plane -----------------------------------------------------------------
 PLANE_VARIABLES = ("lyapunov", "period", "motion")
-BLOCK_WORK = 250_000          # breakaways per block of a live plane (~0.1 s on two cores)
 
 
 @dataclass(frozen=True, repr=False)
@@ -376,26 +375,6 @@ def parse_range(name: str, lo_text: str, hi_text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def grid_levels(point: Point, largest: int = 128) -> tuple[list[tuple[int, int]], str]:
-    """The live plane's grids, coarse to fine (each axis doubling from 16 x 12), those
-    within LIMITS.work breakaways; and the note when finer ones were left out."""
-    per = point.n + point.transient
-    levels, side, note = [], 16, ""
-    while side <= min(largest, LIMITS.grid):
-        shape = (side, side * 3 // 4)
-        if shape[0] * shape[1] * per > LIMITS.work:
-            note = (f"limit hit: map stops at {levels[-1][0]} x {levels[-1][1]} (finer grids "
-                    f"exceed {LIMITS.work:,} breakaways; lower n or transient)"
-                    if levels else "")
-            break
-        levels.append(shape)
-        side *= 2
-    if not levels:
-        levels = [(max(2, int(math.sqrt(LIMITS.work / per))),) * 2]
-        note = f"limit hit: map {levels[0][0]} x {levels[0][1]} (n + transient = {per})"
-    return levels, note
-
-
 def plane_view(point: Point, xname: str, xs, yname: str, ys, note: str = "") -> PlaneView:
     """The live plane: for each y value one :func:`stickslip.bifurcation` along x."""
     import xarray as xr
@@ -416,21 +395,6 @@ def plane_view(point: Point, xname: str, xs, yname: str, ys, note: str = "") -> 
     attrs = {k: v for k, v in cols[0].attrs.items() if k not in (xname, yname, "parameter",
                                                                  "title")}
     ds = xr.Dataset(data, coords={xname: xs, yname: ys}, attrs=attrs)
-    return PlaneView(ds, "live", note)
-
-
-def plane_blocks(point: Point, xs, ys) -> list[np.ndarray]:
-    """ys in blocks of rows of about BLOCK_WORK breakaways: a live plane is computed block
-    by block, so that a diagram request waits for one block at most, not a whole grid."""
-    rows = max(1, BLOCK_WORK // (len(xs) * (point.n + point.transient)))
-    return [ys[i:i + rows] for i in range(0, len(ys), rows)]
-
-
-def join_planes(parts: list[PlaneView], note: str = "") -> PlaneView:
-    """The live plane of the blocks' rows together (in order)."""
-    import xarray as xr
-    ydim = parts[0].dims[1]
-    ds = xr.concat([p.ds for p in parts], dim=ydim, combine_attrs="override")
     return PlaneView(ds, "live", note)
 
 
