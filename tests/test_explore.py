@@ -567,9 +567,10 @@ def test_page_loads_with_all_views(server, page, shots):
     for css in (".ss-bif", ".ss-exp", ".ss-map", ".ss-section-fig",
                 ".ss-series-fig", ".ss-phase-fig", ".ss-lyap-fig"):
         assert page.locator(f"{css} canvas").first.is_visible(), css
-    if os.environ.get("STICKSLIP_SCREENSHOTS"):       # for docs/figures: the finest map
-        page.locator(".ss-plane-info").filter(has_text="map 128 x 96,").wait_for(
-            timeout=90_000)
+    # the live map refines on to the finest grid (n + transient = 400: 4.9 M breakaways in
+    # all, over the 4 M of one request), tile by tile
+    page.locator(".ss-plane-info").filter(has_text="map 128 x 96,").wait_for(timeout=120_000)
+    assert _data(page, "ss-map-image")["image"][0]["shape"] == [96, 128]
     page.screenshot(path=shots / "explore_page.png", full_page=True)
 
 
