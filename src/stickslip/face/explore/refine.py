@@ -107,19 +107,27 @@ class Step:
 
 @dataclass
 class Refinement:
-    """The state of one page's live plane (see the module's docstring)."""
+    """The state of one page's live plane (see the module's docstring): the run's plane
+    (point, axis names and ranges) and, of the level being computed, its tiles, the
+    results so far and their seconds."""
     largest: int = FINEST
     state: State = State.IDLE
     run: int = 0
     level: int = 0
-    _todo: dict = field(default_factory=dict, repr=False)
+    point: C.Point | None = None
+    names: tuple = ()
+    ranges: tuple = ()
+    tiles: list = field(default_factory=list, repr=False)
+    per_row: int = 1
+    parts: list = field(default_factory=list, repr=False)
+    seconds: float = 0.0
 
     def start(self, point: C.Point, xname: str, xrange, yname: str, yrange) -> Tile:
         """A new run over [xrange] x [yrange] (the older run's tiles are refused from now);
         returns its first request."""
         self.run += 1
         self.state, self.level = State.REFINING, 0
-        self._todo = dict(point=point, names=(xname, yname), ranges=(xrange, yrange))
+        self.point, self.names, self.ranges = point, (xname, yname), (xrange, yrange)
         return self._begin_level()
 
     def stop(self) -> None:
@@ -139,37 +147,33 @@ class Refinement:
     @property
     def progress(self) -> tuple[int, int]:
         """(tiles done, tiles) of the level being computed."""
-        return len(self._todo["parts"]), len(self._todo["tiles"])
+        return len(self.parts), len(self.tiles)
 
     def take(self, tile: Tile, view: C.PlaneView, seconds: float = 0.0) -> Step | None:
         """A tile's result, and what follows (:class:`Step`); None (refused) for a tile of
         another run, or one not waited for."""
-        todo = self._todo
         if (self.state is not State.REFINING or tile.run != self.run
-                or tile.level != self.level or tile.index != len(todo["parts"])):
+                or tile.level != self.level or tile.index != len(self.parts)):
             return None
-        todo["parts"].append(view)
-        todo["seconds"] += seconds
-        if len(todo["parts"]) < len(todo["tiles"]):
-            return Step(None, 0.0, False, self._tile(len(todo["parts"])))
-        finished = join_tiles(todo["parts"], todo["per_row"])
+        self.parts.append(view)
+        self.seconds += seconds
+        if len(self.parts) < len(self.tiles):
+            return Step(None, 0.0, False, self._tile(len(self.parts)))
+        finished, seconds = join_tiles(self.parts, self.per_row), self.seconds
         if self.level == len(self.levels) - 1:
             self.state = State.DONE
-            return Step(finished, todo["seconds"], True, None)
+            return Step(finished, seconds, True, None)
         self.level += 1
-        return Step(finished, todo["seconds"], False, self._begin_level())
+        return Step(finished, seconds, False, self._begin_level())
 
     def _begin_level(self) -> Tile:
-        todo = self._todo
-        point, ((x0, x1), (y0, y1)) = todo["point"], todo["ranges"]
-        nx, ny = self.shape
-        rows = plane_tiles(point.n + point.transient, np.linspace(x0, x1, nx),
+        ((x0, x1), (y0, y1)), (nx, ny) = self.ranges, self.shape
+        rows = plane_tiles(self.point.n + self.point.transient, np.linspace(x0, x1, nx),
                            np.linspace(y0, y1, ny))
-        todo.update(tiles=[t for row in rows for t in row], per_row=len(rows[0]), parts=[],
-                    seconds=0.0)
+        self.tiles = [t for row in rows for t in row]
+        self.per_row, self.parts, self.seconds = len(rows[0]), [], 0.0
         return self._tile(0)
 
     def _tile(self, index: int) -> Tile:
-        xs, ys = self._todo["tiles"][index]
-        xname, yname = self._todo["names"]
-        return Tile(self.run, self.level, index, self._todo["point"], xname, xs, yname, ys)
+        (xs, ys), (xname, yname) = self.tiles[index], self.names
+        return Tile(self.run, self.level, index, self.point, xname, xs, yname, ys)
