@@ -496,7 +496,7 @@ def orbits_view(point: Point, window: Window, period: int = 1,
             if on[j] < 0:
                 on[j] = len(branches)
         branches.append(b)
-    capped = sum(sp.kind == "end" and "max_" in sp.detail for b in branches for sp in b.special)
+    capped = sum(sp.code is not None and sp.code.capped for b in branches for sp in b.special)
     if capped:
         notes.append(f"limit hit: {capped} branch ends at {max_points} points")
     return OrbitsView(point, window, p, orbits, tuple(branches), tuple(on), tuple(failed),
