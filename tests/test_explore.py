@@ -872,3 +872,14 @@ def test_server_binds_localhost_and_warns_elsewhere(monkeypatch, capsys):
     from stickslip.face.cli import build_parser
     args = build_parser().parse_args(["explore"])
     assert (args.host, args.port, args.no_browser) == ("127.0.0.1", 5006, False)
+
+
+def test_orbits_view_names_branch_ends_cut_by_its_point_budget():
+    # the note counts the ends a budget made (End.capped), read from their codes
+    window = C.Window("eta", 2.3, 2.6)
+    view = C.orbits_view(_point(**HYST_FIELDS), window, 1, max_points=6)
+    capped = sum(sp.code is not None and sp.code.capped
+                 for b in view.branches for sp in b.special)
+    assert capped >= 1 and f"limit hit: {capped} branch ends at 6 points" in view.note
+    full = C.orbits_view(_point(**HYST_FIELDS), window, 1)
+    assert "branch ends" not in full.note
