@@ -37,6 +37,7 @@ EVENT = 0
 END = 1
 NO_EVENT = 6     # no switching within s_cap of the last event
 NO_BREAKAWAY = 7  # MAX_BETWEEN switches (reversals) without a breakaway: the mass never sticks
+PAUSED = 8       # a part of a run ended (run_map_part, run_section_part, run_trajectory): go on
 MAX_BETWEEN = 10_000
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
@@ -253,6 +254,11 @@ def event_loop(prm, k, r, x, v, mode, s_end, dtau, dx, dv, fwd, calls, max_betwe
     return STEP_LIMIT, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_ev, calls, evals
 
 
+#: run_map_part's carry before the first event: (breakaways found, events, evaluations,
+#: sum ln|H'|, perturbation dtau, dx, dv, start values fwd)
+MAP_START = (0, 0, 0, 0.0, 0.0, 0.0, 0.0, NO_FWD)
+
+
 @njit(cache=True, _nrt=False)
 def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             max_steps, s_cap, max_events):
@@ -262,19 +268,35 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     Outputs of length L are written at index i % L (L < n keeps only the last L points).
     The derivative of point i needs the breakaway i + 1, which is found but not stored.
     Returns (count, status, sum_log, events, evaluations): count stored points, status
-    EVENT if all n (with derivatives) were found, else why it stopped.
+    EVENT if all n (with derivatives) were found, else why it stopped.  One call:
+    ``run_map_part`` from MAP_START, never paused.
     """
-    resolve_start(prm, state)
+    count, status, sum_log, calls, evals, carry = run_map_part(
+        prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der, max_steps, s_cap,
+        max_events, MAP_START, max_events + 1)
+    return count, status, sum_log, calls, evals
+
+
+@njit(cache=True, _nrt=False)
+def run_map_part(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
+                 max_steps, s_cap, max_events, carry, pause):
+    """run_map in parts: from `carry` (MAP_START, or what the last part returned) until
+    the run ends or, at the first breakaway after `pause` events of this part, PAUSED.
+
+    A part ends at a breakaway and carries on in the next part exactly: the state array,
+    the outputs and the returned carry hold every variable of the loop, so that parts make
+    the run of one call bit for bit (Python sees a Ctrl-C between two parts).  The start
+    is resolved in the first part only (no event yet).
+    Returns (count, status, sum_log, events, evaluations, carry) as run_map, and the carry.
+    """
+    found, calls, evals, sum_log, dtau, dx, dv, fwd = carry
+    pause += calls
+    if calls == 0:
+        resolve_start(prm, state)
     k, r, x, v = state[0], state[1], state[2], state[3]
     mode = int(state[4])
     L = out_t.shape[0]
     total = transient + n
-    found = 0                 # breakaways found so far
-    sum_log = 0.0
-    dtau = dx = dv = 0.0
-    evals = 0
-    calls = 0                 # events so far, at most max_events
-    fwd = NO_FWD
     while True:               # each turn takes >= 1 of the max_events calls, or stops
         st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_rec, used, nst = event_loop(
             prm, k, r, x, v, mode, math.inf, dtau, dx, dv, fwd, max_events - calls,
@@ -301,13 +323,17 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
             out_der[j] = math.nan
         found += 1
         dtau, dx, dv = 1.0, f1, 0.0
+        if calls >= pause:
+            status = PAUSED
+            break
     state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
     count = min(max(found - transient, 0), n)
     if found > total:
         status = EVENT
     elif status == EVENT:
         status = STEP_LIMIT
-    return count, status, sum_log, calls, evals
+    return count, status, sum_log, calls, evals, (found, calls, evals, sum_log, dtau, dx, dv,
+                                                  fwd)
 
 
 @njit(cache=True, _nrt=False)
@@ -333,7 +359,8 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
 
 @njit(cache=True, _nrt=False)
 def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, ev_mode,
-                   smp_k, smp_r, smp_x, smp_v, smp_start, first, max_steps, s_cap):
+                   smp_k, smp_r, smp_x, smp_v, smp_start, first, max_samples, max_steps,
+                   s_cap):
     """Record every event up to time k_end T + r_end, and fill dense samples on the way.
 
     state = [k, r, x, v, mode].  On the first call (first=True) a start that is released at
@@ -342,7 +369,10 @@ def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, e
     carry (6 floats: what the next segment takes over, ``closed_form.NO_FWD``; nan to start),
     so that a continued run makes exactly the events of one long call.
     Samples are times (smp_k, smp_r), sorted, filled from index smp_start; each is evaluated
-    from the segment that holds it, so sampling never changes the events.
+    from the segment that holds it, so sampling never changes the events.  At most
+    max_samples are filled in one call: a segment holding more returns PAUSED, its event not
+    recorded and the state and carry those at the segment's start, so that the next call
+    finds the same event again (same inputs) and goes on with its samples.
     Returns (n_events, status, next_sample).
     """
     released = resolve_start(prm, state) if first else False
@@ -361,7 +391,7 @@ def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, e
     fwd = (carry[0], carry[1], carry[2], carry[3], carry[4], carry[5])
     while n < cap:
         s_end = (k_end - k) * per_hi + (r_end - r)
-        k0, r0, x0, v0, m0 = k, r, x, v, mode
+        k0, r0, x0, v0, m0, fwd0 = k, r, x, v, mode, fwd
         st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
             prm, k, r, x, v, mode, s_end, 0.0, 0.0, 0.0, max_steps, s_cap, fwd)
         final = st == PERM_SLIP or st == PERM_STICK
@@ -372,12 +402,21 @@ def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, e
             x, v = segment_state(prm, m0, r0, x0, v0, s)
             mode = m0
         # samples inside this segment: from its start state, in its mode
+        left = False
         while j < n_smp:
             sj = (smp_k[j] - k0) * per_hi + (smp_r[j] - r0)
             if sj > s:
                 break
+            if j - smp_start >= max_samples:
+                left = True
+                break
             smp_x[j], smp_v[j] = segment_state(prm, m0, r0, x0, v0, max(sj, 0.0))
             j += 1
+        if left:
+            # samples of this segment left for the next call, which starts it again
+            k, r, x, v, mode, fwd = k0, r0, x0, v0, m0, fwd0
+            status = PAUSED
+            break
         if st != EVENT:
             status = st
             break
@@ -390,42 +429,60 @@ def run_trajectory(prm, state, carry, k_end, r_end, ev_t, ev_x, ev_v, ev_kind, e
     return n, status, j
 
 
-@njit(cache=True, _nrt=False)
-def run_section(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_steps, s_cap,
-                max_events):
-    """Poincare section {phi = omega r_sec}: the state at tau = j T + r_sec for successive j.
+#: run_section_part's carry before the first event: (next section time's whole periods
+#: k_j, section points so far minus the transient, events, start values fwd)
+SECTION_START = (math.nan, 0, 0, NO_FWD)
 
-    The first `transient` section times are discarded.  Events are computed exactly as in
-    run_map (samples do not perturb them).  Returns (count, status).
+
+@njit(cache=True, _nrt=False)
+def run_section_part(prm, n, transient, r_sec, state, out_x, out_v, out_mode, max_steps,
+                     s_cap, max_events, carry, pause):
+    """Poincare section {phi = omega r_sec}: the state at tau = j T + r_sec for successive j,
+    in parts: from `carry` (SECTION_START, or what the last part returned) until the run
+    ends or after `pause` events of this part (status PAUSED: call again with the carry; the
+    state array and the carry hold every variable of the loop, so parts make the run of one
+    call bit for bit).
+
+    The first `transient` section times are discarded (not evaluated).  Events are computed
+    exactly as in run_map (samples do not perturb them).
+    Returns (count, status, carry).
     """
-    resolve_start(prm, state)
+    kj, count, used, fwd = carry
+    pause += used
+    if used == 0:
+        resolve_start(prm, state)
+        kj = state[0] if r_sec >= state[1] else state[0] + 1.0  # first at or after the start
+        count = -transient
     k, r, x, v = state[0], state[1], state[2], state[3]
     mode = int(state[4])
     per_hi = prm[PER_HI]
-    kj = k if r_sec >= r else k + 1.0   # first section time at or after the start
-    count = -transient
-    fwd = NO_FWD
-    status = EVENT
-    for it in range(max_events):
+    status = STEP_LIMIT
+    while used < max_events:
+        used += 1
         k0, r0, x0, v0, mm = k, r, x, v, mode
         st, kind, k, r, x, v, mode, s, dtau, dx, dv, f1, nst, fwd = next_event(
             prm, k, r, x, v, mode, math.inf, 0.0, 0.0, 0.0, max_steps, s_cap, fwd)
         final = st == PERM_SLIP or st == PERM_STICK   # closed form holds for ever
+        if final and count < 0:
+            kj += float(-count)       # the discarded times, at once (whole numbers: exact)
+            count = 0
         while count < n:
             sj = (kj - k0) * per_hi + (r_sec - r0)
             if sj > s and not final:
                 break
-            xs, vs = segment_state(prm, mm, r0, x0, v0, max(sj, 0.0))
             if count >= 0:
+                xs, vs = segment_state(prm, mm, r0, x0, v0, max(sj, 0.0))
                 out_x[count], out_v[count], out_mode[count] = xs, vs, mm
             count += 1
             kj += 1.0
         if count >= n:
+            status = EVENT
             break
         if st != EVENT:
             status = st
             break
-    else:
-        status = STEP_LIMIT
+        if used >= pause:
+            status = PAUSED
+            break
     state[0], state[1], state[2], state[3], state[4] = k, r, x, v, mode
-    return max(count, 0), status
+    return max(count, 0), status, (kj, count, used, fwd)

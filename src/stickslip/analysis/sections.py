@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..core._engine import run_section
+from ..core._engine import SECTION_START, run_section_part
 from ..core import _runner as R
 from ..core.model import Oscillator, _real
 from ..core.solution import PoincareSection, stop_reason
@@ -33,8 +33,9 @@ def poincare_section(osc: Oscillator, n: int, phase: float = 0.0, transient: int
     r_sec = phase / osc.omega
     xs, vs, ms = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, np.int64)
     k_first = state[0] if r_sec >= state[1] else state[0] + 1
-    count, status = run_section(row, n, transient, r_sec, state, xs, vs, ms, R.MAX_STEPS,
-                                R.s_cap(osc), R.event_budget(n, transient))
+    count, status = R.in_parts(run_section_part, row, n, transient, r_sec, state, xs, vs, ms,
+                               R.MAX_STEPS, R.s_cap(osc), R.event_budget(n, transient),
+                               start=SECTION_START)
     j = np.arange(count) + transient + k_first
     t = j * osc.period + r_sec
     return PoincareSection(x=xs[:count], v=vs[:count], t=t, mode=ms[:count], phase=phase,

@@ -5,17 +5,19 @@ Event kinds   SLIP_STICK, STICK_SLIP, REVERSAL (``Events.kind`` names them: EVEN
 Row fields    OMEGA, PER_HI (the forcing period T, high part), XV: read from an
               ``Oscillator._row`` or a row of ``maps.pack_rows``
 Entry points  resolve_start (settle a start state's mode), segment_state (the closed form
-              between two events), run_section (Poincare section), walk / walk_batch (H^p
-              from a breakaway, with its events / at many starts), strobe (the state a fixed
-              time later, with the fixed-time perturbation), settled_on_cycle (the
-              breakaway after which each orbit stays on a cycle: attractor matching)
+              between two events), run_section_part from SECTION_START (Poincare section,
+              in parts: ``_runner.in_parts``), walk / walk_batch (H^p from a breakaway,
+              with its events / at many starts), strobe (the state a fixed time later, with
+              the fixed-time perturbation), settled_on_cycle (the breakaway after which
+              each orbit stays on a cycle: attractor matching)
 """
 
-from .._kernels.engine import (REVERSAL, SLIP_STICK, STICK_SLIP, resolve_start, run_section,
-                               segment_state)
+from .._kernels.engine import (REVERSAL, SECTION_START, SLIP_STICK, STICK_SLIP, resolve_start,
+                               run_section_part, segment_state)
 from .._kernels.layout import OMEGA, PER_HI, XV
 from .._kernels.orbit_stats import settled_on_cycle
 from .._kernels.walk import strobe, walk, walk_batch
 
 __all__ = ["REVERSAL", "SLIP_STICK", "STICK_SLIP", "OMEGA", "PER_HI", "XV", "resolve_start",
-           "run_section", "segment_state", "settled_on_cycle", "strobe", "walk", "walk_batch"]
+           "SECTION_START", "run_section_part", "segment_state", "settled_on_cycle", "strobe",
+           "walk", "walk_batch"]

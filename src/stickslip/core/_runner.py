@@ -8,7 +8,7 @@ from numbers import Integral
 
 import numpy as np
 
-from .._kernels.engine import MAX_BETWEEN
+from .._kernels.engine import MAX_BETWEEN, PAUSED
 from .._kernels.layout import PER_HI, PER_LO, XV, two_prod
 from .model import Oscillator, _real
 
@@ -20,6 +20,13 @@ MEMORY_FRACTION = 0.5        # of the physical memory (or the cgroup's limit): o
 # Breakaways one call may compute: ~2.5e5 a second per core were measured (the attractors
 # of Fig. 3(b) and Fig. 4), so 1e11 is ~8 hours on 16 cores, ~2.5 days on 2.
 MAX_WORK = 10**11
+# One kernel call of a single-orbit run makes at most about CHUNK_EVENTS events (~0.1 s at
+# the ~2.7e6 events a second measured on the paper's system) and fills at most
+# CHUNK_SAMPLES dense samples (~0.1 s): Python turns Ctrl-C into a KeyboardInterrupt only
+# between two calls, so this is how long Ctrl-C waits.  A run in parts makes the events of
+# one call bit for bit (the kernels carry their whole loop state across).
+CHUNK_EVENTS = 1 << 18
+CHUNK_SAMPLES = 1 << 20
 
 
 def s_cap(osc: Oscillator) -> float:
@@ -30,6 +37,18 @@ def s_cap(osc: Oscillator) -> float:
 def event_budget(n: int, transient: int) -> int:
     """Bound on the switching events of a run of n + transient breakaways."""
     return MAX_EVENTS_PER_ITERATE * (n + transient + 1)
+
+
+def in_parts(kernel, *args, start):
+    """kernel(*args, carry, pause) called from carry = start, each call given CHUNK_EVENTS
+    events, until its status (result[1]) is not PAUSED; every call returns its carry last.
+    A Ctrl-C during the run is a KeyboardInterrupt at the end of the current part.
+    Returns the last call's results, its carry left out."""
+    carry = start
+    while True:
+        *out, carry = kernel(*args, carry, CHUNK_EVENTS)
+        if out[1] != PAUSED:
+            return out
 
 
 def check_oscillator(osc) -> Oscillator:
@@ -133,7 +152,8 @@ def finite_or_raise(name: str, arr: np.ndarray) -> None:
         raise FloatingPointError(f"{name} has non-finite values: report this as a bug")
 
 
-__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "MAX_WORK", "check_size", "memory_limit",
+__all__ = ["MAX_STEPS", "MAX_EVENTS_PER_ITERATE", "MAX_WORK", "CHUNK_EVENTS", "CHUNK_SAMPLES",
+           "in_parts", "check_size", "memory_limit",
            "event_budget", "s_cap", "check_oscillator",
            "check_count", "split_time", "split_times", "start_state", "start_states",
            "finite_or_raise"]

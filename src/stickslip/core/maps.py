@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import parallel_chunksize
 
-from .._kernels.engine import run_map, run_map_batch
+from .._kernels.engine import MAP_START, run_map_part, run_map_batch
 from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
 from . import _runner as R
 from .backend import check_backend, run_map_batch_cuda
@@ -34,8 +34,9 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     transient = R.check_count("transient", transient, lo=0)
     state = R.start_state(osc, x0, v0, t0)
     out = [np.full(n, np.nan) for _ in range(5)]
-    count, status, _, _, _ = run_map(osc._row, n, transient, state, *out, R.MAX_STEPS,
-                                     R.s_cap(osc), R.event_budget(n, transient))
+    count, status, _, _, _ = R.in_parts(run_map_part, osc._row, n, transient, state, *out,
+                                        R.MAX_STEPS, R.s_cap(osc),
+                                        R.event_budget(n, transient), start=MAP_START)
     t, phi, x, direction, der = (o[:count] for o in out)
     return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
                     stop_reason=stop_reason(status), final_state=state)

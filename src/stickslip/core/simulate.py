@@ -70,15 +70,16 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     chunks, n_total, j, status = [], 0, 0, _eng.EVENT
     cap = 4096
     carry = np.full(6, np.nan)          # values the next segment takes over (engine)
-    while n_total < max_events:
-        cap = min(cap * 2, max_events - n_total, 1 << 22)
+    while n_total < max_events:      # parts of a bounded size: Ctrl-C between two
+        cap = min(cap * 2, max_events - n_total, R.CHUNK_EVENTS)
         buf = [np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64),
                np.empty(cap, np.int64)]
         n, status, j = run_trajectory(row, state, carry, k_end, r_end, *buf, smp_k, smp_r,
-                                      smp_x, smp_v, j, not chunks, R.MAX_STEPS, R.s_cap(osc))
+                                      smp_x, smp_v, j, not chunks, R.CHUNK_SAMPLES,
+                                      R.MAX_STEPS, R.s_cap(osc))
         chunks.append([b[:n] for b in buf])
         n_total += n
-        if n < cap:
+        if n < cap and status != _eng.PAUSED:
             break
     else:
         status = MAX_EVENTS
