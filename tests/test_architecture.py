@@ -125,15 +125,20 @@ def test_nothing_above_core_imports_the_kernels():
 # numba's compilers: a module naming one (decorator, call or import) holds compiled code
 COMPILERS = {"njit", "jit", "cfunc", "vectorize", "guvectorize", "stencil", "generated_jit"}
 NUMBA_NAMES = {"numba", "nb", "cuda"}       # numba.njit, cuda.jit; not np.vectorize
-# compiled code that issue 20 moves out of the way later (other work on that file is under
-# way): the SIGINT handler (a cfunc).  Remove an entry once its module has no compiled code.
-COMPILED_OUTSIDE_KERNELS = {"stickslip.face.cli.interrupt"}
+# compiled code known to live outside _kernels: none (issue 20 moved the last, the SIGINT
+# handler's cfunc, away: Ctrl-C now waits for the end of a part of a run instead)
+COMPILED_OUTSIDE_KERNELS: set = set()
 
 
 def compiled_code(module: str) -> list[str]:
     """Where `module` names one of numba's COMPILERS: 'line: name'."""
+    return compiled_code_in(MODULES[module].read_text())
+
+
+def compiled_code_in(source: str) -> list[str]:
+    """Where the Python `source` names one of numba's COMPILERS: 'line: name'."""
     found = []
-    for node in ast.walk(ast.parse(MODULES[module].read_text())):
+    for node in ast.walk(ast.parse(source)):
         names = []
         if isinstance(node, ast.Name):
             names = [node.id]
@@ -160,7 +165,9 @@ def test_the_compiled_code_test_sees_compilers():
     """The checker itself: decorators (bare and called), attribute forms and imports."""
     assert any(w.endswith(": njit") for w in compiled_code("stickslip._kernels.engine"))
     assert any(w.endswith(": jit") for w in compiled_code("stickslip._kernels.cuda"))
-    assert any(w.endswith(": cfunc") for w in compiled_code("stickslip.face.cli.interrupt"))
+    assert compiled_code_in("import numba\n@numba.cfunc('void(int32)')\ndef h(s):\n"
+                            "    pass\n") == ["2: cfunc"]
+    assert compiled_code_in("from numba import cfunc\n") == ["1: cfunc"]
     assert not compiled_code("stickslip.core.maps")      # imports numba, compiles nothing
     assert not compiled_code("stickslip.face.explore.app")  # np.vectorize is not numba's
 

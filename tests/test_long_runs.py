@@ -88,3 +88,70 @@ def test_long_simulation_makes_exactly_the_map_breakaways(osc, v0):
     breakaways = traj.events.time[traj.events.kind == "stick-slip"]
     assert len(traj.events.time) > 8192              # past the first seam
     np.testing.assert_array_equal(breakaways[:6000], orbit.t)
+
+
+# -- issue 20: single-orbit runs in parts, so that Ctrl-C needs no compiled handler ----------
+ORBIT_SYSTEMS = [PAPER, ss.Oscillator(eta=2.304, M=3, N=5, lam=0.1),
+                 ss.Oscillator(eta=2.0, M=1, N=1, u0=3.0),       # slips, stops: no breakaway
+                 ss.Oscillator(xv=0.0, u0=0.25)]                  # sticks for ever
+
+
+def _orbit_outputs(osc):
+    """Every array the four single-orbit calls return, from starts that put a release, a
+    transient and dense samples across the parts' seams."""
+    o = ss.stick_slip_map(osc, 2000, transient=300, x0=0.3, t0=1.7)
+    ly = ss.lyapunov(osc, 1500, transient=100)
+    p = ss.poincare_section(osc, 700, phase=1.0, transient=300, x0=-0.2)
+    tr = ss.simulate(osc, 900.0, dt=0.05, transient=40.0, v0=0.0)
+    ev = tr.events
+    return [o.t, o.phi, o.x, o.direction, o.derivative, o.final_state, o.stop_reason,
+            ly.running, ly.exponent, ly.error, ly.flow_exponent, ly.stop_reason,
+            p.x, p.v, p.t, p.mode, p.stop_reason,
+            ev.time, ev.x, ev.v, ev.kind, ev.mode, tr.t, tr.x, tr.v, tr.final, tr.start,
+            tr.stop_reason]
+
+
+@pytest.mark.parametrize("osc", ORBIT_SYSTEMS)
+def test_runs_in_parts_are_bit_identical_to_one_call(osc, monkeypatch):
+    """Parts of 1, 3 or 50 events (and as many dense samples) make, bit for bit, the run of
+    one kernel call: the kernels carry their whole loop state across a seam (issue 20)."""
+    from stickslip.core import _runner as R
+    monkeypatch.setattr(R, "CHUNK_EVENTS", 1 << 62)
+    monkeypatch.setattr(R, "CHUNK_SAMPLES", 1 << 62)
+    whole = _orbit_outputs(osc)
+    for part in (1, 3, 50):
+        monkeypatch.setattr(R, "CHUNK_EVENTS", part)
+        monkeypatch.setattr(R, "CHUNK_SAMPLES", part)
+        for a, b in zip(whole, _orbit_outputs(osc), strict=True):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=str(part))
+
+
+@pytest.mark.parametrize("run, long", [
+    (ss.stick_slip_map, dict(n=10, transient=10**7)),
+    (ss.lyapunov, dict(n=10, transient=10**7)),
+    (ss.poincare_section, dict(n=10, transient=10**7)),
+    (ss.simulate, dict(t_end=4e7))],
+    ids=["stick_slip_map", "lyapunov", "poincare_section", "simulate"])
+def test_ctrl_c_stops_a_long_run_between_two_parts(run, long):
+    """A run of several seconds (one kernel call before issue 20, which Python could only
+    interrupt once it ended): a Ctrl-C during it is a KeyboardInterrupt within a second.
+    The signal comes from the OS timer (SIGALRM, its handler raising KeyboardInterrupt as
+    Python's SIGINT handler does), 0.5 s into the run: a thread could not run while a
+    kernel call holds the interpreter."""
+    import signal
+    import time
+    run(PAPER, **{k: min(v, 10) for k, v in long.items()})   # compiled (or loaded) first
+
+    def ctrl_c(signum, frame):
+        raise KeyboardInterrupt
+    previous = signal.signal(signal.SIGALRM, ctrl_c)
+    try:
+        start = time.monotonic()
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        with pytest.raises(KeyboardInterrupt):
+            run(PAPER, **long)
+        took = time.monotonic() - (start + 0.5)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert took < 1.0, f"KeyboardInterrupt {took:.2f} s after Ctrl-C"

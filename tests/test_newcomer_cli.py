@@ -309,7 +309,8 @@ def test_m_sharing_a_factor_with_n_is_computed_in_lowest_terms(tmp_path):
 def interrupted(args, cwd, after: bytes | None, delay=0.5, timeout=90):
     """Run the command with stderr on a terminal (so that progress bars show), send it
     SIGINT `delay` s after `after` appeared on stderr (None: after `delay` s), and return
-    (exit code, the last line on stderr, all of stderr)."""
+    (exit code, the last line on stderr, all of stderr, seconds from the signal to the
+    command's end, to within the 0.1 s of a read)."""
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
     p = subprocess.Popen([sys.executable, "-m", "stickslip", *map(str, args)], cwd=cwd,
@@ -330,8 +331,9 @@ def interrupted(args, cwd, after: bytes | None, delay=0.5, timeout=90):
                 sent = time.monotonic() + delay
             if sent is not None and sent <= time.monotonic() and p.poll() is None:
                 p.send_signal(signal.SIGINT)
-                sent = math.inf
+                sent, signalled = math.inf, time.monotonic()
         rc = p.wait(timeout=max(1.0, timeout - (time.monotonic() - start)))
+        took = time.monotonic() - signalled if sent == math.inf else math.nan
     finally:
         if p.poll() is None:
             p.kill()
@@ -339,11 +341,11 @@ def interrupted(args, cwd, after: bytes | None, delay=0.5, timeout=90):
         os.close(master)
     text = err.decode(errors="replace")
     lines = [s for s in text.replace("\r", "\n").split("\n") if s.strip()]
-    return rc, lines[-1] if lines else "", text
+    return rc, lines[-1] if lines else "", text, took
 
 
 def assert_interrupted(result, *words):
-    rc, last, text = result
+    rc, last, text, _ = result
     assert rc == 130, text[-2000:]
     assert "Traceback" not in text and "Warning" not in text, text[-2000:]
     assert last.startswith("stickslip: interrupted: ") and text.count("stickslip:") == 1, last
@@ -374,12 +376,17 @@ def test_ctrl_c_reproduce_keeps_what_finished(tmp_path):
     assert (tmp_path / "figs" / "report.md").exists()
 
 
-def test_ctrl_c_one_orbit_command(tmp_path):
-    """A single kernel call of minutes: Ctrl-C must end it at once, not after the run."""
-    assert_interrupted(interrupted(["lyapunov", *HUGE, "-o", "l.nc"], tmp_path, after=None,
-                                   delay=4, timeout=30), "nothing was written",
-                       "run the same command")
-    assert not (tmp_path / "l.nc").exists()
+@pytest.mark.parametrize("command", [["lyapunov", *HUGE], ["map", *HUGE],
+                                     ["poincare", "--transient-periods", str(10**9)],
+                                     ["simulate", "--t-end", "1e9", "--dt", "1e6"]])
+def test_ctrl_c_one_orbit_command(tmp_path, command):
+    """A run of minutes, for its kernel a single call before issue 20: Ctrl-C must end it
+    within a second of the signal (the run is made in parts of ~0.1 s, and Python raises
+    KeyboardInterrupt between two), not after the run; nothing is written."""
+    result = interrupted([*command, "-o", "o.nc"], tmp_path, after=None, delay=5, timeout=40)
+    assert_interrupted(result, "nothing was written", "run the same command")
+    assert result[3] < 1.0, f"exit {result[3]:.2f} s after the signal"
+    assert not (tmp_path / "o.nc").exists()
 
 
 def test_ctrl_c_lost_in_a_weakref_callback_is_delivered_again():

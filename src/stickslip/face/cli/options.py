@@ -23,6 +23,7 @@ __all__ = ["add_oscillator_options", "add_output_options", "add_length_options",
            "subcommand", "fail", "Parser", "start_kwargs", "dataset_attrs", "finish",
            "Interrupted", "check_output", "check_outputs", "figure_path", "DATA_SUFFIXES",
            "FIGURE_SUFFIXES", "CREATES_FOLDERS", "run", "interrupt_said_once",
+           "nothing_written_yet",
            "add_backend_option"]
 
 DATA_SUFFIXES = (".nc", ".csv")
@@ -66,6 +67,18 @@ def interrupt_said_once():
         yield
 
 
+@contextlib.contextmanager
+def nothing_written_yet():
+    """Ctrl-C in this block (a single-orbit command's run, before any file is written) is
+    ``Interrupted(NOTHING_KEPT, at_once=True)``: the process ends right after its one line,
+    as nothing can be lost, where the interpreter's own exit (tearing down numba, xarray,
+    ...) takes most of a second."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        raise Interrupted(interrupt.NOTHING_KEPT, at_once=True) from None
+
+
 def run(args) -> int:
     """Run a parsed command: its outputs checked first (``args.check``), then the work.
     A user's mistake, a missing package or an unusable file or folder is one
@@ -74,8 +87,6 @@ def run(args) -> int:
     try:
         if getattr(args, "check", None) is not None:
             args.check(args)
-        if getattr(args, "one_kernel_call", False):
-            interrupt.exit_at_once(args)
         with interrupt.kept_interrupts():
             args.func(args)
     except (ValueError, BackendUnavailable) as e:
@@ -94,8 +105,6 @@ def run(args) -> int:
         if getattr(e, "at_once", False):
             interrupt.end_now(130)
         raise SystemExit(130) from None
-    finally:
-        interrupt.restore()
     return 0
 
 
@@ -269,7 +278,6 @@ def dataset_attrs(osc: Oscillator, **more) -> dict:
 
 def finish(args, ds, draw):
     """Write the data and the figure; print where they are."""
-    interrupt.restore()             # Ctrl-C while writing: Python's KeyboardInterrupt
     written = write_data(ds, args.out)
     if not args.no_figure:
         written += plots.save(draw(), figure_path(args))

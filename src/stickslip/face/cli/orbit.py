@@ -7,7 +7,8 @@ import numpy as np
 from ... import plots
 from ...core.metadata import describe, start_attrs
 from .options import (add_length_options, add_oscillator_options, add_output_options,
-                      dataset_attrs, finish, oscillator_from, start_kwargs, subcommand)
+                      dataset_attrs, finish, nothing_written_yet, oscillator_from,
+                      start_kwargs, subcommand)
 
 __all__ = ["register"]
 
@@ -23,8 +24,9 @@ def cmd_simulate(args):
     import xarray as xr
     from ...core.simulate import simulate
     osc = oscillator_from(args)
-    traj = simulate(osc, args.t_end, dt=args.dt, transient=args.transient_time,
-                    **start_kwargs(args))
+    with nothing_written_yet():
+        traj = simulate(osc, args.t_end, dt=args.dt, transient=args.transient_time,
+                        **start_kwargs(args))
     ev = traj.events
     ds = xr.Dataset({"x": ("tau", traj.x), "v": ("tau", traj.v),
                      "event_time": ("event", ev.time), "event_x": ("event", ev.x),
@@ -48,7 +50,8 @@ def cmd_map(args):
     import xarray as xr
     from ...core.maps import stick_slip_map
     osc = oscillator_from(args)
-    orbit = stick_slip_map(osc, args.n, args.transient, **start_kwargs(args))
+    with nothing_written_yet():
+        orbit = stick_slip_map(osc, args.n, args.transient, **start_kwargs(args))
     ds = xr.Dataset({"t": ("iterate", orbit.t), "phi": ("iterate", orbit.phi),
                      "x": ("iterate", orbit.x),
                      "direction": ("iterate", orbit.direction.astype(np.int32)),
@@ -75,7 +78,8 @@ def cmd_lyapunov(args):
     import xarray as xr
     from ...analysis.exponents import lyapunov
     osc = oscillator_from(args)
-    res = lyapunov(osc, args.n, args.transient, **start_kwargs(args))
+    with nothing_written_yet():
+        res = lyapunov(osc, args.n, args.transient, **start_kwargs(args))
     ds = xr.Dataset({"running": ("iterate", res.running)},
                     attrs=dataset_attrs(osc, exponent=res.exponent, error=res.error,
                                         flow_exponent=res.flow_exponent, iterates=res.n,
@@ -94,8 +98,9 @@ def cmd_poincare(args):
     import xarray as xr
     from ...analysis.sections import poincare_section
     osc = oscillator_from(args)
-    sec = poincare_section(osc, args.n, args.phase, args.transient_periods,
-                           **start_kwargs(args))
+    with nothing_written_yet():
+        sec = poincare_section(osc, args.n, args.phase, args.transient_periods,
+                               **start_kwargs(args))
     ds = xr.Dataset({"x": ("point", sec.x), "v": ("point", sec.v), "t": ("point", sec.t),
                      "mode": ("point", sec.mode.astype(np.int32))},
                     attrs=dataset_attrs(osc, phase=sec.phase, stop_reason=sec.stop_reason,
@@ -142,5 +147,3 @@ def register(sub) -> None:
                    help="forcing periods T = 2 pi N / eta discarded first (default 200; "
                    "map, lyapunov, bifurcation and sweep count --transient in breakaways)")
     add_output_options(p, "poincare")
-    for name in EXAMPLES:        # one kernel call each: see .interrupt
-        sub.choices[name].set_defaults(one_kernel_call=True)
