@@ -127,9 +127,9 @@ def _grid(grid) -> str:
 def _plain_end(branch) -> str:
     """How a branch ends that does not end at a switching point: its bounds, or where the
     corrector stopped (with the parameter value)."""
-    last = [sp for sp in branch.special if sp.kind == "end"][-1:]
-    if last and last[0].code is End.UNCONFIRMED:
-        return f"the corrector stopped at eta = {last[0].value:.10f} (no switch there)"
+    stopped = [sp for sp in branch.special if sp.code is End.UNCONFIRMED]
+    if stopped:          # either end of the branch (special points run along it)
+        return f"the corrector stopped at eta = {stopped[-1].value:.10f} (no switch there)"
     return "at its bounds"
 
 
