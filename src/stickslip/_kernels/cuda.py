@@ -26,7 +26,7 @@ import numpy as np
 from numba import cuda
 from numba.core import config
 
-from .engine import run_map_row
+from .engine import MAX_BETWEEN, run_map_row
 from .layout import FSUM, LAM, OMEGA, XFS
 
 THREADS = 128          # threads per block
@@ -39,22 +39,23 @@ _compiled = {}
 _ARGS = ("float64[:, ::1], int64, int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], "
          "float64[:, ::1], float64[:, ::1], float64[:, ::1], int64[::1], int64[::1], "
          "float64[::1], int64[::1]")
-SIGNATURE = f"void({_ARGS}, int64, float64, int64)"
-QUEUE_SIGNATURE = f"void({_ARGS}, int64[::1], int64, float64, int64)"
+SIGNATURE = f"void({_ARGS}, int64, float64, int64, int64)"
+QUEUE_SIGNATURE = f"void({_ARGS}, int64[::1], int64, float64, int64, int64)"
 
 
 def batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der, out_count,
-          out_status, out_sumlog, order, max_steps, s_cap, max_events):
+          out_status, out_sumlog, order, max_steps, s_cap, max_events, max_between):
     """engine.run_map for row order[j] in thread j (arguments as ``engine.run_map_batch``)."""
     j = cuda.grid(1)
     if j < order.shape[0]:
         run_map_row(order[j], prms, n, transient, states, out_t, out_phi, out_x, out_dir,
-                    out_der, out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
+                    out_der, out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                    max_between)
 
 
 def batch_queue(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                 out_count, out_status, out_sumlog, order, taken, max_steps, s_cap,
-                max_events):
+                max_events, max_between):
     """Divergence lever (unmeasured): persistent threads, as many as stay resident, each
     taking the next row order[j] from the shared counter taken[0] until none is left, so
     that a thread whose rows end early takes more instead of idling its warp's slot.  The
@@ -62,7 +63,8 @@ def batch_queue(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_
     j = cuda.atomic.add(taken, 0, 1)
     while j < order.shape[0]:
         run_map_row(order[j], prms, n, transient, states, out_t, out_phi, out_x, out_dir,
-                    out_der, out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
+                    out_der, out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                    max_between)
         j = cuda.atomic.add(taken, 0, 1)
 
 
@@ -155,11 +157,11 @@ def motion_order(prms: np.ndarray) -> np.ndarray:
 
 def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                   out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
-                  order=None, threads=THREADS, queue=False):
+                  order=None, threads=THREADS, queue=False, max_between=MAX_BETWEEN):
     """``engine.run_map_batch`` on the GPU: the same arguments, the same outputs filled in
     place (states, the orbit arrays, count, status, sum_log).  order: the rows in the order
     the threads take them (None: as given; see ``motion_order``); queue: persistent threads
-    (``batch_queue``) instead of one thread per row."""
+    (``batch_queue``) instead of one thread per row; max_between: as engine.run_map."""
     m = prms.shape[0]
     if m == 0:
         return
@@ -175,6 +177,7 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
         blocks = min(blocks, QUEUE_BLOCKS_PER_SM * sms)
         rows.append(cuda.to_device(np.zeros(1, np.int64)))
     _kernel("queue" if queue else "batch")[blocks, threads](
-        cuda.to_device(prms), n, transient, *dev, *rows, max_steps, s_cap, max_events)
+        cuda.to_device(prms), n, transient, *dev, *rows, max_steps, s_cap, max_events,
+        max_between)
     for d, h in zip(dev, host):
         d.copy_to_host(h)

@@ -261,7 +261,7 @@ MAP_START = (0, 0, 0, 0.0, 0.0, 0.0, 0.0, NO_FWD)
 
 @njit(cache=True, _nrt=False)
 def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
-            max_steps, s_cap, max_events):
+            max_steps, s_cap, max_events, max_between=MAX_BETWEEN):
     """Iterate the stick-to-slip map: n breakaways after `transient` discarded ones.
 
     state = [k, r, x, v, mode] is read and overwritten with the state at the last event.
@@ -269,17 +269,18 @@ def run_map(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
     The derivative of point i needs the breakaway i + 1, which is found but not stored.
     Returns (count, status, sum_log, events, evaluations): count stored points, status
     EVENT if all n (with derivatives) were found, else why it stopped.  One call:
-    ``run_map_part`` from MAP_START, never paused.
+    ``run_map_part`` from MAP_START, never paused.  max_between: switches (reversals)
+    between two breakaways before NO_BREAKAWAY (MAX_BETWEEN; a smaller bound is a probe).
     """
     count, status, sum_log, calls, evals, carry = run_map_part(
         prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der, max_steps, s_cap,
-        max_events, MAP_START, max_events + 1)
+        max_events, MAP_START, max_events + 1, max_between)
     return count, status, sum_log, calls, evals
 
 
 @njit(cache=True, _nrt=False)
 def run_map_part(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_der,
-                 max_steps, s_cap, max_events, carry, pause):
+                 max_steps, s_cap, max_events, carry, pause, max_between=MAX_BETWEEN):
     """run_map in parts: from `carry` (MAP_START, or what the last part returned) until
     the run ends or, at the first breakaway after `pause` events of this part, PAUSED.
 
@@ -300,7 +301,7 @@ def run_map_part(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_d
     while True:               # each turn takes >= 1 of the max_events calls, or stops
         st, k, r, x, v, mode, dtau, dx, dv, f1, fwd, n_rec, used, nst = event_loop(
             prm, k, r, x, v, mode, math.inf, dtau, dx, dv, fwd, max_events - calls,
-            MAX_BETWEEN, True, None, None, None, None, None, 0, max_steps, s_cap)
+            max_between, True, None, None, None, None, None, 0, max_steps, s_cap)
         calls += used
         evals += nst
         if st != EVENT:
@@ -338,11 +339,13 @@ def run_map_part(prm, n, transient, state, out_t, out_phi, out_x, out_dir, out_d
 
 @njit(cache=True, _nrt=False)
 def run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
-                out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
+                out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                max_between=MAX_BETWEEN):
     """run_map for row i of a batch, its results stored at i: one iteration of
     run_map_batch's loop here, one thread of the GPU's batch (``cuda.batch``)."""
     c, st, sl, ne, ev = run_map(prms[i], n, transient, states[i], out_t[i], out_phi[i],
-                                out_x[i], out_dir[i], out_der[i], max_steps, s_cap, max_events)
+                                out_x[i], out_dir[i], out_der[i], max_steps, s_cap, max_events,
+                                max_between)
     out_count[i] = c
     out_status[i] = st
     out_sumlog[i] = sl
@@ -350,11 +353,13 @@ def run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, o
 
 @njit(cache=True, parallel=True, nogil=True)
 def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
-                  out_count, out_status, out_sumlog, max_steps, s_cap, max_events):
+                  out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                  max_between=MAX_BETWEEN):
     """run_map for every row of prms on all cores (dynamic chunks: uneven work)."""
     for i in prange(prms.shape[0]):
         run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
-                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
+                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                    max_between)
 
 
 @njit(cache=True, _nrt=False)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .engine import run_map_row
+from .engine import MAX_BETWEEN, run_map_row
 
 _TWO_PI = 2.0 * math.pi
 
@@ -84,14 +84,17 @@ def row_spreads(der, sum_log, n_lyap, out):
 @njit(cache=True, parallel=True, nogil=True)
 def run_map_batch_tails(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                         out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
-                        tail, window, max_p, tol, out_period, out_tail_sum, out_spread):
+                        tail, window, max_p, tol, out_period, out_tail_sum, out_spread,
+                        max_between=MAX_BETWEEN):
     """run_map_batch (all cores, dynamic chunks), and for each row, while its orbit is still
     in cache, the statistics of its last ``tail`` points: the period over the last ``window``
     of them (0 unless all n points were found), the sum of ln|H'| over the tail and the
-    exponent's spread (nan unless, besides, the run ended normally: status 0)."""
+    exponent's spread (nan unless, besides, the run ended normally: status 0).
+    max_between: as engine.run_map."""
     for i in prange(prms.shape[0]):
         run_map_row(i, prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
-                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events)
+                    out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
+                    max_between)
         out_period[i], out_tail_sum[i], out_spread[i] = 0, np.nan, np.nan
         if out_count[i] == n:
             out_period[i] = period_of(out_phi[i, n - window:], max_p, tol)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import parallel_chunksize
 
-from .._kernels.engine import MAP_START, run_map_part, run_map_batch
+from .._kernels.engine import MAP_START, MAX_BETWEEN, run_map_part, run_map_batch
 from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
 from . import _runner as R
 from .backend import check_backend, run_map_batch_cuda
@@ -123,7 +123,7 @@ class TailStats:
     max_period: int
     tol: float = PERIOD_TOL
 
-    def run(self, args, keep, n):
+    def run(self, args, keep, n, max_between=MAX_BETWEEN):
         """Run the fused kernel on BatchRun's kernel arguments; (period, tail_sum, spread)."""
         if keep != n or not 1 <= self.tail <= n:
             raise ValueError(f"tail statistics need every point kept and 1 <= tail <= n; got "
@@ -131,7 +131,7 @@ class TailStats:
         window, max_p = period_window(self.tail, self.max_period)
         m = args[0].shape[0]
         out = (np.zeros(m, np.int64), np.empty(m), np.empty(m))
-        run_map_batch_tails(*args, self.tail, window, max_p, self.tol, *out)
+        run_map_batch_tails(*args, self.tail, window, max_p, self.tol, *out, max_between)
         return out
 
 
@@ -141,11 +141,14 @@ class BatchRun:
     releases the GIL, so another thread can run meanwhile), orbits() puts the rings in time
     order.  ``out``: five float64 arrays of shape (>= m, keep) to fill instead of allocating
     (fresh arrays are page-faulted in at every batch, which costs as much as a sweep's
-    other Python work on them)."""
+    other Python work on them).  ``max_between``: the engine's bound on switches between
+    two breakaways (``_kernels.engine.run_map``; a smaller one is a probe that stops
+    slip-only motion early)."""
 
     def __init__(self, rows, n, transient, states, keep=None, s_cap=1e4, out=None,
-                 backend="cpu"):
+                 backend="cpu", max_between=MAX_BETWEEN):
         self.backend = check_backend(backend)
+        self.max_between = max_between
         self.rows = np.ascontiguousarray(rows, dtype=float)
         self.states = np.ascontiguousarray(states, dtype=float)
         m = self.rows.shape[0]
@@ -167,16 +170,16 @@ class BatchRun:
         if self.backend == "cuda":
             if tails is not None:
                 raise ValueError("tail statistics are taken on the CPU backend only")
-            run_map_batch_cuda(*args)
+            run_map_batch_cuda(*args, max_between=self.max_between)
         else:
             # rows go to the threads one at a time as they finish (dynamic scheduling): their
             # costs differ across a sweep, and with a static split the threads wait for the
             # slowest half (docs/benchmarks.md measures both)
             with parallel_chunksize(1):
                 if tails is None:
-                    run_map_batch(*args)
+                    run_map_batch(*args, self.max_between)
                 else:
-                    self.tail_stats = tails.run(args, self.keep, self.n)
+                    self.tail_stats = tails.run(args, self.keep, self.n, self.max_between)
         _blank_unwritten(self.out, self.count, self.keep)
         return self
 

@@ -65,6 +65,7 @@ class _Collector:
     def __init__(self, osc):
         self.osc = osc
         self.entries: list[_Entry] = []
+        self._cycles = {}      # slip_only_cycle by (phase, x, direction): settle_probes's
 
     def assign(self, tails: _Tails, starts: np.ndarray):
         """(labels, convergence) of a batch, labels indexing self.entries (-1 unresolved)."""
@@ -181,11 +182,10 @@ class _Collector:
         reversal (phase, x); it is on an entry when that is within MATCH_TOL of one of the
         entry's reversals, else its stroboscopic orbit (:func:`.slip_only.slip_only_cycle`) makes a new
         entry, or the row stays unresolved when there is none."""
-        phase = np.mod(tails.final[rows, 1] * self.osc.omega, _TWO_PI)
-        x = tails.final[rows, 2]
+        phase, x = self._final_reversals(tails, rows)
         todo = np.ones(len(rows), bool)
-        for e, ent in enumerate(self.entries):
-            if ent.kind == "permanent slip" and ent.key == REVERSING and todo.any():
+        for e, ent in self._slip_only_entries():
+            if todo.any():
                 same = todo & _on_reversals(phase, x, ent)
                 labels[rows[same]] = e
                 todo &= ~same
@@ -207,8 +207,58 @@ class _Collector:
     def _slip_only_entry(self, phase, x, direction, start):
         """The entry of the stable slip-only orbit through the reversal (phase, x)
         (:func:`.slip_only.slip_only_cycle`); None if there is none."""
-        cyc = slip_only_cycle(self.osc, phase, x, direction)
+        cyc = self._cycle(phase, x, direction)
         return None if cyc is None else _Entry(**cyc, start=tuple(float(s) for s in start))
+
+    def _cycle(self, phase, x, direction) -> dict | None:
+        """slip_only_cycle through the reversal (phase, x), once per batch (settle_probes
+        finds it first)."""
+        key = (float(phase), float(x), int(direction))
+        if key not in self._cycles:
+            self._cycles[key] = slip_only_cycle(self.osc, phase, x, direction)
+        return self._cycles[key]
+
+    def _final_reversals(self, tails, rows):
+        """(phase, x) of the final state of rows stopped "no breakaway": a reversal."""
+        return np.mod(tails.final[rows, 1] * self.osc.omega, _TWO_PI), tails.final[rows, 2]
+
+    def _slip_only_entries(self):
+        """(label, entry) of the slip-only orbits with reversals found so far."""
+        return [(e, ent) for e, ent in enumerate(self.entries)
+                if ent.kind == "permanent slip" and ent.key == REVERSING]
+
+    def settle_probes(self, tails: _Tails, starts: np.ndarray, full) -> None:
+        """Make a batch run with a probe bound (tails.PROBE_BETWEEN switches between two
+        breakaways) what a run with the full bound gives, before it is assigned.
+
+        A row the probe stopped "no breakaway" is kept when its final reversal is within
+        MATCH_TOL of a reversal of a slip-only orbit already known: an entry, or the orbit
+        of a row rerun before it in this batch (the entry :meth:`_reversing` will make from
+        that row).  Any other such row is run again from its start with the full bound,
+        ``full(starts) -> _Tails``, and put in its place: entries come only from full runs,
+        and only the first start on each slip-only orbit pays the full bound."""
+        self._cycles = {}
+        rows = np.nonzero(tails.reason == SLIP_ONLY_REASON)[0]
+        if not len(rows):
+            return
+        known = [ent for _, ent in self._slip_only_entries()]
+        phase, x = self._final_reversals(tails, rows)
+        for j, r in enumerate(rows):
+            if tails.mode[r] != 0 and self._on_any(phase[j], x[j], known):
+                continue
+            tails.put([r], full(starts[r:r + 1]))
+            if tails.reason[r] != SLIP_ONLY_REASON or tails.mode[r] == 0:
+                continue                            # not slip-only: assigned as it is
+            p, xr = self._final_reversals(tails, r)
+            if not self._on_any(p, xr, known):      # a new orbit: _reversing's new entry
+                cyc = self._cycle(p, xr, tails.mode[r])
+                if cyc is not None:
+                    known.append(_Entry(**cyc, start=()))
+
+    @staticmethod
+    def _on_any(phase, x, entries) -> bool:
+        """Whether the reversal (phase, x) is on one of the entries (_on_reversals)."""
+        return any(_on_reversals(np.array([phase]), np.array([x]), ent)[0] for ent in entries)
 
     def finish(self, n_starts: int):
         """(attractors sorted canonically, their unresolved share, renumbering): new[l] is

@@ -116,10 +116,14 @@ class AttractorMapper:
             for k in range(first, len(bounds)):
                 lo, hi = bounds[k]
                 fut, pts = pending
-                run = fut.result()
+                tails = runner.tails(fut.result())
+                # rows the probe stopped run again here, before the next batch is launched
+                # (one kernel at a time on the cores)
+                self._collector.settle_probes(
+                    tails, pts, lambda s: runner.full(engine_states(self.osc, *s.T)))
                 if k + 1 < len(bounds):
                     pending = launch(k + 1)
-                sink.write(lo, hi, *self._collector.assign(runner.tails(run), pts))
+                sink.write(lo, hi, *self._collector.assign(tails, pts))
                 sink.done(k, self)
                 bar.update(hi - lo)
         finally:

@@ -9,11 +9,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core import _runner as R
+from ...core._engine import MAX_BETWEEN
 from ...core.maps import BatchRun, TailStats
 from ...core.periods import period_window
 from ..classify import classify_motion, detect_period
 
 BATCH_BYTES = 64 * 2**20   # orbit arrays of the two kernel batches held at a time
+# switches (reversals) between two breakaways in a batch's first run, a probe: slip-only
+# motion stops there instead of at the engine's MAX_BETWEEN (10,000), which every slip-only
+# start paid (7x a usual basins run); a stopped row is kept only when it is on a known
+# slip-only orbit, else it runs again with the full bound (catalogue: settle_probes)
+PROBE_BETWEEN = 200
 MAX_LENGTH = 1_000_000     # breakaways per start (n + transient), all kept: 40 MB a start
 # memory a start costs outside the batches: the start (given and sorted, 2 x 24 bytes), its
 # canonical place (8), provisional and final label and convergence time (2 x 8)
@@ -47,6 +53,18 @@ class _Tails:
         return _Tails(**{f: None if getattr(self, f) is None else getattr(self, f)[sl]
                          for f in _TAIL_ARRAYS}, n=self.n)
 
+    def put(self, rows, other: _Tails) -> None:
+        """Replace rows ``rows`` by the tails of ``other``, in order (in place; a string
+        array is widened first where other's strings are longer, never truncated)."""
+        for f in _TAIL_ARRAYS:
+            a, b = getattr(self, f), getattr(other, f)
+            if a is None:
+                continue
+            if a.dtype.kind == "U" and b.dtype.itemsize > a.dtype.itemsize:
+                a = a.astype(b.dtype)
+                setattr(self, f, a)
+            a[rows] = b
+
 
 _TAIL_ARRAYS = ("t", "phi", "x", "direction", "derivative", "period", "exponent", "kind",
                 "mode", "count", "final", "reason")
@@ -69,14 +87,23 @@ class _Runner:
         self._out = [None, None]
 
     def start(self, states: np.ndarray, slot: int) -> BatchRun:
-        """The kernel run of one batch, in output set ``slot`` (0 or 1), not yet computed."""
+        """The kernel run of one batch, in output set ``slot`` (0 or 1), not yet computed,
+        with the probe bound PROBE_BETWEEN."""
         b = len(states)
         if self._out[slot] is None:
             self._out[slot] = [np.empty((min(b, self.per_batch), self.length))
                                for _ in range(5)]
-        rows = np.repeat(self.osc._row[None], b, axis=0)
-        return BatchRun(rows, self.length, 0, states, keep=None, s_cap=self.s_cap,
-                        out=self._out[slot])
+        return self._run(states, self._out[slot], PROBE_BETWEEN)
+
+    def full(self, states: np.ndarray) -> _Tails:
+        """The tails of starts (engine states) run with the engine's full bound, MAX_BETWEEN
+        (rows a probe stopped: catalogue.settle_probes)."""
+        return self.tails(self.compute(self._run(states, None, MAX_BETWEEN)))
+
+    def _run(self, states, out, max_between) -> BatchRun:
+        rows = np.repeat(self.osc._row[None], len(states), axis=0)
+        return BatchRun(rows, self.length, 0, states, keep=None, s_cap=self.s_cap, out=out,
+                        max_between=max_between)
 
     def compute(self, run: BatchRun) -> BatchRun:
         """The kernel on one batch, each tail's period and exponent taken on the way."""
