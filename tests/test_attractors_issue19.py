@@ -201,6 +201,74 @@ def test_slip_only_basins_are_labelled():
     assert "reversing" in catalogue_of(ds)[0]["name"]
 
 
+def _basins_counting_full_runs(monkeypatch, osc, probe=None, **kw):
+    """basins(osc, **kw) and the number of starts run again with the full bound (the probe
+    bound PROBE_BETWEEN set to ``probe`` unless None)."""
+    from stickslip.analysis.attractors import tails as T
+    from stickslip.analysis.basins import basins
+    if probe is not None:
+        monkeypatch.setattr(T, "PROBE_BETWEEN", probe)
+    reruns = []
+    full = T._Runner.full
+    monkeypatch.setattr(T._Runner, "full",
+                        lambda self, states: reruns.append(len(states)) or full(self, states))
+    ds = basins(osc, **kw)
+    monkeypatch.undo()
+    return ds, sum(reruns)
+
+
+def _same_basins(a, b):
+    np.testing.assert_array_equal(a["attractor"].values, b["attractor"].values)
+    np.testing.assert_array_equal(a["convergence"].values, b["convergence"].values)
+    assert sorted(a.attrs.items()) == sorted(b.attrs.items())
+
+
+def test_slip_only_basins_probe_equals_the_full_bound(monkeypatch):
+    """Slip-only starts run with a probe of PROBE_BETWEEN reversals between breakaways, not
+    the engine's MAX_BETWEEN: labels, convergence and catalogue are those of runs with the
+    full bound (probe forced to MAX_BETWEEN), and only the first start on the orbit runs
+    again with the full bound (before, each of the 64 paid the 10,000 reversals)."""
+    from stickslip.core._engine import MAX_BETWEEN
+    kw = dict(x0=np.linspace(-8, 8, 8), v0=np.linspace(-7, 9, 8), n=200, transient=300)
+    probed, reruns = _basins_counting_full_runs(monkeypatch, SLIP_ONLY, **kw)
+    full, _ = _basins_counting_full_runs(monkeypatch, SLIP_ONLY, probe=MAX_BETWEEN, **kw)
+    _same_basins(probed, full)
+    assert probed.attrs["n_attractors"] == 1 and (probed["attractor"].values == 0).all()
+    assert reruns == 1
+
+
+@pytest.mark.parametrize("osc, probe", [(OSC, 0), (ss.Oscillator(eta=2.0, M=1, N=1, u0=2.0), 1)],
+                         ids=["paper-probe-0", "u0=2-probe-1"])
+def test_rows_a_probe_stops_are_run_again_with_the_full_bound(monkeypatch, osc, probe):
+    """A probe of 0 or 1 switches between breakaways stops sticking orbits too (every one
+    of the paper case; 19 of 36 at u0 = 2): each such row not on a known slip-only orbit
+    runs again from its start with the full bound, so the basins are exactly those of the
+    full bound."""
+    from stickslip.core._engine import MAX_BETWEEN
+    kw = dict(x0=np.linspace(-3, 3, 6), v0=np.linspace(-2, 2, 6), n=200, transient=100)
+    probed, reruns = _basins_counting_full_runs(monkeypatch, osc, probe=probe, **kw)
+    full, _ = _basins_counting_full_runs(monkeypatch, osc, probe=MAX_BETWEEN, **kw)
+    _same_basins(probed, full)
+    assert reruns > 0
+
+
+def test_tails_put_widens_strings():
+    """_Tails.put replaces rows in place and never truncates a longer stop reason."""
+    from stickslip.analysis.attractors.tails import _Tails
+    def tails(b, reason):
+        z = np.zeros((b, 4))
+        return _Tails(t=z, phi=z.copy(), x=z.copy(), direction=z.copy(), derivative=z.copy(),
+                      period=np.zeros(b, int), exponent=np.zeros(b), kind=np.full(b, "k"),
+                      mode=np.zeros(b, np.int8), count=np.arange(b), n=2,
+                      final=np.zeros((b, 5)), reason=np.array([reason] * b))
+    t, other = tails(3, ""), tails(1, "a longer reason")
+    other.phi[:] = 7.0
+    other.count[:] = 9
+    t.put([1], other)
+    assert t.reason.tolist() == ["", "a longer reason", ""]
+    assert t.count.tolist() == [0, 9, 2] and (t.phi[1] == 7).all() and (t.phi[0] == 0).all()
+
+
 # -- item 8: an interrupted basins store resumes -------------------------------------------------
 @pytest.mark.parametrize("where", ["after the mark", "before the mark"])
 def test_interrupted_store_resumes_bit_identical(tmp_path, monkeypatch, where):

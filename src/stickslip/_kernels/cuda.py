@@ -157,7 +157,7 @@ def motion_order(prms: np.ndarray) -> np.ndarray:
 
 def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_der,
                   out_count, out_status, out_sumlog, max_steps, s_cap, max_events,
-                  order=None, threads=THREADS, queue=False, max_between=MAX_BETWEEN):
+                  max_between=MAX_BETWEEN, order=None, threads=THREADS, queue=False):
     """``engine.run_map_batch`` on the GPU: the same arguments, the same outputs filled in
     place (states, the orbit arrays, count, status, sum_log).  order: the rows in the order
     the threads take them (None: as given; see ``motion_order``); queue: persistent threads

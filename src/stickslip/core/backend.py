@@ -45,7 +45,7 @@ def check_backend(backend, here: bool = True) -> str:
     return backend
 
 
-def run_map_batch_cuda(*args, **kwargs) -> None:
+def run_map_batch_cuda(*args) -> None:
     """``_kernels.engine.run_map_batch``'s arguments, run on the GPU (checked backend)."""
     from .._kernels import cuda          # imports numba-cuda: only when asked for
-    cuda.run_map_batch(*args, **kwargs)
+    cuda.run_map_batch(*args)

@@ -170,7 +170,7 @@ class BatchRun:
         if self.backend == "cuda":
             if tails is not None:
                 raise ValueError("tail statistics are taken on the CPU backend only")
-            run_map_batch_cuda(*args, max_between=self.max_between)
+            run_map_batch_cuda(*args, self.max_between)
         else:
             # rows go to the threads one at a time as they finish (dynamic scheduling): their
             # costs differ across a sweep, and with a static split the threads wait for the
