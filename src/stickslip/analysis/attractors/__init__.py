@@ -41,7 +41,10 @@ Identification: when two tails are the same attractor.
                     SLIP_ONLY_PERIODS, that never sticks: analysis.orbits.strobe), kind
                     "permanent slip"; another such run is on it when its last reversal
                     (phase, x) lies within MATCH_TOL of one of the orbit's reversals.  With
-                    no such orbit the run stays unresolved.
+                    no such orbit the run stays unresolved.  A batch runs first with a
+                    probe of PROBE_BETWEEN reversals (tails); a run it stops that is on no
+                    known orbit runs again with the full bound, so that orbits are found
+                    from full runs only (``_Collector.settle_probes``).
 A tail that is none of these (motion "unresolved", a negative exponent with no period in
 the window, or a run stopped for another reason, e.g. "no switching event") is unresolved:
 label -1, counted in ``Catalogue.unresolved``, never an attractor.
