@@ -227,3 +227,18 @@ def test_special_points_are_listed_along_the_branch(xv_branch):
     folds = [sp.value for sp in special if sp.kind == "fold"]
     steps = np.sign(np.diff(folds))
     assert np.all(steps[1:] == -steps[:-1])
+
+
+def test_subperiod_gap_tells_a_repeated_orbit_from_a_true_one(cascade):
+    # a continuation step that lands on a period-q orbit traversed p/q times from a point far
+    # from every period-q orbit is a jump of the corrector (retried shorter), not the end of
+    # the branch: the gap tells the two apart
+    from stickslip.analysis.orbits.continuation import JUMP_GAP
+    from stickslip.analysis.orbits.find import subperiod_gap
+    from stickslip.analysis.orbits.residual import iterate
+    _, pd, child, pd2 = cascade
+    five, ten = pd.orbit, pd2.orbit
+    twice = iterate(five.osc, float(five.phi[0]), int(five.direction[0]), 10)
+    assert subperiod_gap(twice, 5) < 1e-9                      # the 5-orbit traversed twice
+    walk = iterate(ten.osc, float(ten.phi[0]), int(ten.direction[0]), 10)
+    assert subperiod_gap(walk, 5) > JUMP_GAP                    # a true period-10 orbit

@@ -31,7 +31,7 @@ import numpy as np
 from ...core import _runner
 from ...core.model import _real
 from .curves import continue_curve
-from .find import _minimal_period, check_minimal_period
+from .find import _minimal_period, check_minimal_period, subperiod_gap
 from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
 from .problem import (
@@ -70,6 +70,9 @@ GROW = 1.5
 MAX_TURN = 0.3            # radians between successive tangents
 Z_CONFIRM = 1e-6          # a grazing function this close to 0 confirms a switching point
 UNCONFIRMED = "the corrector stopped"
+#: a trial point of smaller period q, one step from a point farther than this from every
+#: period-q orbit, is a jump of the corrector to another root of R^p, not the branch's end
+JUMP_GAP = 1e-6
 DS_DISCONTINUITY = 1e-7   # a corrector failing below this step: H^p jumps there
 CLOSED = 1e-8             # a branch back at its start lands this close to it (|(phi, mu)|)
 RETURN_STEPS = 8          # corrector steps that follow a branch back to its start
@@ -249,6 +252,10 @@ class _BranchSteps:
                                counted=False)
             return Outcome(ending=bound_ending(problem.parameter, land, points[-1].mu))
         q = _minimal_period(b.walk)
+        if q < problem.p and subperiod_gap(a.walk, q) > JUMP_GAP:
+            # a is nowhere near a period-q orbit: the corrector jumped to another root of
+            # R^p (the period-q orbit traversed p/q times, deep in a cascade): retry shorter
+            return None
         if q < problem.p:
             # the branch has met the orbit of period q | p traversed p/q times (where that
             # orbit doubles): beyond, its m = m_q^(p/q) would give false folds

@@ -273,6 +273,14 @@ def _minimal_period(w: Walk) -> int:
     return p
 
 
+def subperiod_gap(w: Walk, q: int) -> float:
+    """max_i |phi_{i+q} - phi_i| (on the circle) over the walk's p breakaways: how far the
+    orbit is from being a period-q orbit traversed p/q times (0 where it is one)."""
+    p = len(w.derivative)
+    phi = np.asarray(w.phi[:p], float)
+    return float(np.max(np.abs(wrap(np.roll(phi, -q) - phi))))
+
+
 def _canonical(osc, w: Walk) -> PeriodicOrbit:
     """The orbit re-solved from its smallest phase (a cyclic shift of the same orbit)."""
     p = len(w.derivative)
