@@ -127,6 +127,7 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     osc = _runner.check_oscillator(osc)
     p = check_period(period)
     transient = _runner.check_count("transient", transient, lo=0)
+    att = None                # the run from the default start, made once where needed
     if phi is None:
         att = stick_slip_map(osc, 1, transient=transient)
         if len(att.phi) == 0:
@@ -146,7 +147,9 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
             return orbit_of(osc, w)
         except ValueError as e:
             errors.append(str(e))
-    hint = _strobe_hint(stick_slip_map(osc, 1, transient=transient))
+    if att is None:
+        att = stick_slip_map(osc, 1, transient=transient)
+    hint = _strobe_hint(att)
     raise ValueError("; ".join(errors) + (f"; and from the default start {hint}" if hint
                                           else ""))
 
