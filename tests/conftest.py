@@ -13,3 +13,23 @@ def paper_osc():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(autouse=True)
+def _no_leaked_dask_scheduler():
+    """A test must leave dask's global scheduler as it found it: a leaked
+    ``scheduler="dask.distributed"`` (a failed ``distributed.Client``) sends every later
+    ``.compute()`` of the session to a cluster that is not there, and the test that then
+    hangs is far from the one that leaked it."""
+    import sys
+    before = _dask_scheduler(sys)
+    yield
+    after = _dask_scheduler(sys)
+    assert after == before, f"this test changed dask's scheduler option: {before!r} -> {after!r}"
+
+
+def _dask_scheduler(sys):
+    if "dask" not in sys.modules:
+        return None
+    import dask
+    return dask.config.get("scheduler", None)

@@ -112,10 +112,16 @@ def _check_sweep(args) -> None:
 
 def _connect(address: str):
     """A Dask client of the scheduler at `address`, or at once a ValueError saying so (the
-    default connect timeout of distributed is 30 s)."""
+    default connect timeout of distributed is 30 s).
+
+    Not the default client: distributed sets dask's global ``scheduler`` option in
+    ``Client.__init__`` before it connects and undoes it only in ``close()``, so a failed
+    connection would leave every later ``.compute()`` of the process (an in-process ``main``,
+    a notebook) waiting on a cluster that is not there.  The sweep submits to the client
+    explicitly and needs no default."""
     from distributed import Client
     try:
-        return Client(address, timeout=CONNECT_TIMEOUT)
+        return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except Exception as e:        # OSError "Timed out ...", ValueError for a bad address
         raise ValueError(f"--scheduler {address}: cannot connect to a Dask scheduler "
                          f"({e}): start one (dask scheduler) and give its address, "
