@@ -31,6 +31,8 @@ VERIFICATION = Path(__file__).resolve().parent.parent / "verification"
 LAYERS = {"_kernels": 0, "_version": 0, "core": 1, "analysis": 2, "sweeps": 3, "plots": 4,
           "face": 5}
 TOP = 6
+# top-level modules that only give a public name to what a layer below holds
+PUBLIC_NAMES = {"__main__", "friction"}
 
 
 def _name(path: Path, root: Path) -> str:
@@ -48,7 +50,7 @@ PACKAGE = sorted(m for m in MODULES if m.split(".")[0] == "stickslip")
 
 def layer(module: str) -> int:
     parts = module.split(".")
-    if len(parts) == 1 or parts[1] == "__main__":
+    if len(parts) == 1 or parts[1] in PUBLIC_NAMES:
         return TOP
     if parts[1] not in LAYERS:
         raise AssertionError(f"{module}: folder {parts[1]!r} has no layer; add it to LAYERS "
