@@ -149,6 +149,6 @@ def _run_dask(plan, todo, client, bar):
         host_threads[host] = host_threads.get(host, 0) + w["nthreads"]
     futures = [client.submit(_chunk_task, plan, block, host_threads, pure=False)
                for block in todo]
-    for fut in as_completed(futures):
+    for fut in as_completed(futures, loop=client.loop):   # client is not the default one
         fut.result()                 # re-raises a worker's error here
         bar.step()
