@@ -330,3 +330,23 @@ def test_cli_interrupted_store_says_what_is_kept(tmp_path, monkeypatch, capsys):
     assert main(argv) == 0                         # the same command resumes it
     assert (tmp_path / "basins.nc").exists() and B.batches_kept("s.zarr") == \
         "1/1 batches of starts"
+
+
+def test_bifurcation_size_is_bounded_before_any_work(small_memory, capsys, tmp_path,
+                                                     monkeypatch):
+    """A diagram of 10**8 values (or of 1000 values keeping 10**6 points each) was started,
+    and ran or allocated until killed: now refused up front, in the library and the CLI."""
+    from stickslip import bifurcation
+    with pytest.raises(ValueError, match=r"values \(with n and transient\) is too large: "
+                                         r".*breakaways"):
+        bifurcation(OSC, "eta", np.linspace(2.3, 2.6, 10**7), n=20000, transient=0)
+    with pytest.raises(ValueError, match=r"values \(with n and transient\) is too large: "
+                                         r".*of memory"):
+        bifurcation(OSC, "eta", np.linspace(2.3, 2.6, 1000), n=10**6, transient=0,
+                    lyapunov=False)
+    monkeypatch.chdir(tmp_path)
+    _refused(capsys, ["bifurcation", "--range", 2.3, 2.6, "--num", 10**12], "--num",
+             "of memory", "limit")
+    _refused(capsys, ["bifurcation", "--range", 2.3, 2.6, "--num", 10**7, "--n", 20000],
+             "values (with n and transient)", "breakaways", "limit")
+    assert not list(tmp_path.iterdir())

@@ -84,11 +84,12 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
     Ctrl-C stopped the sweep (the values finished so far are kept).
     """
     osc = R.check_oscillator(osc)
-    dim, oscs = oscillators_along(osc, parameter, values)
     n = R.check_count("n", n)
     transient = R.check_count("transient", transient, lo=0)
     n_lyap = _lyapunov_count(lyapunov, n)
     sweeps = _sweeps(follow)
+    _check_size(np.size(values) * max(len(sweeps), 1), n, max(n, n_lyap) + transient)
+    dim, oscs = oscillators_along(osc, parameter, values)
     plan = _Plan(n, n_lyap, transient, max(R.s_cap(o) for o in oscs), check_backend(backend))
     rows = pack_rows(oscs)
     states = start_states(oscs, x0, v0, t0)
@@ -107,6 +108,17 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
         bar.close()
     return _dataset(osc, parameter, dim, values_of(oscs, parameter), res, sweeps, n,
                     transient, n_lyap, follow, (x0, v0, t0), rows[:, PER_HI])
+
+
+# held per kept point: x, t, phi (float64) and the direction (int8)
+_POINT_BYTES = 3 * 8 + 1
+
+
+def _check_size(runs: int, kept: int, per_run: int) -> None:
+    """Refused before the oscillators are even built: `runs` values (times the sweeps),
+    each iterated `per_run` times and keeping `kept` points (core._runner.check_size)."""
+    R.check_size("values (with n and transient)", runs * kept * _POINT_BYTES,
+                 float(runs) * per_run)
 
 
 def _sweeps(follow) -> tuple[str, ...]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import plots
+from ...core._runner import check_size
 from ...core.metadata import describe
 from .options import (Interrupted, add_backend_option, add_length_options,
                       add_oscillator_options, add_output_options, finish, interrupt_said_once,
@@ -24,6 +25,7 @@ def cmd_bifurcation(args):
     lo, hi = args.range
     if args.num < 1:
         raise ValueError(f"--num must be an integer >= 1; got {args.num}")
+    check_size("--num", 8 * args.num)                  # before linspace allocates
     values = np.linspace(lo, hi, args.num)
     follow = {"no": False}.get(args.follow, args.follow)
     lyap = False if args.no_lyapunov else (args.lyapunov_iterates or True)
