@@ -1,0 +1,188 @@
+"""Computer-assisted proofs of periodic orbits of H, in ball arithmetic (python-flint arb).
+
+``certify(orbit)`` takes a float PeriodicOrbit and proves, for the exact system its parameters
+define (``core/interval``):
+
+1. **The event sequence on a box.**  Over the phase box X = phi_0 +- radius, every step of H^p
+   follows the float orbit's events, each proven a simple root with its crossing sign and no
+   other zero of a switching function before it (``core.interval.segments.step``).  The boxes
+   of the later breakaways are the mean-value images X_{i+1} = H(c_i) + H'(X_i)(X_i - c_i)
+   (intersected with the direct enclosure).  So H^p is smooth on X, with
+   (H^p)'(X) inside M(X) = prod_i H'(X_i).
+2. **Existence and uniqueness.**  R(phi) = H^p(phi) - phi - 2 pi k (the lift; k forcing
+   periods) with R' = m - 1: the interval Newton operator N(X) = c - R(c) / (M(X) - 1) inside
+   X proves exactly one zero of R in X, lying in N(X) (Moore; Tucker, Validated Numerics,
+   2011).  N is applied twice more on N(X) to tighten it.
+3. **The orbit and its multiplier.**  H^p on the final enclosure gives the proven phases,
+   events and m = prod H'(phi_i); ``stable`` is True only where |m| < 1 is proven.
+
+What fails is reported, never raised: ``ok = False`` with ``reason`` naming the first failed
+step.  A ValueError is only for bad input (not a PeriodicOrbit, a bad radius).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from flint import arb, ctx
+
+from ..core._engine import REVERSAL, SLIP_STICK, STICK_SLIP
+from ..core.interval import (BREAKAWAY, PREC, REVERSAL as REV, STICK, BallModel, NotProven,
+                             ProvenEvent, step)
+from ..core.model import _real
+from .orbits.residual import iterate
+from .orbits.result import PeriodicOrbit
+
+__all__ = ["certify", "OrbitProof", "ProvenEvent", "RADIUS"]
+
+RADIUS = 1e-7            # default half-width of the phase box of the uniqueness proof
+KIND = {SLIP_STICK: STICK, STICK_SLIP: BREAKAWAY, REVERSAL: REV}
+
+
+@dataclass(frozen=True)
+class OrbitProof:
+    """What ``certify`` proved about a periodic orbit of H.
+
+    ok, reason : True and "" where every step was proven; else False and the first step
+        that failed (the other fields then hold what was proven before it, or are empty);
+    phi : (p,) proven enclosures (arb balls) of the breakaway phases in [0, 2 pi), phi[0] the
+        orbit's own start;
+    direction : (p,) the slip directions after them;
+    multiplier : enclosure of m = prod H'(phi_i);  stable : |m| < 1 proven;
+    derivative : (p,) enclosures of H'(phi_i);
+    events : every switching event over one cycle (``ProvenEvent``: kind "stick",
+        "reversal" or "breakaway", enclosure of its absolute time tau from the orbit's
+        start at tau = phi_0 / omega, the mode after it and the proven crossing slope);
+    unique_in : the phase box (an arb ball) in which phi_0 is the only period-p point of
+        this event sequence;  forcing_periods : k of the lift;
+    orbit : the float orbit that was certified.
+    """
+    ok: bool
+    reason: str
+    phi: tuple = ()
+    direction: tuple = ()
+    multiplier: arb | None = None
+    stable: bool = False
+    derivative: tuple = ()
+    events: tuple = ()
+    unique_in: arb | None = None
+    forcing_periods: int = 0
+    orbit: PeriodicOrbit | None = field(default=None, repr=False)
+
+    def __repr__(self) -> str:
+        if not self.ok:
+            return f"OrbitProof(ok=False, reason={self.reason!r})"
+        return (f"OrbitProof(ok=True, period={len(self.phi)}, phi={list(self.phi)}, "
+                f"multiplier={self.multiplier}, stable={self.stable}, "
+                f"unique_in={self.unique_in})")
+
+
+def certify(orbit, radius: float = RADIUS) -> OrbitProof:
+    """Prove a periodic orbit of H (existence, uniqueness in a box, events, multiplier).
+
+    Parameters
+    ----------
+    orbit : PeriodicOrbit
+        From ``find_orbit``, ``periodic_orbits`` or a continuation branch.
+    radius : float in (0, 0.1]
+        Half-width of the phase box X = phi_0 +- radius in which uniqueness is proven.
+
+    Returns an ``OrbitProof``; ``proof.ok`` is False with ``proof.reason`` where a step is
+    not proven (never an exception for "not proven").
+    """
+    if not isinstance(orbit, PeriodicOrbit):
+        raise ValueError(f"orbit must be a PeriodicOrbit (from find_orbit, periodic_orbits or "
+                         f"a continuation branch); got {type(orbit).__name__}")
+    radius = _real("radius", radius, 0.0, 0.1, lo_open=True)
+    with ctx.workprec(PREC):
+        return _certify(orbit, radius)
+
+
+def _certify(orbit, radius) -> OrbitProof:
+    osc = orbit.osc
+    phi0, d0, p = float(orbit.phi[0]), int(orbit.direction[0]), int(orbit.period)
+    model = BallModel(osc)
+    if model.resonant:
+        return OrbitProof(False, "a harmonic is at resonance (lam = 0, n omega = 1): the "
+                                 "closed form's steady response does not exist", orbit=orbit)
+    w = iterate(osc, phi0, d0, p)
+    if not w.ok:
+        return OrbitProof(False, f"the float walk from phi_0 stops: {w.reason}", orbit=orbit)
+    guides = _guides(osc, w)
+    k = w.forcing_periods
+    X = arb(phi0, radius)
+    try:
+        box = _chain(model, X, d0, guides)
+    except NotProven as e:
+        return OrbitProof(False, f"event sequence on the box {X}: {e}", orbit=orbit)
+    if box[1] != d0:
+        return OrbitProof(False, f"the direction after {p} breakaways is {box[1]:+d}, not "
+                                 f"{d0:+d}: not a period-{p} orbit", orbit=orbit)
+    slope = _product(box[2]) - 1                      # R'(X) = M(X) - 1
+    if slope.contains(0):
+        return OrbitProof(False, f"R' = m - 1 = {slope} on the box is not proven nonzero "
+                                 "(a fold, or the box is too wide)", orbit=orbit)
+    try:
+        N = _newton(model, arb(phi0), d0, guides, k, slope)
+        if not (bool(N > X.lower()) and bool(N < X.upper())):
+            return OrbitProof(False, f"interval Newton: N(X) = {N} is not inside the box X = "
+                                     f"{X}: no orbit proven there", orbit=orbit)
+        for _ in range(2):                            # tighten inside X
+            N = N.intersection(_newton(model, arb(N.mid()), d0, guides, k, slope))
+        times, _, ders, events = _chain(model, N, d0, guides)
+    except NotProven as e:
+        return OrbitProof(False, f"at the box's centre: {e}", orbit=orbit)
+    two_pi = 2 * arb.pi()
+    phis = [N] + [model.phase(t) for t in times[:-1]]
+    phis = tuple(ph - two_pi * math.floor(float(ph.mid() / two_pi)) for ph in phis)
+    m = _product(ders)
+    return OrbitProof(True, "", phi=phis, direction=tuple(int(v) for v in orbit.direction),
+                      multiplier=m, stable=bool(abs(m) < 1), derivative=tuple(ders),
+                      events=events, unique_in=X, forcing_periods=k, orbit=orbit)
+
+
+def _guides(osc, w) -> list:
+    """The float walk's events, one list of (kind, tau, mode after) per step of H, tau the
+    absolute time (the walk starts at tau = phi_0 / omega)."""
+    kinds, ks, rs, _, modes = w.events
+    out, cur = [], []
+    for kind, kk, r, mode in zip(kinds, ks, rs, modes):
+        cur.append((KIND[int(kind)], float(kk) * osc.period + float(r), int(mode)))
+        if kind == STICK_SLIP:
+            out.append(cur)
+            cur = []
+    return out
+
+
+def _chain(model, X, d, guides):
+    """H^p on the phase ball X: (breakaway time balls, final direction, H' enclosures,
+    proven events), each step's image tightened by the mean-value form."""
+    T = model.time(X)
+    times, ders, events = [], [], []
+    for g in guides:
+        s = step(model, T, d, g)
+        nxt = s.time
+        if T.rad() > 0:
+            c = arb(T.mid())
+            nxt = nxt.intersection(step(model, c, d, g).time + s.derivative * (T - c))
+        times.append(nxt)
+        ders.append(s.derivative)
+        events += list(s.events)
+        T, d = nxt, s.direction
+    return times, d, ders, tuple(events)
+
+
+def _newton(model, c, d, guides, k, slope) -> arb:
+    """N = c - R(c) / slope, R(c) = omega tau_p(c) - c - 2 pi k at the thin point c."""
+    times, _, _, _ = _chain(model, c, d, guides)
+    R = model.phase(times[-1]) - c - 2 * k * arb.pi()
+    return c - R / slope
+
+
+def _product(balls) -> arb:
+    out = arb(1)
+    for b in balls:
+        out *= b
+    return out
+

@@ -1,0 +1,8 @@
+"""Ball-arithmetic enclosures of the seed model's closed form and proven steps of H
+(python-flint ``arb``), the model side of ``stickslip.analysis.certify``."""
+
+from .closed_form import PREC, BallModel, hull
+from .segments import BREAKAWAY, REVERSAL, STICK, NotProven, ProvenEvent, ProvenStep, step
+
+__all__ = ["PREC", "BallModel", "hull", "NotProven", "ProvenEvent", "ProvenStep", "step",
+           "STICK", "BREAKAWAY", "REVERSAL"]
