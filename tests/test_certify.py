@@ -242,3 +242,15 @@ def test_bad_input():
     for bad in (0.0, -1e-3, 1.0, float("nan")):
         with pytest.raises(ValueError, match="radius"):
             certify(o, radius=bad)
+
+
+@pytest.mark.parametrize("u0, eta, period", [(1.0, 0.8, 1), (1.5, 0.5, 2)])
+def test_orbits_with_a_reversal(u0, eta, period):
+    """Orbits whose slip turns round at belt speed (sig G < -x_fs proven there): the
+    reversal is a proven event, and the 80-digit orbit and multiplier lie inside."""
+    o = find_orbit(ss.Oscillator(eta=eta, M=1, N=1, u0=u0, xfk=1.0), period=period)
+    assert "reversal" in o.signature
+    p = certify(o)
+    assert p.ok, p.reason
+    assert [e.kind for e in p.events].count("reversal") == o.signature.count("reversal")
+    mp_check(o, p)
