@@ -254,3 +254,36 @@ def test_orbits_with_a_reversal(u0, eta, period):
     assert p.ok, p.reason
     assert [e.kind for e in p.events].count("reversal") == o.signature.count("reversal")
     mp_check(o, p)
+
+
+@pytest.mark.parametrize("r", [0.8, 1.5])
+def test_den_hartog_non_stop_orbit(r):
+    """Den Hartog's non-stop motion (test_orbits_strobe's case: x_v = 0, lam = 0,
+    x_fs = x_fk = F, force P cos(r tau)) as a fixed point of P, proven by Krawczyk in
+    (x, v): its amplitude enclosure (|x| at the proven reversals) contains Den Hartog's
+    closed form x0 = P sqrt(V^2 - (F/P)^2 U^2), evaluated in mpmath at 60 digits."""
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from test_orbits_strobe import F, P, oscillator
+    o = find_strobe_orbit(oscillator(r), 1.0, 0.5)
+    p = certify(o)
+    assert p.ok, p.reason
+    assert [e.kind for e in p.events] == ["reversal", "reversal"]
+    with mp.workdps(60):
+        rr = mp.mpf(r)
+        V = 1 / (1 - rr * rr)
+        U = mp.sin(mp.pi / rr) / (rr * (1 + mp.cos(mp.pi / rr)))
+        x0 = P * mp.sqrt(V * V - (mp.mpf(F) / P) ** 2 * U * U)
+        assert p.amplitude.contains(exact(x0)), (p.amplitude, x0)
+    assert 2 * float(p.amplitude.rad()) <= 1e-12
+    assert p.unique_in[0].contains(p.x) and p.unique_in[1].contains(p.v)
+    assert p.stable == o.stable
+    # each reversal at |x| = x0 with the slip turning round (|G| > x_fs proven)
+    assert all(abs(abs(float(e.x.mid())) - float(x0)) < 1e-12 for e in p.events)
+
+
+def test_a_strobe_box_off_the_orbit_fails():
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from test_orbits_strobe import oscillator
+    o = find_strobe_orbit(oscillator(0.8), 1.0, 0.5)
+    p = certify(dataclasses.replace(o, x=o.x + 1e-3))
+    assert not p.ok and "Krawczyk" in p.reason and p.x is None

@@ -25,16 +25,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 from flint import arb, ctx
 
 from ..core._engine import REVERSAL, SLIP_STICK, STICK_SLIP
 from ..core.interval import (BREAKAWAY, PREC, REVERSAL as REV, STICK, BallModel, NotProven,
-                             ProvenEvent, step)
+                             ProvenEvent, flow, step)
 from ..core.model import _real
 from .orbits.residual import iterate
 from .orbits.result import PeriodicOrbit
+from .orbits.strobe import StroboscopicOrbit, stroboscopic_map
 
-__all__ = ["certify", "OrbitProof", "ProvenEvent", "RADIUS"]
+__all__ = ["certify", "OrbitProof", "StrobeProof", "ProvenEvent", "RADIUS"]
 
 RADIUS = 1e-7            # default half-width of the phase box of the uniqueness proof
 KIND = {SLIP_STICK: STICK, STICK_SLIP: BREAKAWAY, REVERSAL: REV}
@@ -83,19 +85,25 @@ def certify(orbit, radius: float = RADIUS) -> OrbitProof:
 
     Parameters
     ----------
-    orbit : PeriodicOrbit
-        From ``find_orbit``, ``periodic_orbits`` or a continuation branch.
+    orbit : PeriodicOrbit or StroboscopicOrbit
+        From ``find_orbit``, ``periodic_orbits`` or a continuation branch; or an orbit that
+        never sticks, a fixed point of the stroboscopic map (``find_strobe_orbit``).
     radius : float in (0, 0.1]
-        Half-width of the phase box X = phi_0 +- radius in which uniqueness is proven.
+        Half-width of the box in which uniqueness is proven: phi_0 +- radius (H), or
+        (x, v) +- radius (the stroboscopic map).
 
-    Returns an ``OrbitProof``; ``proof.ok`` is False with ``proof.reason`` where a step is
-    not proven (never an exception for "not proven").
+    Returns an ``OrbitProof`` (a ``StrobeProof`` for a StroboscopicOrbit); ``proof.ok`` is
+    False with ``proof.reason`` where a step is not proven (never an exception for "not
+    proven").
     """
-    if not isinstance(orbit, PeriodicOrbit):
+    if not isinstance(orbit, (PeriodicOrbit, StroboscopicOrbit)):
         raise ValueError(f"orbit must be a PeriodicOrbit (from find_orbit, periodic_orbits or "
-                         f"a continuation branch); got {type(orbit).__name__}")
+                         f"a continuation branch) or a StroboscopicOrbit (find_strobe_orbit); "
+                         f"got {type(orbit).__name__}")
     radius = _real("radius", radius, 0.0, 0.1, lo_open=True)
     with ctx.workprec(PREC):
+        if isinstance(orbit, StroboscopicOrbit):
+            return _certify_strobe(orbit, radius)
         return _certify(orbit, radius)
 
 
@@ -186,3 +194,80 @@ def _product(balls) -> arb:
         out *= b
     return out
 
+
+
+# -- orbits that never stick: the stroboscopic map P^k, Krawczyk in (x, v) ------------------
+
+@dataclass(frozen=True)
+class StrobeProof:
+    """What ``certify`` proved about a fixed point u = (x, v) of P^k (an orbit of the flow).
+
+    ok, reason : as OrbitProof;  x, v : proven enclosures of the fixed point at the orbit's
+    phase;  jacobian : 2 x 2 enclosure of DP^k there;  stable : both Floquet multipliers
+    proven inside the unit circle (|det| < 1 and |tr| < 1 + det, Jury);  events : the proven
+    switching events over one cycle (ProvenEvent);  unique_in : (x box, v box) in which the
+    fixed point is the only one;  amplitude : enclosure of the largest |x| at a reversal
+    (the amplitude of a motion that turns round without stopping);  orbit : the float orbit.
+    """
+    ok: bool
+    reason: str
+    x: arb | None = None
+    v: arb | None = None
+    jacobian: tuple = ()
+    stable: bool = False
+    events: tuple = ()
+    unique_in: tuple = ()
+    amplitude: arb | None = None
+    orbit: StroboscopicOrbit | None = field(default=None, repr=False)
+
+
+def _certify_strobe(orbit, radius) -> StrobeProof:
+    """Krawczyk: K(U) = c - Y F(c) + (I - Y F'(U))(U - c), F = P^k - id, Y ~ F'(c)^-1;
+    K(U) inside U proves one fixed point in U, lying in K(U)."""
+    osc = orbit.osc
+    model = BallModel(osc)
+    if model.resonant:
+        return StrobeProof(False, "a harmonic is at resonance: no closed form", orbit=orbit)
+    _, jac, ev, why = stroboscopic_map(osc, orbit.x, orbit.v, orbit.phase, orbit.periods)
+    if why is not None:
+        return StrobeProof(False, f"the float map from (x, v) stops: {why}", orbit=orbit)
+    kinds, ks, rs, _, modes, mode0 = ev
+    guide = [(KIND[int(k)], float(kk) * osc.period + float(r), int(m))
+             for k, kk, r, m in zip(kinds, ks, rs, modes)]
+    t0 = model.time(math.fmod(orbit.phase, 2 * math.pi) % (2 * math.pi))
+    t_end = t0 + orbit.periods * model.period
+    Y = np.linalg.inv(np.asarray(jac) - np.eye(2))
+    Y = [[arb(float(Y[i][j])) for j in range(2)] for i in range(2)]
+    U = (arb(orbit.x, radius), arb(orbit.v, radius))
+
+    def krawczyk(U, J):
+        c = (arb(U[0].mid()), arb(U[1].mid()))
+        px, pv, _, _ = flow(model, t0, c[0], c[1], int(mode0), guide, t_end)
+        Fc = (px - c[0], pv - c[1])
+        d = (U[0] - c[0], U[1] - c[1])
+        M = [[(1 if i == j else 0) - sum(Y[i][k] * (J[k][j] - (1 if k == j else 0))
+                                         for k in range(2)) for j in range(2)]
+             for i in range(2)]
+        return tuple(c[i] - sum(Y[i][k] * Fc[k] for k in range(2))
+                     + sum(M[i][j] * d[j] for j in range(2)) for i in range(2))
+
+    try:
+        _, _, J, _ = flow(model, t0, U[0], U[1], int(mode0), guide, t_end)
+        K = krawczyk(U, J)
+        if not all(bool(K[i] > U[i].lower()) and bool(K[i] < U[i].upper()) for i in range(2)):
+            return StrobeProof(False, f"Krawczyk: K(U) = {K} is not inside the box U = {U}: "
+                                      "no fixed point proven there", orbit=orbit)
+        for _ in range(2):
+            K = tuple(K[i].intersection(krawczyk(K, J)[i]) for i in range(2))
+        _, _, JK, events = flow(model, t0, K[0], K[1], int(mode0), guide, t_end)
+    except NotProven as e:
+        return StrobeProof(False, f"event sequence on the box: {e}", orbit=orbit)
+    det = JK[0][0] * JK[1][1] - JK[0][1] * JK[1][0]
+    tr = JK[0][0] + JK[1][1]
+    amp = None
+    for e in events:
+        if e.kind == REV:
+            amp = abs(e.x) if amp is None else amp.max(abs(e.x))
+    return StrobeProof(True, "", x=K[0], v=K[1], jacobian=JK,
+                       stable=bool(abs(det) < 1) and bool(abs(tr) < 1 + det),
+                       events=events, unique_in=U, amplitude=amp, orbit=orbit)

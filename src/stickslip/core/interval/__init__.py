@@ -2,7 +2,8 @@
 (python-flint ``arb``), the model side of ``stickslip.analysis.certify``."""
 
 from .closed_form import PREC, BallModel, hull
-from .segments import BREAKAWAY, REVERSAL, STICK, NotProven, ProvenEvent, ProvenStep, step
+from .segments import (BREAKAWAY, REVERSAL, STICK, NotProven, ProvenEvent, ProvenStep, flow,
+                       step)
 
-__all__ = ["PREC", "BallModel", "hull", "NotProven", "ProvenEvent", "ProvenStep", "step",
+__all__ = ["PREC", "BallModel", "hull", "NotProven", "ProvenEvent", "ProvenStep", "step", "flow",
            "STICK", "BREAKAWAY", "REVERSAL"]

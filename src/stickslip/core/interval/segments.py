@@ -29,7 +29,7 @@ from flint import arb
 
 from .closed_form import BallModel, hull
 
-__all__ = ["NotProven", "ProvenEvent", "ProvenStep", "step", "STICK", "BREAKAWAY", "REVERSAL"]
+__all__ = ["NotProven", "ProvenEvent", "ProvenStep", "step", "flow", "advance", "STICK", "BREAKAWAY", "REVERSAL"]
 
 STICK, BREAKAWAY, REVERSAL = "stick", "breakaway", "reversal"
 MAX_PIECES = 20000       # pieces of one segment's sign proof
@@ -44,12 +44,13 @@ class NotProven(Exception):
 @dataclass(frozen=True)
 class ProvenEvent:
     """A switching event: its kind, the enclosure of its absolute time tau, the mode after
-    it (0 stick, +-1 slip direction) and the enclosure of the switching function's slope
-    there (its sign is the proven crossing direction)."""
+    it (0 stick, +-1 slip direction), the enclosure of the switching function's slope
+    there (its sign is the proven crossing direction) and of the position x there."""
     kind: str
     time: arb
     mode: int
     slope: arb
+    x: arb
 
 
 @dataclass(frozen=True)
@@ -67,29 +68,68 @@ def step(model: BallModel, T0: arb, d: int, guide) -> ProvenStep:
     engine's events of this step, (kind, tau, mode after) triples ending with the breakaway
     (its mode is the new slip direction, the one event whose outcome the guide chooses:
     which limit G reaches is then proven)."""
-    t, x, v, mode = T0, model.breakaway_x(T0, d), model.xv, d
-    dt, dx, dv = arb(1), model.forcing(T0, 1), arb(0)      # (dtau, dx, dv) at a breakaway
+    if not guide or guide[-1][0] != BREAKAWAY:
+        raise NotProven("the float walk's events end without a breakaway")
+    col = (arb(1), model.forcing(T0, 1), arb(0))          # (dtau, dx, dv) at a breakaway
+    t, _, _, mode, cols, events = advance(model, T0, model.breakaway_x(T0, d), model.xv, d,
+                                          [col], guide, True)
+    return ProvenStep(t, mode, cols[0][0], events)
+
+
+def flow(model: BallModel, t0: arb, x0, v0, mode: int, guide, t_end: arb):
+    """The motion from the state (x0, v0) at the fixed time t0 (mode: the slip direction;
+    x0, v0 balls) to the fixed time t_end, along the guide's events, none of them a stick
+    at t_end.  Returns (x, v, J, events), J the 2 x 2 enclosure of d(x, v)(t_end)/d(x0, v0).
+    """
+    cols = [(arb(0), arb(1), arb(0)), (arb(0), arb(0), arb(1))]
+    at_belt = bool(v0 == model.xv)
+    t, x, v, mode, cols, events = advance(model, t0, x0, v0, mode, cols, guide, at_belt)
+    if mode == 0:
+        raise NotProven("the motion is stuck at the end time: not supported")
+    where = f"the last slip, from tau = {float(t.mid()):.12g} to the end time"
+    st = model.slip_start(t, x, v, mode)
+    S = t_end - t
+    # the end as a float at or above S's upper end (the proof must cover all of S)
+    _no_event(model, st, float(S.upper()) * (1 + 1e-15) + 1e-300, where,
+              at_belt or bool(events))
+    x1, v1, _ = model.slip(st, S)
+    acc0 = model.acceleration(t, x, v, mode)
+    J = [model.transition(S, dx - v * dt, dv - acc0 * dt) for dt, dx, dv in cols]
+    return x1, v1, ((J[0][0], J[1][0]), (J[0][1], J[1][1])), events
+
+
+def advance(model, t, x, v, mode, cols, guide, at_belt):
+    """Follow the motion from (t, x, v) in `mode` through the guide's events, proving each,
+    and carry the perturbation columns (dtau, dx, dv) (engine.next_event's variations).
+
+    at_belt: the first slip starts at belt speed (x' = x_v: its g(0) = 0 exactly).
+    Returns (t, x, v, mode, cols, events) after the last event."""
     events = []
-    for i, (kind, tau, _) in enumerate(guide):
-        where = f"segment {i + 1} of the step from tau = {float(T0.mid()):.12g}"
+    for i, (kind, tau, new) in enumerate(guide):
+        where = f"segment {i + 1} from tau = {float(t.mid()):.12g}"
         if mode == 0:
             if kind != BREAKAWAY:
                 raise NotProven(f"{where}: the float walk has a {kind} after a stick")
-            new = int(guide[i][2])
             U, slope = _stick_end(model, t, x, new, float(tau - t.mid()), where)
-            dt = (dx - model.xv * dt) / slope * new          # G'(t2) = new * slope
             t = t + U
-            events.append(ProvenEvent(BREAKAWAY, t, new, slope))
-            if i != len(guide) - 1:
-                raise NotProven(f"{where}: the float walk goes on after the breakaway")
-            return ProvenStep(t, new, dt, tuple(events))
+            f1 = model.forcing(t, 1)
+            g1 = slope * new         # G'(t2): dtau2 = (dx - x_v dtau) / G', dx2 = F'(t2) dtau2
+            cols = [(dt2, f1 * dt2, arb(0))
+                    for dt2 in ((dx - model.xv * dt) / g1 for dt, dx, _ in cols)]
+            x, v, mode = model.breakaway_x(t, new), model.xv, new
+            events.append(ProvenEvent(BREAKAWAY, t, new, slope, x))
+            at_belt = True
+            continue
         st = model.slip_start(t, x, v, mode)
         acc0 = model.acceleration(t, x, v, mode)
-        U, slope = _slip_end(model, st, float(tau - t.mid()), where)
+        U, slope = _slip_end(model, st, float(tau - t.mid()), where, at_belt)
         x1, _, acc1 = model.slip(st, U)
-        fx, fv = model.transition(U, dx - v * dt, dv - acc0 * dt)
-        dt = -fv / acc1
-        dx, dv = fx + model.xv * dt, arb(0)
+        out = []
+        for dt, dx, dv in cols:
+            fx, fv = model.transition(U, dx - v * dt, dv - acc0 * dt)
+            dt1 = -fv / acc1
+            out.append((dt1, fx + model.xv * dt1, arb(0)))
+        cols = out
         t, x, v = t + U, x1, model.xv
         G = model.needed_friction(t, x)
         if model.inside_stick(G):
@@ -101,32 +141,42 @@ def step(model: BallModel, T0: arb, d: int, guide) -> ProvenStep:
                             "a stick-or-reversal grazing")
         if got != kind:
             raise NotProven(f"{where}: proven {got} where the float walk has {kind}")
-        events.append(ProvenEvent(got, t, mode, slope))
-    raise NotProven("the float walk's events end without a breakaway")
+        events.append(ProvenEvent(got, t, mode, slope, x))
+        at_belt = True
+    return t, x, v, mode, cols, tuple(events)
 
 
-def _slip_end(model, st, guess, where):
+def _slip_end(model, st, guess, where, at_belt):
     """The slip st's end at belt speed: the proven root interval U (times after t0) of
     g = sig (x' - x_v), g' = sig x'' < 0 there, and g > 0 proven before it."""
-    sig = st.sig
+    f, df = _relative_velocity(model, st)
+    U, lo, slope = _root(f, df, guess, -1, st.t0, where + " (slip to belt speed)")
+    _no_event(model, st, lo, where, at_belt)
+    return U, slope
 
+
+def _relative_velocity(model, st):
+    """g(u) at thin u and g'(S) over S of the slip st (g = sig (x' - x_v))."""
     def f(u):
-        return model.relative_velocity(model.slip(st, u)[1], sig)
+        return model.relative_velocity(model.slip(st, u)[1], st.sig)
 
     def df(S):
-        return sig * model.slip(st, S)[2]
+        return st.sig * model.slip(st, S)[2]
+    return f, df
 
-    U, lo, slope = _root(f, df, guess, -1, st.t0, where + " (slip to belt speed)")
+
+def _no_event(model, st, b, where, at_belt):
+    """g > 0 proven on (0, b] of the slip st (on [0, b] unless at_belt: g(0) = 0)."""
+    f, df = _relative_velocity(model, st)
 
     def piece(a, b):
         S = hull(a, b)
-        if a == 0.0:                 # g(0) = 0 exactly: g increasing on [0, b] proves it
+        if a == 0.0 and at_belt:     # g(0) = 0 exactly: g increasing on [0, b] proves it
             return bool(df(S) > 0)
         c = arb(0.5 * (a + b))
         return bool(f(c) + df(S) * (S - c) > 0)
 
-    _prove_pieces(piece, 0.0, lo, where + ": slip relative velocity")
-    return U, slope
+    _prove_pieces(piece, 0.0, b, where + ": slip relative velocity")
 
 
 def _stick_end(model, t1, x1, d, guess, where):
