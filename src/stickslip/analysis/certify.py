@@ -110,37 +110,13 @@ def certify(orbit, radius: float = RADIUS) -> OrbitProof:
 def _certify(orbit, radius) -> OrbitProof:
     osc = orbit.osc
     phi0, d0, p = float(orbit.phi[0]), int(orbit.direction[0]), int(orbit.period)
-    model = BallModel(osc)
-    if model.resonant:
-        return OrbitProof(False, "a harmonic is at resonance (lam = 0, n omega = 1): the "
-                                 "closed form's steady response does not exist", orbit=orbit)
-    w = iterate(osc, phi0, d0, p)
-    if not w.ok:
-        return OrbitProof(False, f"the float walk from phi_0 stops: {w.reason}", orbit=orbit)
-    guides = _guides(osc, w)
-    k = w.forcing_periods
-    X = arb(phi0, radius)
     try:
-        box = _chain(model, X, d0, guides)
+        model = _model(osc)
+        guides, k = _walk_guides(osc, phi0, d0, p)
+        X = arb(phi0, radius)
+        N, times, ders, events = _prove_orbit(model, X, d0, guides, k)
     except NotProven as e:
-        return OrbitProof(False, f"event sequence on the box {X}: {e}", orbit=orbit)
-    if box[1] != d0:
-        return OrbitProof(False, f"the direction after {p} breakaways is {box[1]:+d}, not "
-                                 f"{d0:+d}: not a period-{p} orbit", orbit=orbit)
-    slope = _product(box[2]) - 1                      # R'(X) = M(X) - 1
-    if slope.contains(0):
-        return OrbitProof(False, f"R' = m - 1 = {slope} on the box is not proven nonzero "
-                                 "(a fold, or the box is too wide)", orbit=orbit)
-    try:
-        N = _newton(model, arb(phi0), d0, guides, k, slope)
-        if not (bool(N > X.lower()) and bool(N < X.upper())):
-            return OrbitProof(False, f"interval Newton: N(X) = {N} is not inside the box X = "
-                                     f"{X}: no orbit proven there", orbit=orbit)
-        for _ in range(2):                            # tighten inside X
-            N = N.intersection(_newton(model, arb(N.mid()), d0, guides, k, slope))
-        times, _, ders, events = _chain(model, N, d0, guides)
-    except NotProven as e:
-        return OrbitProof(False, f"at the box's centre: {e}", orbit=orbit)
+        return OrbitProof(False, str(e), orbit=orbit)
     two_pi = 2 * arb.pi()
     phis = [N] + [model.phase(t) for t in times[:-1]]
     phis = tuple(ph - two_pi * math.floor(float(ph.mid() / two_pi)) for ph in phis)
@@ -148,6 +124,52 @@ def _certify(orbit, radius) -> OrbitProof:
     return OrbitProof(True, "", phi=phis, direction=tuple(int(v) for v in orbit.direction),
                       multiplier=m, stable=bool(abs(m) < 1), derivative=tuple(ders),
                       events=events, unique_in=X, forcing_periods=k, orbit=orbit)
+
+
+def _model(osc, balls=None) -> BallModel:
+    model = BallModel(osc, balls)
+    if model.unsupported:
+        raise NotProven(model.unsupported)
+    return model
+
+
+def _walk_guides(osc, phi0, d0, p):
+    """(guides, k): the float walk's events per step and the forcing periods of the lift."""
+    w = iterate(osc, phi0, d0, p)
+    if not w.ok:
+        raise NotProven(f"the float walk from phi_0 stops: {w.reason}")
+    return _guides(osc, w), w.forcing_periods
+
+
+def _prove_orbit(model, X, d0, guides, k):
+    """The unique zero of the lift R in the phase box X by interval Newton, tightened:
+    (its enclosure N, breakaway times, H' enclosures and events of the cycle from N)."""
+    p = len(guides)
+    try:
+        box = _chain(model, X, d0, guides)
+    except NotProven as e:
+        raise NotProven(f"event sequence on the box {X}: {e}") from None
+    if box[1] != d0:
+        raise NotProven(f"the direction after {p} breakaways is {box[1]:+d}, not {d0:+d}: "
+                        f"not a period-{p} orbit")
+    slope = _product(box[2]) - 1                      # R'(X) = M(X) - 1
+    if slope.contains(0):
+        raise NotProven(f"R' = m - 1 = {slope} on the box is not proven nonzero (a fold, or "
+                        "the box is too wide)")
+    try:
+        N = _newton(model, arb(X.mid()), d0, guides, k, slope)
+    except NotProven as e:
+        raise NotProven(f"at the box's centre: {e}") from None
+    if not (bool(N > X.lower()) and bool(N < X.upper())):
+        raise NotProven(f"interval Newton: N(X) = {N} is not inside the box X = {X}: no "
+                        "orbit proven there")
+    try:
+        for _ in range(2):                            # tighten inside X
+            N = N.intersection(_newton(model, arb(N.mid()), d0, guides, k, slope))
+        times, _, ders, events = _chain(model, N, d0, guides)
+    except NotProven as e:
+        raise NotProven(f"on the orbit's enclosure {N}: {e}") from None
+    return N, times, ders, events
 
 
 def _guides(osc, w) -> list:
@@ -226,8 +248,8 @@ def _certify_strobe(orbit, radius) -> StrobeProof:
     K(U) inside U proves one fixed point in U, lying in K(U)."""
     osc = orbit.osc
     model = BallModel(osc)
-    if model.resonant:
-        return StrobeProof(False, "a harmonic is at resonance: no closed form", orbit=orbit)
+    if model.unsupported:
+        return StrobeProof(False, model.unsupported, orbit=orbit)
     _, jac, ev, why = stroboscopic_map(osc, orbit.x, orbit.v, orbit.phase, orbit.periods)
     if why is not None:
         return StrobeProof(False, f"the float map from (x, v) stops: {why}", orbit=orbit)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from flint import acb, arb
 
-__all__ = ["BallModel", "SlipStart", "hull", "is_resonant"]
+__all__ = ["BallModel", "BALL_PARAMETERS", "SlipStart", "hull"]
 
 PREC = 128           # working precision of the proofs, bits
 
@@ -36,13 +36,6 @@ PREC = 128           # working precision of the proofs, bits
 def hull(lo, hi) -> arb:
     """The smallest ball arb gives that contains both lo and hi (numbers or balls)."""
     return arb(lo).union(arb(hi))
-
-
-def is_resonant(osc) -> bool:
-    """True where a harmonic's steady response 1/(1 - Omega^2 + i lam Omega) is not
-    defined (lam = 0 and Omega = 1 within the ball): the steady-response split of the
-    closed form does not exist there, so no proof is attempted."""
-    return BallModel(osc).resonant
 
 
 @dataclass(frozen=True)
@@ -54,30 +47,58 @@ class SlipStart:
     V: arb
 
 
+#: the parameters a BallModel can take as balls (a proof over a parameter interval)
+BALL_PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv")
+
+
+def check_balls(osc, balls) -> dict:
+    """The parameter balls {name: arb}, names checked (ValueError naming the allowed)."""
+    balls = dict(balls or {})
+    bad = [n for n in balls if n not in BALL_PARAMETERS or (n == "u0" and osc.is_general)]
+    if bad:
+        raise ValueError(f"parameter {bad[0]!r} cannot be a ball; allowed: "
+                         f"{', '.join(BALL_PARAMETERS)} (u0 only for the paper's forcing)")
+    return {n: arb(v) for n, v in balls.items()}
+
+
 class BallModel:
     """The one-mass Coulomb oscillator (``stickslip.Oscillator``) in ball arithmetic.
+
+    balls: {parameter: arb ball} replaces those parameters by balls (every enclosure then
+    holds for every parameter value in its ball), e.g. {"eta": arb(2.46, 1e-9)}.
 
     Call under ``flint.ctx.workprec(PREC)`` (the proofs do): the constants are made at the
     precision in force when the model is built.
     """
 
-    def __init__(self, osc):
-        self.lam = arb(osc.lam)
-        self.xfk = arb(osc.xfk)
-        self.xfs = arb(osc.xfs)
-        self.xv = arb(osc.xv)
-        self.omega = arb(osc.eta) / osc.N
+    def __init__(self, osc, balls=None):
+        balls = check_balls(osc, balls)
+
+        def par(name):
+            return balls[name] if name in balls else arb(getattr(osc, name))
+        self.lam, self.xfk, self.xfs, self.xv = (par(n) for n in ("lam", "xfk", "xfs", "xv"))
+        self.omega = par("eta") / osc.N
         self.period = 2 * arb.pi() / self.omega
-        amps, mults, phases = osc.harmonics()
-        self.harm = [(arb(a), self.omega * n, arb(ps)) for a, n, ps in zip(amps, mults, phases)]
+        if osc.is_general:
+            amps, mults, phases = osc.harmonics()
+            harm = zip(map(arb, amps), mults, map(arb, phases))
+        else:                                  # the paper's u0 cos(eta t) + u0 cos(M/N eta t)
+            harm = ((par("u0"), n, arb(0)) for n in (osc.N, osc.M))
+        self.harm = [(a, self.omega * n, ps) for a, n, ps in harm]
         # steady response per unit forcing, 1/(1 - Om^2 + i lam Om)
         dens = [acb(1 - om * om, self.lam * om) for _, om, _ in self.harm]
-        self.resonant = any(d.real.contains(0) and d.imag.contains(0) for d in dens)
-        self.resp = [] if self.resonant else [1 / d for d in dens]
+        resonant = any(d.real.contains(0) and d.imag.contains(0) for d in dens)
+        self.resp = [] if resonant else [1 / d for d in dens]
         self.hl = self.lam / 2
-        kappa = 1 - self.hl * self.hl          # exact: lam is a double, 128 bits hold lam^2
+        kappa = 1 - self.hl * self.hl          # exact for a double lam: 128 bits hold lam^2
         self.kind = 1 if kappa > 0 else (-1 if kappa < 0 else 0)
         self.p = abs(kappa).sqrt()
+        #: why the closed form cannot be enclosed here ("" where it can)
+        self.unsupported = (
+            "a harmonic is at resonance (lam = 0, n omega = 1): the closed form's steady "
+            "response does not exist" if resonant else
+            "the damping ball contains both sides of critical damping (lam = 2)"
+            if self.kind == 0 and not kappa.is_exact() else "")
 
     # -- the forcing and its steady response -------------------------------------------
     def _phasors(self, t):
