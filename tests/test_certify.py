@@ -287,3 +287,51 @@ def test_a_strobe_box_off_the_orbit_fails():
     o = find_strobe_orbit(oscillator(0.8), 1.0, 0.5)
     p = certify(dataclasses.replace(o, x=o.x + 1e-3))
     assert not p.ok and "Krawczyk" in p.reason and p.x is None
+
+
+@pytest.fixture(scope="module")
+def fig3_loop():
+    """test_orbits_continuation's branch of Fig. 3(b)'s hysteresis loop."""
+    return continuation(find_orbit(HYST, period=1), "eta", (2.3, 2.6))
+
+
+def test_fig3b_folds_proven(fig3_loop):
+    """The two folds bounding Fig. 3(b)'s hysteresis loop: proven parameter intervals
+    (<= 1e-11 wide) holding the float-located folds; independently (float R on a phase
+    grid, test_orbits_continuation.sign_changes), just outside the interval there are two
+    period-1 orbits near the fold on one side and none on the other."""
+    from test_orbits_continuation import sign_changes
+    folds = [sp for sp in fig3_loop.special if sp.kind == "fold"]
+    assert len(folds) == 2
+    for sp in folds:
+        p = certify(sp)
+        assert p.ok, p.reason
+        assert p.kind == "fold" and p.parameter == "eta"
+        assert p.value.contains(arb(sp.value)) and 2 * float(p.value.rad()) <= 1e-11
+        d, phi = int(sp.orbit.direction[0]), sp.orbit.phi[0]
+        counts = sorted(sign_changes(sp.orbit.osc.replace(eta=float(mu)), phi, 2e-3, d, 1)
+                        for mu in (p.value.lower() - 1e-8, p.value.upper() + 1e-8))
+        assert counts == [0, 2]
+
+
+def test_fig6_period_doubling_proven():
+    """The period-5 orbit of Fig. 6 doubles in a proven eta interval that holds the float
+    located point; independently, the float orbits just outside it have |m| < 1 on one
+    side and > 1 on the other."""
+    osc = ss.Oscillator(eta=1.956, M=1, N=1)
+    branch = continuation(find_orbit(osc, period=5, transient=3000), "eta", (1.95, 1.962),
+                          ds_max=0.05)
+    sp = next(s for s in branch.special if s.kind == "period-doubling")
+    p = certify(sp)
+    assert p.ok, p.reason
+    assert p.value.contains(arb(sp.value)) and 2 * float(p.value.rad()) <= 1e-9
+    d, phi = int(sp.orbit.direction[0]), sp.orbit.phi[0]
+    ms = [abs(find_orbit(osc.replace(eta=float(mu)), phi=phi, period=5, direction=d).multiplier)
+          for mu in (p.value.lower() - 1e-8, p.value.upper() + 1e-8)]
+    assert min(ms) < 1 < max(ms)
+
+
+def test_special_points_that_are_not_folds_or_doublings_are_refused(fig3_loop):
+    end = next(sp for sp in fig3_loop.special if sp.kind == "end")
+    with pytest.raises(ValueError, match="fold or a period doubling"):
+        certify(end)

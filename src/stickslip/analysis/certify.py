@@ -30,13 +30,13 @@ from flint import arb, ctx
 
 from ..core._engine import REVERSAL, SLIP_STICK, STICK_SLIP
 from ..core.interval import (BREAKAWAY, PREC, REVERSAL as REV, STICK, BallModel, NotProven,
-                             ProvenEvent, flow, step)
+                             ProvenEvent, flow, hull, step)
 from ..core.model import _real
 from .orbits.residual import iterate
-from .orbits.result import PeriodicOrbit
+from .orbits.result import PeriodicOrbit, SpecialPoint
 from .orbits.strobe import StroboscopicOrbit, stroboscopic_map
 
-__all__ = ["certify", "OrbitProof", "StrobeProof", "ProvenEvent", "RADIUS"]
+__all__ = ["certify", "OrbitProof", "StrobeProof", "SpecialProof", "ProvenEvent", "RADIUS"]
 
 RADIUS = 1e-7            # default half-width of the phase box of the uniqueness proof
 KIND = {SLIP_STICK: STICK, STICK_SLIP: BREAKAWAY, REVERSAL: REV}
@@ -96,6 +96,13 @@ def certify(orbit, radius: float = RADIUS) -> OrbitProof:
     False with ``proof.reason`` where a step is not proven (never an exception for "not
     proven").
     """
+    if isinstance(orbit, SpecialPoint):
+        if str(orbit.kind) not in ("fold", "period-doubling") or \
+                not isinstance(orbit.orbit, PeriodicOrbit):
+            raise ValueError(f"orbit: a SpecialPoint must be a fold or a period doubling of a "
+                             f"branch of H-orbits; got {str(orbit.kind)!r}")
+        with ctx.workprec(PREC):
+            return _certify_special(orbit)
     if not isinstance(orbit, (PeriodicOrbit, StroboscopicOrbit)):
         raise ValueError(f"orbit must be a PeriodicOrbit (from find_orbit, periodic_orbits or "
                          f"a continuation branch) or a StroboscopicOrbit (find_strobe_orbit); "
@@ -293,3 +300,139 @@ def _certify_strobe(orbit, radius) -> StrobeProof:
     return StrobeProof(True, "", x=K[0], v=K[1], jacobian=JK,
                        stable=bool(abs(det) < 1) and bool(abs(tr) < 1 + det),
                        events=events, unique_in=U, amplitude=amp, orbit=orbit)
+
+
+# -- folds and period doublings of H^p: a proven parameter interval -------------------------
+
+@dataclass(frozen=True)
+class SpecialProof:
+    """What ``certify`` proved about a fold or period doubling of a branch of H^p orbits.
+
+    ok, reason : as OrbitProof;  kind : "fold" or "period-doubling";  parameter : its name;
+    value : the proven parameter interval (an arb ball) holding a point of the defining
+    system R = 0, m = +1 (fold) or m = -1 (doubling);  phi : the phase box holding its
+    phi_0;  point : the SpecialPoint that was certified.
+    """
+    ok: bool
+    reason: str
+    kind: str = ""
+    parameter: str = ""
+    value: arb | None = None
+    phi: arb | None = None
+    point: object = field(default=None, repr=False)
+
+
+def _certify_special(sp) -> SpecialProof:
+    """Fold: Poincare-Miranda on (R, m - 1) over a box in (phi, mu).  Doubling: interval
+    Newton over a parameter ball gives the unique orbit phi(mu) of every mu in it (a
+    continuous branch, R' = m - 1 ~ -2 away from 0), and m + 1 of opposite proven signs at
+    the two ends of the ball gives a zero of m + 1 on it (intermediate values)."""
+    kind, name, mu0, orbit = str(sp.kind), sp.parameter, float(sp.value), sp.orbit
+    out = {"kind": kind, "parameter": name, "point": sp}
+    phi0, d0, p = float(orbit.phi[0]), int(orbit.direction[0]), int(orbit.period)
+    try:
+        guides, k = _walk_guides(orbit.osc, phi0, d0, p)
+        rates = _float_rates(orbit.osc, name, mu0, phi0, d0, p)
+        prove = _fold_box if kind == "fold" else _doubling_ball
+        value, phi = prove(orbit.osc, name, mu0, phi0, d0, guides, k, rates)
+    except NotProven as e:
+        return SpecialProof(False, str(e), **out)
+    return SpecialProof(True, "", value=value, phi=phi, **out)
+
+
+def _float_rates(osc, name, mu0, phi0, d0, p):
+    """Float estimates (|dm/dphi|, |dR/dmu|, |dm/dmu|) by central differences: they only
+    size the boxes, the proof does not rest on them."""
+    h = 1e-6
+
+    def walk(dphi, dmu):
+        o = osc.replace(**{name: mu0 + dmu}) if dmu else osc
+        w = iterate(o, phi0 + dphi, d0, p)
+        return w.residual, w.multiplier
+    (_, ma), (_, mb) = walk(-h, 0), walk(h, 0)
+    (ra, na), (rb, nb) = walk(0, -h * max(1.0, abs(mu0))), walk(0, h * max(1.0, abs(mu0)))
+    hm = 2 * h * max(1.0, abs(mu0))
+    rates = (abs(mb - ma) / (2 * h), abs(rb - ra) / hm, abs(nb - na) / hm)
+    if not all(math.isfinite(r) for r in rates):
+        raise NotProven("the float walk does not run next to the point")
+    return rates
+
+
+def _fold_box(osc, name, mu0, phi0, d0, guides, k, rates):
+    """A box [a, b] x [lo, hi] with R of opposite proven signs on mu = lo, hi and m - 1 of
+    opposite proven signs on phi = a, b, H^p smooth on it (its events proven): by the
+    Poincare-Miranda theorem (R, m - 1) has a zero in it."""
+    m_phi, r_mu, m_mu = (max(r, 1e-300) for r in rates)
+    why = "no box tried"
+    best = None
+    for delta in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+        # R's spread over a phi face ~ m_phi delta^2 must be below r_mu eps, and m's spread
+        # over a mu face ~ m_mu eps below m_phi delta: eps between the two
+        eps = math.sqrt(2 * m_phi * delta ** 2 / r_mu * m_phi * delta / (2 * m_mu))
+        a, b, lo, hi = phi0 - delta, phi0 + delta, mu0 - eps, mu0 + eps
+        try:
+            whole = _model(osc, {name: hull(lo, hi)})
+            _chain(whole, hull(a, b), d0, guides)          # H^p smooth on the whole box
+            R = [_residual(_model(osc, {name: arb(mu)}), hull(a, b), d0, guides, k)
+                 for mu in (lo, hi)]
+            m = [_product(_chain(whole, arb(ph), d0, guides)[2]) - 1 for ph in (a, b)]
+        except NotProven as e:
+            why = f"box phi0 +- {delta:g}, mu0 +- {eps:.3g}: {e}"
+            if best is not None:
+                break
+            continue
+        if _opposite(*R) and _opposite(*m):
+            best = (hull(lo, hi), hull(a, b))       # go on: a smaller box, a narrower interval
+            continue
+        why = (f"box phi0 +- {delta:g}, mu0 +- {eps:.3g}: R on the mu faces {R[0]}, {R[1]} "
+               f"and m - 1 on the phi faces {m[0]}, {m[1]} are not of opposite signs")
+        if best is not None:
+            break
+    if best is None:
+        raise NotProven(f"fold not proven: {why}")
+    return best
+
+
+def _doubling_ball(osc, name, mu0, phi0, d0, guides, k, rates):
+    """A ball [lo, hi] of the parameter with one orbit phi(mu) in a phase box for each mu in
+    it, and m + 1 of opposite proven signs at lo and hi."""
+    r_mu = rates[1]
+    why = "no ball tried"
+    best = None
+    for eps in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+        lo, hi = mu0 - eps, mu0 + eps
+        got = None
+        # dphi/dmu = R_mu / (1 - m) ~ R_mu / 2 along the branch; the ball evaluation of R
+        # over the parameter ball overestimates it, hence the wider tries
+        for grow in (4, 40, 400):
+            X = arb(phi0, grow * r_mu * eps + 1e-10)
+            try:
+                _prove_orbit(_model(osc, {name: hull(lo, hi)}), X, d0, guides, k)
+                m = [_product(_prove_orbit(_model(osc, {name: arb(mu)}), X, d0, guides,
+                                           k)[2]) + 1 for mu in (lo, hi)]
+            except NotProven as e:
+                why = f"mu0 +- {eps:g}: {e}"
+                continue
+            if _opposite(*m):
+                got = (hull(lo, hi), X)
+                break
+            why = f"mu0 +- {eps:g}: m + 1 at the ends {m[0]}, {m[1]} not of opposite signs"
+        if got is None:
+            break
+        best = got
+    if best is None:
+        raise NotProven(f"period doubling not proven: {why}")
+    return best
+
+
+def _residual(model, X, d0, guides, k) -> arb:
+    """R over the phase ball X by the mean-value form R(c) + (M(X) - 1)(X - c)."""
+    c = arb(X.mid())
+    slope = _product(_chain(model, X, d0, guides)[2]) - 1
+    times = _chain(model, c, d0, guides)[0]
+    return model.phase(times[-1]) - c - 2 * k * arb.pi() + slope * (X - c)
+
+
+def _opposite(a: arb, b: arb) -> bool:
+    """a and b of opposite signs, proven."""
+    return (bool(a < 0) and bool(b > 0)) or (bool(a > 0) and bool(b < 0))
