@@ -335,3 +335,40 @@ def test_special_points_that_are_not_folds_or_doublings_are_refused(fig3_loop):
     end = next(sp for sp in fig3_loop.special if sp.kind == "end")
     with pytest.raises(ValueError, match="fold or a period doubling"):
         certify(end)
+
+
+def test_cli_certify_writes_exact_balls(tmp_path, capsys):
+    """`stickslip certify` proves Fig. 3(b)'s four orbits and writes each enclosure as
+    exact decimals: mid and rad read back as Fractions are the arb's own dyadic numbers,
+    and the ball [mid - rad, mid + rad] holds the float orbit's phase to 1e-12."""
+    import json
+    from fractions import Fraction
+
+    from stickslip.face.cli import main
+    out = tmp_path / "p.json"
+    assert main(["certify", "--M", "1", "--N", "3", "--eta", "2.46", "-o", str(out)]) in (0, None)
+    doc = json.loads(out.read_text())
+    orbits = doc["orbits"]
+    assert len(orbits) == 4 and all(o["ok"] for o in orbits)
+    assert sum(o["stable"] for o in orbits) == 2
+    proof = certify(find_orbit(FIG3, phi=orbits[0]["float_orbit"]["phi"][0], period=1,
+                               direction=orbits[0]["direction"][0]))
+    man, exp = (int(v) for v in proof.phi[0].mid().man_exp())
+    assert Fraction(orbits[0]["phi"][0]["mid"]) == Fraction(man) * Fraction(2) ** exp
+    for o in orbits:
+        mid, rad = (Fraction(o["phi"][0][k]) for k in ("mid", "rad"))
+        assert 0 < rad < Fraction(1, 10 ** 30)
+        assert abs(Fraction(o["float_orbit"]["phi"][0]) - mid) < Fraction(1, 10 ** 12)
+    assert "proven" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, what", [(["--radius", "0"], "radius"),
+                                        (["-o", "p.txt"], "--out")])
+def test_cli_certify_bad_input(tmp_path, capsys, argv, what):
+    from stickslip.face.cli import main
+    with pytest.raises(SystemExit) as e:
+        main(["certify", "--M", "1", "--N", "3", "--eta", "2.46", "-o",
+              str(tmp_path / "p.json")] + argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("stickslip: error:") and what in err and "Traceback" not in err

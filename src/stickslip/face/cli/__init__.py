@@ -11,13 +11,14 @@ import argparse
 import sys
 
 from ..._version import __version__
-from . import attractors, diagrams, explore, export, orbit, orbits, reproduce, sweeps
+from . import (attractors, certify, diagrams, explore, export, orbit, orbits, reproduce,
+               sweeps)
 from .options import Parser, oscillator_from, run, write_data
 
 __all__ = ["main", "build_parser", "oscillator_from", "write_data"]
 
 #: the command groups, in the order of ``stickslip --help``
-GROUPS = (orbit, diagrams, orbits, attractors, reproduce, sweeps, export, explore)
+GROUPS = (orbit, diagrams, orbits, certify, attractors, reproduce, sweeps, export, explore)
 
 
 def build_parser() -> argparse.ArgumentParser:
