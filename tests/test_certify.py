@@ -17,7 +17,6 @@ import dataclasses
 import random
 
 import mpmath as mp
-import numpy as np
 import pytest
 from flint import arb, ctx
 from test_orbits import HYST

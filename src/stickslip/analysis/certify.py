@@ -29,8 +29,8 @@ import numpy as np
 from flint import arb, ctx
 
 from ..core._engine import REVERSAL, SLIP_STICK, STICK_SLIP
-from ..core.interval import (BREAKAWAY, PREC, REVERSAL as REV, STICK, BallModel, NotProven,
-                             ProvenEvent, flow, hull, step)
+from ..core.interval import (BALL_PARAMETERS, BREAKAWAY, PREC, REVERSAL as REV, STICK,
+                             BallModel, NotProven, ProvenEvent, flow, hull, step)
 from ..core.model import _real
 from .orbits.residual import iterate
 from .orbits.result import PeriodicOrbit, SpecialPoint
@@ -265,7 +265,11 @@ def _certify_strobe(orbit, radius) -> StrobeProof:
              for k, kk, r, m in zip(kinds, ks, rs, modes)]
     t0 = model.time(math.fmod(orbit.phase, 2 * math.pi) % (2 * math.pi))
     t_end = t0 + orbit.periods * model.period
-    Y = np.linalg.inv(np.asarray(jac) - np.eye(2))
+    try:
+        Y = np.linalg.inv(np.asarray(jac) - np.eye(2))
+    except np.linalg.LinAlgError:
+        return StrobeProof(False, "DP^k - I is singular at the float orbit (a multiplier 1): "
+                                  "no Krawczyk proof", orbit=orbit)
     Y = [[arb(float(Y[i][j])) for j in range(2)] for i in range(2)]
     U = (arb(orbit.x, radius), arb(orbit.v, radius))
 
@@ -330,6 +334,9 @@ def _certify_special(sp) -> SpecialProof:
     kind, name, mu0, orbit = str(sp.kind), sp.parameter, float(sp.value), sp.orbit
     out = {"kind": kind, "parameter": name, "point": sp}
     phi0, d0, p = float(orbit.phi[0]), int(orbit.direction[0]), int(orbit.period)
+    if name not in BALL_PARAMETERS or (name == "u0" and orbit.osc.is_general):
+        return SpecialProof(False, f"the parameter {name!r} cannot be taken as a ball (proofs "
+                                   f"over {', '.join(BALL_PARAMETERS)})", **out)
     try:
         guides, k = _walk_guides(orbit.osc, phi0, d0, p)
         rates = _float_rates(orbit.osc, name, mu0, phi0, d0, p)
@@ -346,7 +353,10 @@ def _float_rates(osc, name, mu0, phi0, d0, p):
     h = 1e-6
 
     def walk(dphi, dmu):
-        o = osc.replace(**{name: mu0 + dmu}) if dmu else osc
+        try:
+            o = osc.replace(**{name: mu0 + dmu}) if dmu else osc
+        except ValueError as e:          # the point sits at the edge of the parameter's range
+            raise NotProven(f"next to the point: {e}") from None
         w = iterate(o, phi0 + dphi, d0, p)
         return w.residual, w.multiplier
     (_, ma), (_, mb) = walk(-h, 0), walk(h, 0)
