@@ -371,3 +371,13 @@ def test_cli_certify_bad_input(tmp_path, capsys, argv, what):
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert err.startswith("stickslip: error:") and what in err and "Traceback" not in err
+
+
+def test_special_point_over_a_parameter_that_cannot_be_a_ball(fig3_loop):
+    """A fold continued in a general forcing's amplitude is not a ball parameter here: not
+    proven, with the reason (no exception)."""
+    from stickslip.analysis.orbits.result import SpecialPoint
+    fold = next(sp for sp in fig3_loop.special if sp.kind == "fold")
+    p = certify(SpecialPoint(kind="fold", parameter="amplitudes[0]", value=0.25,
+                             orbit=fold.orbit))
+    assert not p.ok and "cannot be taken as a ball" in p.reason and p.value is None
