@@ -381,3 +381,21 @@ def test_special_point_over_a_parameter_that_cannot_be_a_ball(fig3_loop):
     p = certify(SpecialPoint(kind="fold", parameter="amplitudes[0]", value=0.25,
                              orbit=fold.orbit))
     assert not p.ok and "cannot be taken as a ball" in p.reason and p.value is None
+
+
+def test_paper_proofs():
+    """The claims reproduce reports: Fig. 3(b)'s two folds and its three orbits at eta =
+    2.46 (two stable), and Fig. 6's first two doublings, all proven; each doubling's
+    interval holds the cascade's float value and lies above the one before."""
+    from stickslip.analysis.certify import paper_proofs
+    from stickslip.analysis.orbits.paper import fig3b_loop, fig6_cascade
+    cascade = fig6_cascade(levels=2)
+    claims = paper_proofs(fig3b_loop(), cascade)
+    assert all(p.ok for _, p in claims), [(c, p.reason) for c, p in claims if not p.ok]
+    kinds = [type(p).__name__ for _, p in claims]
+    assert kinds == ["SpecialProof"] * 2 + ["OrbitProof"] * 3 + ["SpecialProof"] * 2
+    assert sum(p.stable for _, p in claims[2:5]) == 2
+    pds = [p for _, p in claims[5:]]
+    for p, (_, eta, _) in zip(pds, cascade.doublings):
+        assert p.kind == "period-doubling" and p.value.contains(arb(eta))
+    assert bool(pds[0].value < pds[1].value)

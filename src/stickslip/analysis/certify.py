@@ -32,11 +32,12 @@ from ..core._engine import REVERSAL, SLIP_STICK, STICK_SLIP
 from ..core.interval import (BALL_PARAMETERS, BREAKAWAY, PREC, REVERSAL as REV, STICK,
                              BallModel, NotProven, ProvenEvent, flow, hull, step)
 from ..core.model import _real
-from .orbits.residual import iterate
+from .orbits.residual import _wrap1, iterate
 from .orbits.result import PeriodicOrbit, SpecialPoint
 from .orbits.strobe import StroboscopicOrbit, stroboscopic_map
 
-__all__ = ["certify", "OrbitProof", "StrobeProof", "SpecialProof", "ProvenEvent", "RADIUS"]
+__all__ = ["certify", "paper_proofs", "OrbitProof", "StrobeProof", "SpecialProof", "ProvenEvent",
+           "RADIUS"]
 
 RADIUS = 1e-7            # default half-width of the phase box of the uniqueness proof
 KIND = {SLIP_STICK: STICK, STICK_SLIP: BREAKAWAY, REVERSAL: REV}
@@ -362,7 +363,7 @@ def _float_rates(osc, name, mu0, phi0, d0, p):
     (_, ma), (_, mb) = walk(-h, 0), walk(h, 0)
     (ra, na), (rb, nb) = walk(0, -h * max(1.0, abs(mu0))), walk(0, h * max(1.0, abs(mu0)))
     hm = 2 * h * max(1.0, abs(mu0))
-    rates = (abs(mb - ma) / (2 * h), abs(rb - ra) / hm, abs(nb - na) / hm)
+    rates = (abs(mb - ma) / (2 * h), abs(_wrap1(rb - ra)) / hm, abs(nb - na) / hm)
     if not all(math.isfinite(r) for r in rates):
         raise NotProven("the float walk does not run next to the point")
     return rates
@@ -427,9 +428,9 @@ def _doubling_ball(osc, name, mu0, phi0, d0, guides, k, rates):
                 got = (hull(lo, hi), X)
                 break
             why = f"mu0 +- {eps:g}: m + 1 at the ends {m[0]}, {m[1]} not of opposite signs"
-        if got is None:
-            break
-        best = got
+        if got is None and best is not None:
+            break                        # the last, narrower ball failed: keep the one before
+        best = got or best
     if best is None:
         raise NotProven(f"period doubling not proven: {why}")
     return best
@@ -446,3 +447,23 @@ def _residual(model, X, d0, guides, k) -> arb:
 def _opposite(a: arb, b: arb) -> bool:
     """a and b of opposite signs, proven."""
     return (bool(a < 0) and bool(b > 0)) or (bool(a > 0) and bool(b < 0))
+
+
+# -- the paper's claims, proven (for reproduce's proofs section) ------------------------------
+
+def paper_proofs(loop, cascade) -> list:
+    """The proofs of the paper's periodic-orbit claims, from ``orbits.paper``'s studies:
+    Fig. 3(b)'s loop (``fig3b_loop()``: the two folds bounding it and the orbits between the
+    attractors at eta_mid, two of them stable) and Fig. 6's cascade (``fig6_cascade()``:
+    the period doubling first met on each continued branch).  A list of (claim, proof)."""
+    out = [(f"Fig. 3(b): {sp.kind} of the period-1 branch at eta = {sp.value:.12g}",
+            certify(sp)) for sp in loop.ends if str(sp.kind) in ("fold", "period-doubling")]
+    out += [(f"Fig. 3(b): period-1 orbit at eta = {loop.eta_mid:g}, phi = {o.phi[0]:.9g}",
+             certify(o)) for o in loop.between]
+    for b in cascade.branches:
+        pds = [sp for sp in b.special if str(sp.kind) == "period-doubling"]
+        if pds:
+            pd = min(pds, key=lambda sp: sp.value)
+            out.append((f"Fig. 6: period doubling of the period-{pd.orbit.period} orbit at "
+                        f"eta = {pd.value:.12g}", certify(pd)))
+    return out
