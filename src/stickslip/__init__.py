@@ -17,9 +17,11 @@ from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
 from .core.backend import BackendUnavailable
+from .core.system import Contact, Harmonic, System
 from .sweeps import sweep
 
 __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_section",
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
-           "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable"]
+           "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
+           "System", "Contact", "Harmonic"]

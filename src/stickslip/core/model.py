@@ -23,6 +23,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from .._kernels.layout import new_row
+from .system import System, from_oscillator
 
 __all__ = ["Oscillator"]
 
@@ -222,6 +223,12 @@ class Oscillator:
     def _pack(self) -> np.ndarray:
         amps, mults, phases = self.harmonics()
         return new_row(self.lam, self.xfk, self.xfs, self.xv, self.omega, amps, mults, phases)
+
+    @property
+    def system(self) -> System:
+        """This oscillator as a one-mass :class:`System` (mass 1, stiffness 1, damping lam,
+        one Coulomb contact on a belt at xv, its harmonics), for the n-DOF engine."""
+        return from_oscillator(self)
 
     @property
     def row(self) -> np.ndarray:

@@ -10,13 +10,15 @@ from . import _runner as R
 from .._kernels import engine as _eng
 from .._kernels.engine import run_trajectory
 from .model import Oscillator, _real
+from .simulate_system import simulate_system
 from .solution import EVENT_KINDS, MAX_EVENTS, Events, Trajectory, stop_reason
+from .system import System
 
 __all__ = ["simulate"]
 
 
 def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
-             max_events: int = 10_000_000, transient=0.0) -> Trajectory:
+             max_events: int = 10_000_000, transient=0.0, q0=None) -> Trajectory:
     """Integrate the motion exactly from t0 to t_end.
 
     Every switching event in (t0, t_end] is located (slip -> stick, stick -> slip and
@@ -39,7 +41,15 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
         The motion in [t0, t0 + transient) is integrated but not returned: events and
         samples start at t0 + transient, which is ``traj.start``.  The events are those of
         the run without a transient (the same run, only the first part dropped).
+    q0 : for a :class:`System` (``osc`` may be one), the start positions (x0 is taken when
+        q0 is not given); v0 then defaults to every contact stuck on its belt, and the
+        result is a ``SystemTrajectory`` (``core/simulate_system.py``).
     """
+    if isinstance(osc, System):
+        start = q0 if q0 is not None else (None if np.ndim(x0) == 0 and x0 == 0.0 else x0)
+        return simulate_system(osc, t_end, start, v0, t0, dt, max_events, transient)
+    if q0 is not None:
+        raise ValueError("q0 is for a System; an Oscillator takes x0")
     osc = R.check_oscillator(osc)
     state = R.start_state(osc, x0, v0, t0)
     t0 = float(t0)

@@ -1,0 +1,230 @@
+"""The event search of the n-DOF engine: exponential-polynomial switching functions.
+
+On one segment (one stick/slip mode, u = time since the segment began) every switching
+function is
+
+    g_i(u) = Re sum_j a_ij e^{lam_j u}  +  p_i + l_i u  +  Re sum_h P_ih e^{i w_h u}
+
+(the modal path), or, where the mode's first-order matrix A has (nearly) repeated
+eigenvalues, the same with the first sum replaced by L_i . e^{A u} c0 (the safe path:
+e^{A u} by scaling and squaring of a Taylor series, no eigenvectors).  Each g_i is kept
+non-negative on the segment (the caller flips signs); a zero is an event.
+
+No zero is ever stepped over: with b_i >= |g_i''| on the step, Taylor's theorem gives
+g(u + h) >= g + g' h - b h^2 / 2, so g has no zero before that quadratic's positive root
+h_safe = 2 g / (-g' + sqrt(g'^2 + 2 b g)).  The bound b is rigorous:
+
+* modal: |d^2/du^2 Re a e^{lam u}| <= |a| |lam|^2 e^{Re lam u}, and Re lam <= 0 for a
+  structure with M, K > 0 and C >= 0, so the bound at the current u holds for all later u
+  (a mode with Re lam > 0 from rounding is bounded over the window w = 1 / rho);
+* harmonics: |P| w^2;  the linear part adds nothing;
+* safe path: |L A^2 e^{A (u + s)} c0| <= ||L A^2|| e^{mu s} |e^{A u} c0| for 0 <= s <= w,
+  mu = max(0, the logarithmic 2-norm of A), the step capped at w = 1 / ||A||.
+
+A root is bracketed once the upper quadratic g + g' h + b h^2 / 2 reaches zero at h_up:
+g decreases on [0, h_up] (g' + b h < 0 there), so its zero there is unique and is the first
+event when no other function can vanish before h_up; it is then found by bisection with
+the secant (Illinois) to rounding.  Every loop is bounded (``max_steps``).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+FOUND = 0       # an event at the returned u, function index returned
+NO_EVENT = 1    # none in (0, u_max]
+STEP_LIMIT = 2  # max_steps safe steps without reaching u_max or an event
+
+_EPS = 2.220446049250313e-16
+
+
+@njit(cache=True)
+def expm_times(A, u, c0, out):
+    """out = e^{A u} c0 (Taylor series of e^{A u / 2^k} to rounding, squared k times)."""
+    m = A.shape[0]
+    nrm = 0.0
+    for i in range(m):
+        row = 0.0
+        for j in range(m):
+            row += abs(A[i, j])
+        nrm = max(nrm, row)
+    k = 0
+    x = nrm * abs(u)
+    while x > 0.5:
+        x *= 0.5
+        k += 1
+    h = u / 2.0 ** k
+    E = np.eye(m)
+    T = np.eye(m)
+    for term in range(1, 30):
+        T = (T @ A) * (h / term)
+        E += T
+        if np.abs(T).max() <= 1e-18 * np.abs(E).max():
+            break
+    for _ in range(k):
+        E = E @ E
+    out[:] = E @ c0
+
+
+@njit(cache=True)
+def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
+    """g_i(u) and g_i'(u) for every function; z = e^{A u} c0 on the safe path."""
+    nf = g.size
+    if modal:
+        e = np.exp(lam * u)
+        for i in range(nf):
+            s0 = 0.0
+            s1 = 0.0
+            for j in range(lam.size):
+                t = acoef[i, j] * e[j]
+                s0 += t.real
+                s1 += (t * lam[j]).real
+            g[i] = s0
+            g1[i] = s1
+    else:
+        expm_times(A, u, c0, z)
+        for i in range(nf):
+            g[i] = np.dot(L[i], z)
+            g1[i] = np.dot(LA[i], z)
+    eh = np.exp(1j * w * u)
+    for i in range(nf):
+        s0 = p[i] + l[i] * u
+        s1 = l[i]
+        for h in range(w.size):
+            t = P[i, h] * eh[h]
+            s0 += t.real
+            s1 += (t * (1j * w[h])).real
+        g[i] += s0
+        g1[i] += s1
+
+
+@njit(cache=True)
+def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
+    """b_i >= |g_i''| on [u, u + window] (see the module text)."""
+    nf = b.size
+    for i in range(nf):
+        s = 0.0
+        for h in range(w.size):
+            s += abs(P[i, h]) * w[h] * w[h]
+        b[i] = s
+    if modal:
+        for j in range(lam.size):
+            grow = math.exp(lam[j].real * (u + window) if lam[j].real > 0 else lam[j].real * u)
+            r2 = abs(lam[j]) ** 2 * grow
+            for i in range(nf):
+                b[i] += abs(acoef[i, j]) * r2
+    else:
+        zn = math.sqrt(np.dot(z, z)) * math.exp(mu * window)
+        for i in range(nf):
+            b[i] += LA2n[i] * zn
+
+
+@njit(cache=True)
+def _safe(g, g1, b):
+    """The positive root of g + g1 h - b h^2 / 2 (g >= 0): no zero of g before it."""
+    if g <= 0.0:
+        if g1 <= 0.0:
+            return 0.0
+        return 2.0 * g1 / b if b > 0.0 else np.inf
+    root = math.sqrt(g1 * g1 + 2.0 * b * g)
+    if g1 <= 0.0:                         # the two forms of one root, each free of
+        return 2.0 * g / (root - g1)      # cancellation on its side
+    return (g1 + root) / b if b > 0.0 else np.inf
+
+
+@njit(cache=True)
+def _bracket(g, g1, b):
+    """The smaller positive root of g + g1 h + b h^2 / 2 (inf if none): g <= 0 there."""
+    if g1 >= 0.0:
+        return np.inf
+    disc = g1 * g1 - 2.0 * b * g
+    if disc < 0.0:
+        return np.inf
+    return 2.0 * max(g, 0.0) / (-g1 + math.sqrt(disc))
+
+
+@njit(cache=True)
+def first_event(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu,
+                window, c0, max_steps):
+    """The first zero in (u_start, u_max] of the non-negative switching functions.
+
+    Returns (status, u, index, steps).  At u_start a function with g <= 0 counts only if it
+    is not moving away from zero (g' <= 0): a contact that has just switched starts at 0.
+    """
+    nf = p.size
+    z = np.empty(c0.size)
+    g = np.empty(nf)
+    g1 = np.empty(nf)
+    b = np.empty(nf)
+    hs = np.empty(nf)
+    gl = np.empty(nf)
+    gl1 = np.empty(nf)
+    u = u_start
+    for step in range(max_steps):
+        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+        curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b)
+        tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
+        h = min(u_max - u, window)
+        first = -1
+        for i in range(nf):
+            hs[i] = _safe(g[i], g1[i], b[i])
+            if hs[i] < h:
+                h = hs[i]
+                first = i
+        if first >= 0 and hs[first] <= tol:
+            return FOUND, u, first, step          # at the zero to rounding
+        # a bracketed zero that no other function can precede
+        for i in range(nf):
+            up = _bracket(g[i], g1[i], b[i])
+            if up > u_max - u or up > window:
+                continue
+            ok = True
+            for j in range(nf):
+                if j != i and hs[j] < up:
+                    ok = False
+                    break
+            if ok:
+                lo_u = u + hs[i]
+                hi_u = u + up
+                return FOUND, _locate(i, lo_u, hi_u, t0, lam, acoef, p, l, P, w, modal, A,
+                                      L, LA, c0, z, gl, gl1), i, step
+        if first < 0 and h >= u_max - u:
+            return NO_EVENT, u_max, -1, step
+        u += h
+    return STEP_LIMIT, u, -1, max_steps
+
+
+@njit(cache=True)
+def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
+    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi)) to rounding."""
+    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+    glo = g[i]
+    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+    ghi = g[i]
+    if glo <= 0.0:
+        return lo
+    if ghi >= 0.0:
+        return hi
+    side = 0
+    for _ in range(200):
+        if hi - lo <= 2.0 * _EPS * (abs(t0) + hi):
+            break
+        x = (lo * ghi - hi * glo) / (ghi - glo)          # secant (Illinois-weighted)
+        if not (lo < x < hi):
+            x = 0.5 * (lo + hi)
+        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+        gx = g[i]
+        if gx > 0.0:
+            lo, glo = x, gx
+            if side == 1:
+                ghi *= 0.5
+            side = 1
+        elif gx < 0.0:
+            hi, ghi = x, gx
+            if side == -1:
+                glo *= 0.5
+            side = -1
+        else:
+            return x
+    return hi if -ghi < glo else lo

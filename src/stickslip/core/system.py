@@ -1,0 +1,255 @@
+"""n-degree-of-freedom friction systems: masses, springs, dampers, belts, forcing.
+
+    M q'' + C q' + K q = f(t) + sum_c d_c phi_c,      q in R^n,
+
+``f(t) = sum_h e_{dof_h} a_h cos(omega_h t + psi_h)`` (the ``Harmonic`` terms) and, at each
+contact c, a friction force phi_c acting along the unit-free direction d_c (a coordinate
+``dof`` or a ``direction`` vector) on the relative velocity w_c = d_c . q' - b_c (b_c the
+belt speed).  Slip (w_c != 0): phi_c = -mu_c sgn(w_c) with mu_c the law's kinetic level.
+Stick (w_c = 0): phi_c is whatever keeps w_c = 0, while |phi_c| <= the law's static limit.
+
+These are the validated records of the public parameters (the model's layer, ``core``, beside
+``Oscillator``); the closed form of each stick/slip mode is in ``core/_modes.py`` and the
+event loop in ``core/simulate_system.py``.  Every check raises one ValueError naming the
+parameter and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from numbers import Integral, Real
+
+import numpy as np
+
+from .friction import FrictionLaw
+
+__all__ = ["System", "Contact", "Harmonic"]
+
+# relative tolerance of the symmetry test of M, K, C (rounding of a matrix written by hand
+# in decimals is far below it; a typo is far above it)
+SYM_TOL = 1e-12
+
+
+def _finite(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)) \
+            or not math.isfinite(float(value)):
+        raise ValueError(f"{name} must be a finite real number; got {value!r}")
+    return float(value)
+
+
+def _index(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (Integral, np.integer)) or value < 0:
+        raise ValueError(f"{name} must be an integer >= 0 (a coordinate index); got {value!r}")
+    return int(value)
+
+
+def _vector(name: str, value) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a vector of finite reals; got {value!r}") from None
+    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a non-empty 1-D vector of finite reals; got "
+                         f"shape {a.shape}")
+    return a
+
+
+@dataclass(frozen=True)
+class Harmonic:
+    """A forcing term amplitude * cos(frequency * t + phase) on coordinate ``dof``."""
+
+    dof: int
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+
+    def __post_init__(self):
+        s = object.__setattr__
+        s(self, "dof", _index("dof", self.dof))
+        s(self, "amplitude", _finite("amplitude", self.amplitude))
+        s(self, "frequency", _finite("frequency", self.frequency))
+        if self.frequency < 0:
+            raise ValueError(f"frequency must be >= 0; got {self.frequency!r}")
+        s(self, "phase", _finite("phase", self.phase))
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """A friction contact on coordinate ``dof`` or along a ``direction`` vector.
+
+    The contact acts on w = d . q' - belt (d = e_dof or ``direction``) and exerts the force
+    d * phi on the structure (phi from the friction law ``friction``).
+    """
+
+    dof: int | None = None
+    direction: tuple | None = None
+    belt: float = 0.0
+    friction: FrictionLaw | None = None
+
+    def __post_init__(self):
+        s = object.__setattr__
+        if (self.dof is None) == (self.direction is None):
+            raise ValueError("a Contact needs exactly one of dof= (a coordinate) or "
+                             "direction= (a vector)")
+        if self.dof is not None:
+            s(self, "dof", _index("dof", self.dof))
+        else:
+            d = _vector("direction", self.direction)
+            if not np.any(d):
+                raise ValueError("direction must not be the zero vector")
+            s(self, "direction", tuple(float(x) for x in d))
+        s(self, "belt", _finite("belt", self.belt))
+        if not isinstance(self.friction, FrictionLaw):
+            raise ValueError(f"friction must be a friction law (e.g. stickslip.friction."
+                             f"Coulomb(static=..., kinetic=...)); got {self.friction!r}")
+        if not hasattr(self.friction, "kinetic"):
+            raise ValueError(f"friction must have a constant kinetic level (Coulomb) for the "
+                             f"n-DOF engine; got {type(self.friction).__name__}")
+
+    def vector(self, n: int, name: str = "contact") -> np.ndarray:
+        """d, the contact's direction in R^n."""
+        if self.dof is not None:
+            if self.dof >= n:
+                raise ValueError(f"{name}.dof must be in [0, {n - 1}] (the system has {n} "
+                                 f"coordinates); got {self.dof}")
+            d = np.zeros(n)
+            d[self.dof] = 1.0
+            return d
+        if len(self.direction) != n:
+            raise ValueError(f"{name}.direction must have {n} entries (one per coordinate);"
+                             f" got {len(self.direction)}")
+        return np.array(self.direction)
+
+
+def _matrix(name: str, value, n: int | None, definite: bool) -> np.ndarray:
+    """A symmetric n x n matrix (a vector means its diagonal), positive definite or
+    semi-definite as asked, else a ValueError naming it."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a vector or a square matrix of reals") from None
+    if a.ndim == 1:
+        a = np.diag(a)
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
+        raise ValueError(f"{name} must be a vector (diagonal) or a square matrix; got shape "
+                         f"{a.shape}")
+    if n is not None and a.shape[0] != n:
+        raise ValueError(f"{name} must be {n} x {n} (mass is {n} x {n}); got {a.shape[0]} x "
+                         f"{a.shape[1]}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must have finite entries")
+    scale = max(np.abs(a).max(), 1e-300)
+    if np.abs(a - a.T).max() > SYM_TOL * scale:
+        i, j = np.unravel_index(np.argmax(np.abs(a - a.T)), a.shape)
+        raise ValueError(f"{name} must be symmetric; got {name}[{i},{j}]={a[i, j]!r} != "
+                         f"{name}[{j},{i}]={a[j, i]!r}")
+    a = 0.5 * (a + a.T)
+    low = float(np.linalg.eigvalsh(a).min())
+    if definite and low <= 1e-14 * scale:
+        raise ValueError(f"{name} must be positive definite; its smallest eigenvalue is "
+                         f"{low:.3g}")
+    if not definite and low < -1e-14 * scale:
+        raise ValueError(f"{name} must be positive semi-definite (>= 0); its smallest "
+                         f"eigenvalue is {low:.3g}")
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class System:
+    """A linear structure with friction contacts and harmonic forcing.
+
+    Parameters
+    ----------
+    mass : vector (diagonal) or symmetric positive-definite n x n matrix M
+    stiffness : symmetric positive-definite n x n matrix K (or its diagonal).  Definite, so
+        that every stick/slip mode has a bounded steady response (no free rigid-body mode).
+    damping : symmetric positive semi-definite C (or its diagonal); default zero
+    contacts : sequence of :class:`Contact` (at least one)
+    forcing : sequence of :class:`Harmonic` (default none)
+    """
+
+    mass: object
+    stiffness: object
+    damping: object = None
+    contacts: tuple = ()
+    forcing: tuple = ()
+    M: np.ndarray = field(init=False, repr=False)
+    K: np.ndarray = field(init=False, repr=False)
+    C: np.ndarray = field(init=False, repr=False)
+    D: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        s = object.__setattr__
+        M = _matrix("mass", self.mass, None, definite=True)
+        n = M.shape[0]
+        K = _matrix("stiffness", self.stiffness, n, definite=True)
+        C = (np.zeros((n, n)) if self.damping is None
+             else _matrix("damping", self.damping, n, definite=False))
+        contacts = tuple(self.contacts) if self.contacts is not None else ()
+        if not contacts:
+            raise ValueError("contacts must hold at least one Contact")
+        for i, c in enumerate(contacts):
+            if not isinstance(c, Contact):
+                raise ValueError(f"contacts[{i}] must be a stickslip.Contact; got {c!r}")
+        D = np.array([c.vector(n, f"contacts[{i}]") for i, c in enumerate(contacts)])
+        if np.linalg.matrix_rank(D) < len(contacts):
+            # dependent contacts stuck together would share their forces in no unique way
+            raise ValueError(f"contacts must act on independent directions (at most {n}, "
+                             f"no two on the same dof); got {len(contacts)} contacts whose "
+                             f"directions span {np.linalg.matrix_rank(D)} dimensions")
+        forcing = tuple(self.forcing) if self.forcing is not None else ()
+        for i, h in enumerate(forcing):
+            if not isinstance(h, Harmonic):
+                raise ValueError(f"forcing[{i}] must be a stickslip.Harmonic; got {h!r}")
+            if h.dof >= n:
+                raise ValueError(f"forcing[{i}].dof must be in [0, {n - 1}] (the system has "
+                                 f"{n} coordinates); got {h.dof}")
+        for name, v in (("M", M), ("K", K), ("C", C), ("D", D)):
+            v.setflags(write=False)
+            s(self, name, v)
+        s(self, "contacts", contacts)
+        s(self, "forcing", forcing)
+
+    @property
+    def n(self) -> int:
+        """Number of coordinates (degrees of freedom)."""
+        return self.M.shape[0]
+
+    @property
+    def belts(self) -> np.ndarray:
+        return np.array([c.belt for c in self.contacts])
+
+    @property
+    def static(self) -> np.ndarray:
+        """Each contact's static limit mu_c(0)."""
+        return np.array([c.friction.static_limit for c in self.contacts])
+
+    @property
+    def kinetic(self) -> np.ndarray:
+        return np.array([c.friction.kinetic for c in self.contacts])
+
+    def force(self, t) -> np.ndarray:
+        """f(t), shape (n,) + shape(t)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros((self.n,) + t.shape)
+        for h in self.forcing:
+            out[h.dof] += h.amplitude * np.cos(h.frequency * t + h.phase)
+        return out
+
+    def energy(self, q, v) -> np.ndarray:
+        """E = v.M v / 2 + q.K q / 2 (columns of q, v are states)."""
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        return 0.5 * (np.einsum("i...,ij,j...->...", v, self.M, v)
+                      + np.einsum("i...,ij,j...->...", q, self.K, q))
+
+
+def from_oscillator(osc) -> System:
+    """The seed's one-mass oscillator as a System: x'' + lam x' + x = friction + F(tau)."""
+    from .friction import Coulomb
+    amps, mults, phases = osc.harmonics()
+    return System(mass=[1.0], stiffness=[1.0], damping=[osc.lam],
+                  contacts=[Contact(dof=0, belt=osc.xv,
+                                    friction=Coulomb(static=osc.xfs, kinetic=osc.xfk))],
+                  forcing=[Harmonic(0, a, n * osc.omega, p)
+                           for a, n, p in zip(amps, mults, phases)])
