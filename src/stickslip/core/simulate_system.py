@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._kernels.ndof import FOUND, NO_EVENT, first_event
+from .._kernels.ndof import FOUND, NO_EVENT, evaluate, first_event
 from ._modes import ModeCache
 from ._runner import check_count
 from .model import _real
@@ -34,7 +34,9 @@ from .system import System
 __all__ = ["simulate_system", "SystemEvents", "SystemTrajectory"]
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
-REL_TOL = 1e-11         # switching functions within REL_TOL of their scale are at zero
+REL_TOL = 1e-11         # mode resolution: forces and speeds within REL_TOL are at their limit
+ZERO_TOL = 64 * 2.0 ** -52   # switching functions within this of their scale are at zero
+                             # (rounding: a wider net would move a nearby event onto this one)
 
 
 @dataclass(frozen=True, repr=False)
@@ -180,6 +182,15 @@ class _Run:
             self.ev.append((t, kind, c, q.copy(), v.copy()))
 
 
+def _values(k, u):
+    """Every switching function and its derivative at u (the kernel's own evaluation)."""
+    nf = k["p"].size
+    g, g1, z = np.empty(nf), np.empty(nf), np.empty(k["c0"].size)
+    evaluate(u, k["lam"], k["acoef"], k["p"], k["l"], k["P"], k["w"], k["modal"], k["A"],
+             k["L"], k["LA"], k["c0"], z, g, g1)
+    return g, g1
+
+
 def _start(system: System, q0, v0):
     n = system.n
     q0 = np.array(q0, dtype=float) if q0 is not None else np.zeros(n)
@@ -243,8 +254,10 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
         t_ev = seg.t0 + u
         y = seg.outputs(u)[:, 0]
         q, v = y[:system.n], y[system.n:2 * system.n]
-        g = rows @ y + consts
-        at_zero = {j for j in range(len(g)) if g[j] <= REL_TOL * k["scale"][j]} | {i}
+        g, g1 = _values(k, u)
+        # functions at zero and not moving away from it switch together with i
+        at_zero = {j for j in range(len(g)) if g[j] <= ZERO_TOL * k["scale"][j]
+                   and g1[j] <= 0.0} | {i}
         stick = sorted({labels[j][0] for j in at_zero if labels[j][1] == 0.0})
         release = sorted({labels[j] for j in at_zero if labels[j][1] != 0.0})
         n_before = len(run.ev)

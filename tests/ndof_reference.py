@@ -1,0 +1,112 @@
+"""An independent, slow reference for n-DOF friction systems (tests only).
+
+Full state (q, v), no null-space coordinates: in a mode (stuck set S, slip directions
+sigma) the contact forces of S are Lagrange multipliers lam solving
+D_S M^-1 D_S^T lam = -D_S M^-1 (f - C v - K q + f_slip), so that D_S v' = 0;
+solve_ivp (DOP853, rtol 1e-12) integrates segment by segment with terminal events
+(w_c = 0 for slipping contacts, mu_c -+ lam_c = 0 for stuck ones) and a mode switch of its
+own at each event.
+"""
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def forces(s, t, q, v, stuck, sigma):
+    """(acceleration, multipliers of the stuck contacts) in the mode (stuck, sigma)."""
+    Minv = np.linalg.inv(s.M)
+    F = s.force(t) - s.C @ v - s.K @ q
+    for c in range(len(s.contacts)):
+        if c not in stuck:
+            F = F - s.D[c] * s.kinetic[c] * sigma[c]
+    if stuck:
+        Ds = s.D[list(stuck)]
+        lam = np.linalg.solve(Ds @ Minv @ Ds.T, -Ds @ Minv @ F)
+        F = F + Ds.T @ lam
+    else:
+        lam = np.zeros(0)
+    return Minv @ F, lam
+
+
+def _mode_after(s, t, q, v, stuck, sigma):
+    """Consistent mode: release stuck contacts above their limit (largest first), try every
+    slipping contact at belt speed that accelerates back through zero as stuck."""
+    stuck, sigma = list(stuck), list(sigma)
+    for _ in range(20):
+        a, lam = forces(s, t, q, v, stuck, sigma)
+        over = [abs(lam[j]) - s.static[c] for j, c in enumerate(stuck)]
+        if over and max(over) > 1e-9:
+            j = int(np.argmax(over))
+            sigma[stuck[j]] = -np.sign(lam[j])
+            stuck.pop(j)
+            continue
+        w = s.D @ v - s.belts
+        back = [c for c in range(len(s.contacts)) if c not in stuck and abs(w[c]) < 1e-7
+                and sigma[c] * (s.D[c] @ a) < 0]
+        if not back:
+            return sorted(stuck), sigma
+        for c in back:
+            stuck.append(c)
+            sigma[c] = 0.0
+    raise RuntimeError("no consistent mode")
+
+
+def reference_events(s, t_end, q0, v0, rtol=1e-12):
+    """[(time, kind, contact), ...] of the motion from (q0, v0) at t = 0."""
+    n = s.n
+    t, y = 0.0, np.concatenate([q0, v0])
+    w = s.D @ v0 - s.belts
+    stuck = [c for c in range(len(w)) if abs(w[c]) < 1e-12]
+    sigma = [0.0 if c in stuck else float(np.sign(w[c])) for c in range(len(w))]
+    stuck, sigma = _mode_after(s, t, y[:n], y[n:], stuck, sigma)
+    out = []
+    while t < t_end:
+        def rhs(tt, yy, stuck=stuck, sigma=sigma):
+            a, _ = forces(s, tt, yy[:n], yy[n:], stuck, sigma)
+            return np.concatenate([yy[n:], a])
+        evs = []
+        for c in range(len(s.contacts)):
+            if c in stuck:
+                j = stuck.index(c)
+                for sg in (-1.0, 1.0):
+                    def ev(tt, yy, j=j, c=c, sg=sg, stuck=stuck, sigma=sigma):
+                        return s.static[c] + sg * forces(s, tt, yy[:n], yy[n:], stuck,
+                                                         sigma)[1][j]
+                    ev.terminal, ev.direction = True, -1
+                    evs.append(ev)
+            else:
+                def ev(tt, yy, c=c, sigma=sigma):
+                    return sigma[c] * (s.D[c] @ yy[n:] - s.belts[c])
+                ev.terminal, ev.direction = True, -1
+                evs.append(ev)
+        sol = solve_ivp(rhs, (t, t_end), y, method="DOP853", rtol=rtol, atol=1e-13,
+                        events=evs)
+        if sol.status != 1:
+            break
+        t = float(sol.t[-1])
+        y = sol.y[:, -1].copy()
+        before = (list(stuck), list(sigma))
+        w = s.D @ y[n:] - s.belts
+        cand_stuck, cand_sigma = list(stuck), list(sigma)
+        for c in range(len(s.contacts)):
+            if c not in stuck and abs(w[c]) < 1e-7:
+                cand_stuck.append(c)
+                cand_sigma[c] = 0.0
+        _, lam = forces(s, t, y[:n], y[n:], stuck, sigma)
+        for j, c in enumerate(stuck):
+            if abs(abs(lam[j]) - s.static[c]) < 1e-7 * (1 + s.static[c]):
+                cand_stuck.remove(c)
+                cand_sigma[c] = -np.sign(lam[j])
+        stuck, sigma = _mode_after(s, t, y[:n], y[n:], sorted(cand_stuck), cand_sigma)
+        for c in stuck:                     # on the belt exactly
+            if c not in before[0]:
+                y[n:] += s.D[c] * (s.belts[c] - s.D[c] @ y[n:]) / (s.D[c] @ s.D[c])
+        for c in range(len(s.contacts)):
+            was, now = c in before[0], c in stuck
+            if was and not now:
+                out.append((t, "stick-slip", c))
+            elif now and not was:
+                out.append((t, "slip-stick", c))
+            elif not now and before[1][c] != sigma[c]:
+                out.append((t, "reversal", c))
+    return out

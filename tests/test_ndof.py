@@ -1,0 +1,248 @@
+"""n-DOF friction systems (issue 22): System, Contact, Harmonic and simulate(System).
+
+Each test checks the engine against an independent method: the seed's 1-DOF engine, an
+independent solve_ivp reference with its own mode switching (tests/ndof_reference.py),
+mpmath's 30-digit matrix exponential of a formulation without null-space coordinates, and
+the energy balance by Gauss-Legendre quadrature.
+"""
+
+import mpmath
+import numpy as np
+import pytest
+from ndof_reference import forces, reference_events
+
+from stickslip import Contact, Harmonic, Oscillator, System, simulate
+from stickslip.core._modes import Mode
+from stickslip.friction import Coulomb
+
+TWO = dict(mass=[1.0, 1.2], stiffness=[[1.5, -0.5], [-0.5, 0.8]],
+           damping=[[0.05, 0.0], [0.0, 0.05]],
+           contacts=[Contact(dof=0, belt=1.0, friction=Coulomb(static=1.2, kinetic=0.8)),
+                     Contact(dof=1, belt=1.0, friction=Coulomb(static=1.6, kinetic=0.7))],
+           forcing=[Harmonic(dof=0, amplitude=0.6, frequency=1.3, phase=0.0)])  # the issue's
+# example with a smaller forcing: 12 and 5 sticks at the two contacts in 60 time units
+# three masses, one contact between masses 1 and 2 (a direction), two on belts
+THREE = dict(mass=[1.0, 0.8, 1.3],
+             stiffness=[[2.0, -0.6, 0.0], [-0.6, 1.6, -0.4], [0.0, -0.4, 1.1]],
+             damping=[0.02, 0.03, 0.04],
+             contacts=[Contact(dof=0, belt=0.8, friction=Coulomb(static=1.0, kinetic=0.6)),
+                       Contact(direction=(0.0, 1.0, -1.0), belt=0.0,
+                               friction=Coulomb(static=0.5, kinetic=0.3)),
+                       Contact(dof=2, belt=0.8, friction=Coulomb(static=1.1, kinetic=0.7))],
+             forcing=[Harmonic(dof=0, amplitude=0.8, frequency=0.9),
+                      Harmonic(dof=2, amplitude=0.6, frequency=1.7, phase=0.4)])
+
+
+def _events(tr):
+    return list(zip(tr.events.time, tr.events.kind, tr.events.contact))
+
+
+# -- a one-mass System is the seed's Oscillator -------------------------------------------
+@pytest.mark.parametrize("osc", [
+    Oscillator(lam=0.1),                                  # paper forcing, damped
+    Oscillator(lam=0.0, eta=0.9, u0=0.6),                 # undamped
+    Oscillator(lam=2.0, eta=0.5, u0=1.5),                 # critical: the safe (expm) path
+    Oscillator.general(0.7, (0.8, 0.5), (1, 3), (0.0, 1.1), lam=0.3, xv=-0.8),
+], ids=["damped", "undamped", "critical", "general"])
+def test_one_mass_system_matches_the_oscillator(osc):
+    t_end = 1500.0
+    one = simulate(osc, t_end)
+    gen = simulate(osc.system, t_end)
+    assert len(one.events) >= 20
+    assert list(gen.events.kind) == list(one.events.kind)
+    np.testing.assert_allclose(gen.events.time, one.events.time, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(gen.events.q[:, 0], one.events.x, rtol=0, atol=1e-10)
+    t = np.linspace(0.0, t_end, 777)
+    np.testing.assert_allclose(gen(t)[0, 0], one(t)[0], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(gen(t)[1, 0], one(t)[1], rtol=0, atol=1e-10)
+
+
+def test_the_critical_mode_takes_the_safe_path():
+    """A repeated eigenvalue (critical damping) is not diagonalised."""
+    s = Oscillator(lam=2.0).system
+    assert not Mode(s, ()).modal
+    assert Mode(Oscillator(lam=0.1).system, ()).modal
+
+
+# -- uncoupled copies ---------------------------------------------------------------------
+@pytest.mark.parametrize("x0", [(0.0, 0.0), (0.0, 0.7)], ids=["simultaneous", "apart"])
+def test_uncoupled_identical_masses_give_the_one_dof_events(x0):
+    osc = Oscillator(lam=0.1, eta=0.8, u0=0.5)
+    law = Coulomb(static=osc.xfs, kinetic=osc.xfk)
+    s = System(mass=[1.0, 1.0], stiffness=[1.0, 1.0], damping=[osc.lam, osc.lam],
+               contacts=[Contact(dof=i, belt=osc.xv, friction=law) for i in (0, 1)],
+               forcing=[Harmonic(i, 2 * osc.u0, osc.eta) for i in (0, 1)])  # u0 cos + u0 cos, M = N
+    tr = simulate(s, 600.0, q0=list(x0))
+    for c in (0, 1):
+        one = simulate(osc, 600.0, x0=x0[c])
+        mine = tr.events.contact == c
+        assert list(tr.events.kind[mine]) == list(one.events.kind)
+        np.testing.assert_allclose(tr.events.time[mine], one.events.time, rtol=0, atol=1e-11)
+    if x0[0] == x0[1]:        # both contacts switch together, recorded as two events
+        assert len(tr.events) == 2 * len(one.events)
+        np.testing.assert_array_equal(tr.events.time[0::2], tr.events.time[1::2])
+
+
+# -- against an independent solve_ivp reference ---------------------------------------------
+@pytest.mark.parametrize("params", [TWO, THREE], ids=["2dof", "3dof"])
+def test_against_solve_ivp(params):
+    s = System(**params)
+    tr = simulate(s, 60.0, q0=np.zeros(s.n))
+    ref = reference_events(s, 60.0, np.zeros(s.n), tr(0.0)[1])
+    mine = _events(tr)
+    assert [e[1:] for e in mine] == [e[1:] for e in ref]
+    np.testing.assert_allclose([e[0] for e in mine], [e[0] for e in ref], rtol=0, atol=1e-8)
+    for c in range(len(s.contacts)):                      # several sticks at every contact
+        assert np.sum((tr.events.contact == c) & (tr.events.kind == "slip-stick")) >= 2
+
+
+def test_dense_solution_keeps_stuck_contacts_on_their_belts():
+    s = System(**THREE)
+    tr = simulate(s, 60.0)
+    ev = tr.events
+    for i in range(len(ev) - 1):
+        c = ev.contact[i]
+        later = ev.time[i + 1:][ev.contact[i + 1:] == c]
+        if ev.kind[i] != "slip-stick" or not later.size or later[0] - ev.time[i] < 1e-6:
+            continue
+        t = np.linspace(ev.time[i], later[0], 9)
+        np.testing.assert_allclose(s.D[c] @ tr(t)[1], s.belts[c], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tr(ev.time)[0].T, ev.q, rtol=0, atol=1e-12)
+
+
+# -- the modal closed form against mpmath ---------------------------------------------------
+def _mp_state(s, stuck, sigma, t0, q0, v0, t1, dps=30):
+    """(q, v) at t1 from an augmented homogeneous system X = (q, v, 1, cos w t, sin w t)
+    in full coordinates with the constraint forces as multipliers, by mpmath.expm."""
+    mpmath.mp.dps = dps
+    n, H = s.n, len(s.forcing)
+    Minv = mpmath.inverse(mpmath.matrix(s.M.tolist()))
+    P = Minv
+    if stuck:
+        Ds = mpmath.matrix(s.D[list(stuck)].tolist())
+        P = Minv - Minv * Ds.T * mpmath.inverse(Ds * Minv * Ds.T) * Ds * Minv
+    dim = 2 * n + 1 + 2 * H
+    A = mpmath.zeros(dim, dim)
+    K, C = mpmath.matrix(s.K.tolist()), mpmath.matrix(s.C.tolist())
+    fs = mpmath.matrix([-sum(s.D[c][i] * s.kinetic[c] * sigma[c]
+                             for c in range(len(s.contacts)) if c not in stuck)
+                        for i in range(n)])
+    PK, PC, Pf = P * K, P * C, P * fs
+    for i in range(n):
+        A[i, n + i] = 1
+        for j in range(n):
+            A[n + i, j] = -PK[i, j]
+            A[n + i, n + j] = -PC[i, j]
+        A[n + i, 2 * n] = Pf[i]
+    for h, hm in enumerate(s.forcing):
+        ic, is_ = 2 * n + 1 + 2 * h, 2 * n + 2 + 2 * h
+        w = mpmath.mpf(hm.frequency)
+        A[ic, is_], A[is_, ic] = -w, w
+        ca, sa = hm.amplitude * mpmath.cos(hm.phase), hm.amplitude * mpmath.sin(hm.phase)
+        for i in range(n):      # a cos(w t + p) = ca cos(w t) - sa sin(w t)
+            A[n + i, ic] += P[i, hm.dof] * ca
+            A[n + i, is_] -= P[i, hm.dof] * sa
+    X = [mpmath.mpf(x) for x in q0] + [mpmath.mpf(x) for x in v0] + [1]
+    for hm in s.forcing:
+        X += [mpmath.cos(hm.frequency * mpmath.mpf(t0)), mpmath.sin(hm.frequency * mpmath.mpf(t0))]
+    Y = mpmath.expm(A * (mpmath.mpf(t1) - t0)) * mpmath.matrix(X)
+    return np.array([float(Y[i]) for i in range(2 * n)])
+
+
+@pytest.mark.parametrize("stuck", [(), (0,), (1,), (0, 1), (2,)])
+def test_mode_closed_form_against_mpmath(stuck):
+    s = System(**THREE)
+    rng = np.random.default_rng(5)
+    q0 = rng.normal(size=3)
+    v0 = rng.normal(size=3)
+    for c in stuck:                         # start on the belts of the stuck contacts
+        v0 += s.D[c] * (s.belts[c] - s.D[c] @ v0) / (s.D[c] @ s.D[c])
+    sigma = np.array([0.0 if c in stuck else (-1.0) ** c for c in range(3)])
+    t0, mode = 2.5, Mode(s, stuck)
+    seg = mode.segment(s, t0, q0, v0, sigma)
+    for u in (0.3, 2.0, 7.5):
+        exact = _mp_state(s, stuck, sigma, t0, q0, v0, t0 + u)
+        mine = seg.outputs(u)[:2 * s.n, 0]
+        np.testing.assert_allclose(mine, exact, rtol=0, atol=1e-12 * (1 + np.abs(exact).max()))
+
+
+# -- energy balance -------------------------------------------------------------------------
+def test_energy_balance():
+    """E(t) - E(0) = work of forcing + friction - dissipated by damping, the friction force
+    of a stuck contact from the reference's multipliers, by Gauss-Legendre quadrature."""
+    s = System(**THREE)
+    t_end = 40.0
+    tr = simulate(s, t_end)
+    ev = tr.events
+    cuts = np.unique(np.concatenate([[0.0], ev.time, [t_end]]))
+    x, wq = np.polynomial.legendre.leggauss(30)
+    # replay the modes from the events (a release at 0 is an event at t = 0)
+    stuck, sigma = set(range(3)), np.zeros(3)
+    work, i = 0.0, 0
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        while i < len(ev) and ev.time[i] <= a:
+            c = ev.contact[i]
+            if ev.kind[i] == "slip-stick":
+                stuck.add(c)
+                sigma[c] = 0.0
+            else:
+                stuck.discard(c)
+                w = s.D[c] @ tr(min(ev.time[i] + 1e-9, b))[1] - s.belts[c]
+                sigma[c] = np.sign(w)
+            i += 1
+        for piece in np.linspace(a, b, int(np.ceil(b - a)) + 1)[:-1]:
+            hi = min(piece + (b - a) / max(int(np.ceil(b - a)), 1), b)
+            tt = 0.5 * (hi - piece) * x + 0.5 * (hi + piece)
+            st = tr(tt)
+            for k, t in enumerate(tt):
+                q, v = st[0][:, k], st[1][:, k]
+                _, lam = forces(s, t, q, v, sorted(stuck), sigma)
+                phi = np.array([-s.kinetic[c] * sigma[c] for c in range(3)])
+                for j, c in enumerate(sorted(stuck)):
+                    phi[c] = lam[j]
+                power = v @ s.force(t) - v @ s.C @ v + phi @ (s.D @ v)
+                work += 0.5 * (hi - piece) * wq[k] * power
+    end = tr(t_end)
+    dE = s.energy(end[0], end[1]) - s.energy(np.zeros(3), tr(0.0)[1])
+    assert abs(dE - work) <= 1e-10 * max(1.0, abs(dE))
+
+
+# -- start and bad input --------------------------------------------------------------------
+def test_a_stuck_start_above_static_is_released_at_once():
+    s = System(**TWO)
+    tr = simulate(s, 5.0, q0=[3.0, 0.0])            # spring force 4.5 > static 1.2
+    assert tr.events.time[0] == 0.0 and tr.events.kind[0] == "stick-slip"
+    assert tr.events.contact[0] == 0
+
+
+def _two(**changes):
+    return System(**{**TWO, **changes})
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: _two(stiffness=[[1.5, -0.5], [-0.4, 0.8]]), "stiffness must be symmetric"),
+    (lambda: _two(mass=[[1.0, 2.0], [2.0, 1.0]]), "mass must be positive definite"),
+    (lambda: _two(damping=[[0.0, 0.1], [0.1, 0.0]]), "damping must be positive semi"),
+    (lambda: _two(stiffness=[1.0, 2.0, 3.0]), "stiffness must be 2 x 2"),
+    (lambda: _two(contacts=[Contact(dof=2, belt=1.0, friction=Coulomb())]),
+     r"contacts\[0\].dof must be in \[0, 1\]"),
+    (lambda: _two(contacts=[Contact(direction=(1.0, 0.0, 0.0), friction=Coulomb())]),
+     r"contacts\[0\].direction must have 2 entries"),
+    (lambda: _two(contacts=[Contact(dof=0, friction=Coulomb())] * 2), "independent"),
+    (lambda: _two(contacts=[]), "contacts must hold at least one"),
+    (lambda: _two(forcing=[Harmonic(dof=3, amplitude=1.0, frequency=1.0)]),
+     r"forcing\[0\].dof must be in \[0, 1\]"),
+    (lambda: Contact(dof=0, direction=(1.0,), friction=Coulomb()), "exactly one of dof"),
+    (lambda: Contact(dof=0, friction=None), "friction must be a friction law"),
+    (lambda: Harmonic(dof=0, amplitude=1.0, frequency=-1.0), "frequency must be >= 0"),
+    (lambda: simulate(_two(), 1.0, q0=[0.0, 0.0, 0.0]), "q0 must be a finite vector of 2"),
+    (lambda: simulate(_two(), 1.0, v0=[0.0]), "v0 must be a finite vector of 2"),
+    (lambda: simulate(_two(), -1.0), "t_end must be >= t0"),
+    (lambda: simulate(System(mass=[1.0], stiffness=[1.0],
+                             contacts=[Contact(dof=0, belt=5.0, friction=Coulomb(1.0, 0.5))],
+                             forcing=[Harmonic(0, 1.0, 1.0)]), 10.0, v0=[0.0]),
+     "resonance"),
+])
+def test_bad_input_names_the_parameter(make, words):
+    with pytest.raises(ValueError, match=words):
+        make()
