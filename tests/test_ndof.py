@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from ndof_reference import forces, reference_events
 
-from stickslip import Contact, Harmonic, Oscillator, System, simulate
+from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov_spectrum,
+                       simulate)
 from stickslip.core._modes import Mode
 from stickslip.friction import Coulomb
 
@@ -246,3 +247,47 @@ def _two(**changes):
 def test_bad_input_names_the_parameter(make, words):
     with pytest.raises(ValueError, match=words):
         make()
+
+
+# -- the exact tangent flow and the Lyapunov spectrum --------------------------------------
+@pytest.mark.parametrize("params", [TWO, THREE], ids=["2dof", "3dof"])
+def test_flow_jacobian_against_finite_differences(params):
+    """Flow Jacobians of the modes and saltation matrices of the events, multiplied, are the
+    derivative of the final state (central differences, same event sequence)."""
+    s = System(**params)
+    n = s.n
+    q0, v0 = np.full(n, 0.1), np.array([-0.3, 0.2, -0.5][:n])      # a start in slip
+    tr = simulate(s, 25.0, q0=q0, v0=v0)
+    assert {"slip-stick", "stick-slip"} <= set(tr.events.kind)
+    J, fd, eps = tr.jacobian(), np.empty((2 * n, 2 * n)), 1e-6
+    for j in range(2 * n):
+        d = np.zeros(2 * n)
+        d[j] = eps
+        a = simulate(s, 25.0, q0=q0 + d[:n], v0=v0 + d[n:])
+        b = simulate(s, 25.0, q0=q0 - d[:n], v0=v0 - d[n:])
+        assert list(a.events.kind) == list(b.events.kind) == list(tr.events.kind)
+        fd[:, j] = (np.concatenate(a.final[1:3]) - np.concatenate(b.final[1:3])) / (2 * eps)
+    np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7 * max(1.0, np.abs(fd).max()))
+
+
+def test_slip_only_spectrum_sums_to_minus_the_damping_trace():
+    """Belts far faster than the masses: no event, the spectrum is the real parts of the
+    eigenvalues of the free mode, summing to -trace(M^-1 C)."""
+    params = dict(THREE, contacts=[Contact(dof=0, belt=50.0, friction=Coulomb(1.0, 0.6)),
+                                   Contact(dof=2, belt=-50.0, friction=Coulomb(1.1, 0.7))])
+    s = System(**params)
+    r = lyapunov_spectrum(s, n=50, transient=2)
+    assert r.exponents.sum() == pytest.approx(-np.trace(np.linalg.solve(s.M, s.C)),
+                                              rel=0, abs=1e-10)
+    lam = np.sort(np.linalg.eigvals(Mode(s, ()).A).real)[::-1]
+    np.testing.assert_allclose(r.exponents, lam, rtol=0, atol=2e-3)
+
+
+def test_one_mass_spectrum_is_the_map_exponent():
+    """A one-mass System's largest exponent is the seed's flow exponent A / <dtau> (from
+    H', a different derivation); the other is -inf (a stick forgets the velocity)."""
+    osc = Oscillator(eta=0.55, u0=1.0, lam=0.05)
+    r = lyapunov_spectrum(osc, n=100, transient=50)
+    ref = lyapunov(osc, n=1000, transient=200)
+    assert r.exponents[0] == pytest.approx(ref.flow_exponent, rel=1e-8)
+    assert r.exponents[1] == -np.inf

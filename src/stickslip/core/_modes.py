@@ -65,6 +65,7 @@ class Mode:
         self.Lz = np.vstack([np.hstack([Z, Zo]), np.hstack([Zo, Z]), La, Lphi])
         self.J = np.vstack([np.zeros((2 * n, n)), Z @ N, Y.T @ (M @ Z @ N - np.eye(n))])
         self._eig(system)
+        self._tangent(system)
         freqs = np.array([h.frequency for h in system.forcing])
         self.R = []                                # (i w I - A)^-1 B per harmonic
         for i, w in enumerate(freqs):
@@ -92,6 +93,37 @@ class Mode:
         pos = self.modal and np.any(lam.real > 0)
         self.window = (1.0 / max(np.abs(lam).max(), 1e-300) if pos else np.inf) \
             if self.modal else 1.0 / max(norm, 1e-300)
+
+    def _tangent(self, system):
+        """The linear maps of perturbations: state (q, v) -> outputs, and the flow.
+
+        Gy = d(q, q', q'', phi_S)/d(q, v) at any time of the mode (the outputs are affine
+        in the state; the stuck velocities are the belts', so their perturbations vanish).
+        Perturbations move as ds = D_S dq (constant) and dz(u) = e^{A u}(dz0 - Gs ds) + Gs ds,
+        Gs = A^-1 B K Y (the shift of the steady response with the stuck positions).
+        """
+        n, m, k = system.n, self.m, len(self.stuck)
+        Y, Z, K = self.Y, self.Z, system.K
+        O = np.zeros((m, n))
+        self.Pz = np.block([[self.LZ, O], [O, self.LZ]])          # (2m, 2n)
+        self.Ps = np.hstack([self.Ds, np.zeros((k, n))])           # (k, 2n)
+        self.Gs = self.Ainv @ self.B @ K @ Y if m else np.zeros((0, k))
+        extra = np.zeros((3 * n + k, 2 * n))
+        extra[:n, :n] = Y @ self.Ds
+        self.Gy = self.Lz @ self.Pz + self.J @ np.hstack([-K @ Y @ self.Ds, np.zeros((n, n))]) \
+            + extra
+
+    def flow_jacobian(self, u: float) -> np.ndarray:
+        """d(q, v)(t0 + u) / d(q, v)(t0) in this mode (2n x 2n; a projection at u = 0)."""
+        n, m = self.Z.shape[0], self.m
+        Yq = np.vstack([self.Y, np.zeros((n, len(self.stuck)))])
+        out = Yq @ self.Ps
+        if m:
+            E = sla.expm(self.A * u)
+            Zb = np.block([[self.Z, np.zeros((n, m))], [np.zeros((n, m)), self.Z]])
+            dz = E @ (self.Pz - self.Gs @ self.Ps) + self.Gs @ self.Ps
+            out = out + Zb @ dz
+        return out
 
     # -- one segment -------------------------------------------------------------------
     def segment(self, system, t0, q0, v0, sigma):

@@ -73,6 +73,37 @@ class SystemTrajectory(_ShortRepr):
     stop_reason: str | None
     start: float = 0.0
     _segments: list = field(default_factory=list, repr=False, compare=False)
+    _saltations: list = field(default_factory=list, repr=False, compare=False)
+
+    def tangent_pieces(self, cuts=()):
+        """The exact Jacobian of the flow as a product, piece by piece.
+
+        Yields (t_a, t_b, matrix) in time order from ``start`` to ``final``: the saltation
+        matrix of each event (t_a = t_b, the event time) and the flow Jacobian of each piece
+        of a segment between its start, the times ``cuts`` inside it and its end, so that
+        d(q, v)(final) / d(q, v)(start) is the product of all (the last one leftmost).
+        A simultaneous switch of several contacts takes the saltation of the one that
+        triggered it (the map is not differentiable there).
+        """
+        segs, ends = self._segments, [s.t0 for s in self._segments[1:]] + [self.final[0]]
+        cuts = np.sort(np.asarray(cuts, float))
+        for k, (seg, end) in enumerate(zip(segs, ends)):
+            if self._saltations[k] is not None and seg.t0 >= self.start:
+                yield seg.t0, seg.t0, self._saltations[k]
+            a = max(seg.t0, self.start)
+            inside = cuts[(cuts > a) & (cuts < end)]
+            for b in [*inside, end]:
+                if b > a:
+                    yield a, b, seg.mode.flow_jacobian(b - a)
+                    a = b
+
+    def jacobian(self) -> np.ndarray:
+        """d(q, v)(final) / d(q, v)(start), exact (2n x 2n)."""
+        n = self._segments[0].mode.Z.shape[0]
+        J = np.eye(2 * n)
+        for _, _, m in self.tangent_pieces():
+            J = m @ J
+        return J
 
     def __call__(self, t) -> np.ndarray:
         tq = np.asarray(t, dtype=float)
@@ -104,6 +135,18 @@ class _Run:
         self.modes = ModeCache(system)
         self.ev = []                       # (time, kind, contact, q, v)
         self.segments = []
+        self.saltations = []               # per segment: the event's matrix (None: first)
+
+    def saltation(self, old, u, row, g1, new) -> np.ndarray:
+        """S = I + (f+ - f-) grad g^T / g' at the event that ended ``old`` at u (g the
+        triggering switching function, row its output row; f = (q', q'') before/after)."""
+        n = self.s.n
+        y_old = old.outputs(u)[:, 0]
+        y_new = new.outputs(0.0)[:, 0]
+        f_old = y_old[n:3 * n]
+        f_new = y_new[n:3 * n]
+        grad = row @ old.mode.Gy
+        return np.eye(2 * n) + np.outer(f_new - f_old, grad) / g1
 
     # -- one segment's switching functions ----------------------------------------------
     def functions(self, stuck, sigma):
@@ -234,11 +277,12 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     stuck, sigma = run.resolve(t0, q, v, tuple(at_belt), sigma, (), ())
     run.ev = [e for e in run.ev if e[1] == "stick-slip"]     # a release at t0, as today
     t, stop, u_start, grazes = t0, None, 0.0, 0
-    seg = None
+    seg = ended = None
     while t < t_end:
         if seg is None:
             seg = run.modes(stuck).segment(system, t, q, v, sigma)
             run.segments.append(seg)
+            run.saltations.append(None if ended is None else run.saltation(*ended, seg))
         rows, consts, labels = run.functions(stuck, sigma)
         k = seg.switching(system, rows, consts)
         status, u, i, _ = first_event(t, u_start, t_end - t, k["lam"], k["acoef"], k["p"],
@@ -272,6 +316,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
             u_start = u + 2.0 ** grazes * 4e-16 * (1.0 + abs(t_ev))
             continue
         grazes = 0
+        ended = (seg, u, rows[i], g1[i])
         stuck, sigma, t, u_start, seg = new_stuck, new_sigma, t_ev, 0.0, None
         if len(run.ev) >= max_events and len(run.ev) > n_before:
             stop = "max_events reached"
@@ -279,6 +324,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     if seg is None:
         seg = run.modes(stuck).segment(system, t, q, v, sigma)
         run.segments.append(seg)
+        run.saltations.append(None if ended is None else run.saltation(*ended, seg))
     t_fin = t if stop else t_end
     qf, vf = _dense(run.segments, np.array(t_fin))
     return _result(system, run, t0 + transient, t_fin, qf, vf, stuck, stop, dt)
@@ -304,7 +350,7 @@ def _result(system, run, t_keep, t_fin, qf, vf, stuck, stop, dt):
     st = _dense(run.segments, ts) if ts.size else np.empty((2, n, 0))
     return SystemTrajectory(events=events, t=ts, q=st[0].T, v=st[1].T,
                             final=(t_fin, qf, vf, stuck), stop_reason=stop, start=t_keep,
-                            _segments=run.segments)
+                            _segments=run.segments, _saltations=run.saltations)
 
 
 def as_system(model) -> System:

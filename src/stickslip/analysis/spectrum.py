@@ -1,0 +1,89 @@
+"""The Lyapunov spectrum of an n-DOF friction system: all 2n exponents per unit time.
+
+Benettin's method on the exact tangent flow: the Jacobian of the motion is a product of
+the modes' flow Jacobians (closed form, ``Mode.flow_jacobian``) and of the saltation
+matrices of the events (``SystemTrajectory.tangent_pieces``); an orthonormal frame is
+carried through it and re-orthonormalised (QR) after every factor, and the exponents are
+the mean growth rates ln |R_ii| per unit time.  A stick makes the tangent flow singular (a
+stuck coordinate forgets its velocity): an exponent whose R_ii vanished is -inf.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core._runner import check_count
+from ..core.model import _real
+from ..core.simulate_system import as_system, simulate_system
+from ..core.solution import _ShortRepr
+
+__all__ = ["lyapunov_spectrum", "SpectrumResult"]
+
+COLLAPSED = 1e-12       # |R_ii| below this (relative to the frame) is a lost direction
+
+
+@dataclass(frozen=True, repr=False)
+class SpectrumResult(_ShortRepr):
+    """Result of :func:`lyapunov_spectrum`.
+
+    exponents : the 2n exponents per unit time, largest first (-inf: a direction lost in
+    a stick);  error : per exponent, half the spread of its running estimate over the last
+    half of the periods (a convergence estimate);  running : (periods, 2n) the estimates
+    after each period;  period : the time of one period;  n : periods used;  stop_reason :
+    as for simulate.
+    """
+    exponents: np.ndarray
+    error: np.ndarray
+    running: np.ndarray
+    period: float
+    n: int
+    stop_reason: str | None
+
+
+def _period(system) -> float:
+    """The first harmonic's period, or one time unit without forcing."""
+    for h in system.forcing:
+        if h.frequency > 0:
+            return 2.0 * math.pi / h.frequency
+    return 1.0
+
+
+def lyapunov_spectrum(system, n: int = 1000, transient: int = 100, q0=None, v0=None,
+                      t0: float = 0.0) -> SpectrumResult:
+    """All 2n Lyapunov exponents of ``system`` (a System, or an Oscillator) per unit time.
+
+    n, transient : periods of the first harmonic (one time unit without forcing) averaged
+    over and skipped first;  q0, v0, t0 : the start, as for ``simulate``.
+    """
+    system = as_system(system)
+    n = check_count("n", n)
+    transient = check_count("transient", transient, lo=0)
+    t0 = _real("t0", t0)
+    T = _period(system)
+    t_keep = t0 + transient * T
+    tr = simulate_system(system, t_keep + n * T, q0, v0, t0, transient=transient * T)
+    cuts = t_keep + T * np.arange(1, n + 1)
+    dim = 2 * system.n
+    Q, logs, running, k = np.eye(dim), np.zeros(dim), [], 0
+    for _, b, factor in tr.tangent_pieces(cuts[:-1]):
+        Q, R = np.linalg.qr(factor @ Q)
+        d = np.abs(np.diag(R))
+        with np.errstate(divide="ignore"):
+            logs += np.where(d > COLLAPSED, np.log(np.maximum(d, 1e-300)), -np.inf)
+        while k < len(cuts) and b >= cuts[k] * (1 - 1e-15):
+            running.append(logs / (cuts[k] - t_keep))
+            k += 1
+    span = float(tr.final[0]) - t_keep
+    exps = logs / span if span > 0 else np.full(dim, np.nan)
+    running = np.array(running).reshape(-1, dim)
+    tail = running[len(running) // 2:]
+    with np.errstate(invalid="ignore"):
+        err = (0.5 * (tail.max(axis=0) - tail.min(axis=0)) if len(tail) > 1
+               else np.full(dim, np.nan))
+    err = np.where(np.isneginf(exps), 0.0, err)
+    order = np.argsort(-exps, kind="stable")
+    return SpectrumResult(exponents=exps[order], error=err[order], running=running[:, order],
+                          period=T, n=len(running), stop_reason=tr.stop_reason)
