@@ -13,6 +13,7 @@ from ndof_reference import forces, reference_events
 
 from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov_spectrum,
                        simulate)
+from stickslip.analysis.system_map import stroboscopic_map
 from stickslip.core._modes import Mode
 from stickslip.friction import Coulomb
 
@@ -291,3 +292,21 @@ def test_one_mass_spectrum_is_the_map_exponent():
     ref = lyapunov(osc, n=1000, transient=200)
     assert r.exponents[0] == pytest.approx(ref.flow_exponent, rel=1e-8)
     assert r.exponents[1] == -np.inf
+
+
+def test_stroboscopic_map_jacobian_against_finite_differences():
+    """P^3 of the 2-DOF system from a state in slip: the exact Jacobian (flow Jacobians and
+    saltation matrices over three periods) against central differences."""
+    s = System(**TWO)
+    q0, v0, t0 = np.array([0.1, 0.1]), np.array([-0.3, 0.2]), 1.0
+    step = stroboscopic_map(s, q0, v0, t0=t0, periods=3)
+    assert step.events >= 4
+    eps, n = 1e-6, s.n
+    fd = np.empty((2 * n, 2 * n))
+    for j in range(2 * n):
+        d = np.zeros(2 * n)
+        d[j] = eps
+        a = stroboscopic_map(s, q0 + d[:n], v0 + d[n:], t0=t0, periods=3)
+        b = stroboscopic_map(s, q0 - d[:n], v0 - d[n:], t0=t0, periods=3)
+        fd[:, j] = (np.concatenate([a.q, a.v]) - np.concatenate([b.q, b.v])) / (2 * eps)
+    np.testing.assert_allclose(step.jacobian, fd, rtol=0, atol=1e-7 * max(1, np.abs(fd).max()))
