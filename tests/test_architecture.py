@@ -32,7 +32,7 @@ LAYERS = {"_kernels": 0, "_version": 0, "core": 1, "analysis": 2, "sweeps": 3, "
           "face": 5}
 TOP = 6
 # top-level modules that only give a public name to what a layer below holds
-PUBLIC_NAMES = {"__main__", "friction"}
+PUBLIC_NAMES = {"__main__", "friction", "models"}
 
 
 def _name(path: Path, root: Path) -> str:

@@ -16,6 +16,7 @@ from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov
 from stickslip.analysis.system_map import stroboscopic_map
 from stickslip.core._modes import Mode
 from stickslip.friction import Coulomb
+from stickslip.models import spring_block_chain
 
 TWO = dict(mass=[1.0, 1.2], stiffness=[[1.5, -0.5], [-0.5, 0.8]],
            damping=[[0.05, 0.0], [0.0, 0.05]],
@@ -310,3 +311,28 @@ def test_stroboscopic_map_jacobian_against_finite_differences():
         b = stroboscopic_map(s, q0 - d[:n], v0 - d[n:], t0=t0, periods=3)
         fd[:, j] = (np.concatenate([a.q, a.v]) - np.concatenate([b.q, b.v])) / (2 * eps)
     np.testing.assert_allclose(step.jacobian, fd, rtol=0, atol=1e-7 * max(1, np.abs(fd).max()))
+
+
+# -- the Burridge-Knopoff chain ------------------------------------------------------------
+def test_spring_block_chain_against_solve_ivp():
+    """Four blocks, every contact sticking several times, many stuck at once: the event
+    sequence and times of the independent reference."""
+    s = spring_block_chain(4, coupling=0.3, leaf=0.5, driver_speed=0.1, static=1.0,
+                           kinetic=0.7, damping=0.05)
+    q0 = np.linalg.solve(s.K, np.random.default_rng(3).uniform(-0.9, 0.9, 4))  # all stuck
+    tr = simulate(s, 80.0, q0=q0)
+    ref = reference_events(s, 80.0, q0, tr(0.0)[1])
+    assert [e[1:] for e in _events(tr)] == [e[1:] for e in ref]
+    np.testing.assert_allclose(tr.events.time, [e[0] for e in ref], rtol=0, atol=1e-8)
+    for c in range(4):
+        assert np.sum((tr.events.contact == c) & (tr.events.kind == "slip-stick")) >= 4
+    np.testing.assert_allclose(tr(0.0)[1], -0.1)          # stuck on the floor: x' = 0
+
+
+@pytest.mark.parametrize("kw, words", [(dict(n_blocks=0), "n_blocks must be an integer"),
+                                        (dict(n_blocks=3, leaf=0.0), "leaf must be > 0"),
+                                        (dict(n_blocks=3, static=0.5, kinetic=0.8),
+                                         "static must be >= kinetic")])
+def test_spring_block_chain_bad_input(kw, words):
+    with pytest.raises(ValueError, match=words):
+        spring_block_chain(**kw)
