@@ -89,7 +89,7 @@ class SystemTrajectory(_ShortRepr):
         cuts = np.sort(np.asarray(cuts, float))
         for k, (seg, end) in enumerate(zip(segs, ends)):
             if self._saltations[k] is not None and seg.t0 >= self.start:
-                yield seg.t0, seg.t0, self._saltations[k]
+                yield seg.t0, seg.t0, saltation(*self._saltations[k], seg)
             a = max(seg.t0, self.start)
             inside = cuts[(cuts > a) & (cuts < end)]
             for b in [*inside, end]:
@@ -114,6 +114,16 @@ class SystemTrajectory(_ShortRepr):
         return _dense(self._segments, tq)
 
 
+def saltation(old, u, row, g1, new) -> np.ndarray:
+    """S = I + (f+ - f-) grad g^T / g' at the event that ended ``old`` at u (g the
+    triggering switching function, row its output row, g' its rate; f = (q', q'') just
+    before, from ``old``, and just after, from ``new``)."""
+    n = old.mode.Z.shape[0]
+    f_old = old.outputs(u)[n:3 * n, 0]
+    f_new = new.outputs(0.0)[n:3 * n, 0]
+    return np.eye(2 * n) + np.outer(f_new - f_old, row @ old.mode.Gy) / g1
+
+
 def _dense(segments, tq) -> np.ndarray:
     """The state at the times tq from the segments' closed forms."""
     starts = np.array([s.t0 for s in segments])
@@ -135,18 +145,8 @@ class _Run:
         self.modes = ModeCache(system)
         self.ev = []                       # (time, kind, contact, q, v)
         self.segments = []
-        self.saltations = []               # per segment: the event's matrix (None: first)
-
-    def saltation(self, old, u, row, g1, new) -> np.ndarray:
-        """S = I + (f+ - f-) grad g^T / g' at the event that ended ``old`` at u (g the
-        triggering switching function, row its output row; f = (q', q'') before/after)."""
-        n = self.s.n
-        y_old = old.outputs(u)[:, 0]
-        y_new = new.outputs(0.0)[:, 0]
-        f_old = y_old[n:3 * n]
-        f_new = y_new[n:3 * n]
-        grad = row @ old.mode.Gy
-        return np.eye(2 * n) + np.outer(f_new - f_old, grad) / g1
+        self.saltations = []               # per segment: its event's (old, u, row, g1) or None
+        self.last = None                   # the segment resolve() ended on
 
     # -- one segment's switching functions ----------------------------------------------
     def functions(self, stuck, sigma):
@@ -209,6 +209,7 @@ class _Run:
             for c in back:
                 sigma[c] = 0.0
         self._record(t, q, v, before, (tuple(stuck), tuple(sigma)))
+        self.last = seg
         return tuple(stuck), sigma
 
     def _record(self, t, q, v, before, after):
@@ -280,9 +281,9 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     seg = ended = None
     while t < t_end:
         if seg is None:
-            seg = run.modes(stuck).segment(system, t, q, v, sigma)
+            seg = run.last
             run.segments.append(seg)
-            run.saltations.append(None if ended is None else run.saltation(*ended, seg))
+            run.saltations.append(ended)
         rows, consts, labels = run.functions(stuck, sigma)
         k = seg.switching(system, rows, consts)
         status, u, i, _ = first_event(t, u_start, t_end - t, k["lam"], k["acoef"], k["p"],
@@ -322,9 +323,8 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
             stop = "max_events reached"
             break
     if seg is None:
-        seg = run.modes(stuck).segment(system, t, q, v, sigma)
-        run.segments.append(seg)
-        run.saltations.append(None if ended is None else run.saltation(*ended, seg))
+        run.segments.append(run.last)
+        run.saltations.append(ended)
     t_fin = t if stop else t_end
     qf, vf = _dense(run.segments, np.array(t_fin))
     return _result(system, run, t0 + transient, t_fin, qf, vf, stuck, stop, dt)
