@@ -55,6 +55,12 @@ class SystemEvents(_ShortRepr):
     def __len__(self) -> int:
         return len(self.time)
 
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{int(np.sum(self.kind == k))} {k}"
+                           for k in ("slip-stick", "stick-slip", "reversal"))
+        span = f"; t in [{self.time[0]:.6g}, {self.time[-1]:.6g}]" if len(self) else ""
+        return f"SystemEvents({len(self)} events: {counts}{span})"
+
 
 @dataclass(frozen=True, repr=False)
 class SystemTrajectory(_ShortRepr):
