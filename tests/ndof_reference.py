@@ -11,6 +11,35 @@ own at each event.
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from stickslip import Contact, Harmonic, System
+from stickslip.friction import Coulomb
+
+
+def random_system(rng):
+    """A random system of n <= 4 masses (SPD M, K; diagonal damping), 1..n contacts on
+    coordinates or on relative motions, 0..2 harmonics; None when the draw is refused."""
+    n = int(rng.integers(1, 5))
+    A, B = rng.normal(size=(n, n)), rng.normal(size=(n, n))
+    M, K = A @ A.T / n + 0.5 * np.eye(n), B @ B.T / n + 0.5 * np.eye(n)
+    C = np.diag(rng.uniform(0, 0.1, n))
+    contacts = []
+    for d in rng.permutation(n)[:int(rng.integers(1, n + 1))]:
+        static = rng.uniform(0.3, 1.5)
+        law = Coulomb(static, static * rng.uniform(0.4, 0.95))
+        if rng.random() < 0.25 and n > 1:
+            vec = np.zeros(n)
+            vec[d], vec[(d + 1) % n] = 1.0, -1.0
+            contacts.append(Contact(direction=tuple(vec), belt=rng.uniform(-0.5, 0.5),
+                                    friction=law))
+        else:
+            contacts.append(Contact(dof=int(d), belt=rng.uniform(-1.5, 1.5), friction=law))
+    forcing = [Harmonic(int(rng.integers(0, n)), rng.uniform(0, 1.5), rng.uniform(0.3, 2.0),
+                        rng.uniform(0, 6)) for _ in range(int(rng.integers(0, 3)))]
+    try:
+        return System(mass=M, stiffness=K, damping=C, contacts=contacts, forcing=forcing)
+    except ValueError:                     # dependent directions
+        return None
+
 
 def forces(s, t, q, v, stuck, sigma):
     """(acceleration, multipliers of the stuck contacts) in the mode (stuck, sigma)."""
@@ -51,15 +80,16 @@ def _mode_after(s, t, q, v, stuck, sigma):
     raise RuntimeError("no consistent mode")
 
 
-def reference_events(s, t_end, q0, v0, rtol=1e-12):
+def reference_events(s, t_end, q0, v0, rtol=1e-12, max_step=0.05):
     """[(time, kind, contact), ...] of the motion from (q0, v0) at t = 0."""
     n = s.n
     t, y = 0.0, np.concatenate([q0, v0])
     w = s.D @ v0 - s.belts
     stuck = [c for c in range(len(w)) if abs(w[c]) < 1e-12]
     sigma = [0.0 if c in stuck else float(np.sign(w[c])) for c in range(len(w))]
+    at_belt = list(stuck)
     stuck, sigma = _mode_after(s, t, y[:n], y[n:], stuck, sigma)
-    out = []
+    out = [(0.0, "stick-slip", c) for c in at_belt if c not in stuck]   # released at once
     while t < t_end:
         def rhs(tt, yy, stuck=stuck, sigma=sigma):
             a, _ = forces(s, tt, yy[:n], yy[n:], stuck, sigma)
@@ -79,8 +109,10 @@ def reference_events(s, t_end, q0, v0, rtol=1e-12):
                     return sigma[c] * (s.D[c] @ yy[n:] - s.belts[c])
                 ev.terminal, ev.direction = True, -1
                 evs.append(ev)
+        # max_step: in a stick the state is trivially smooth and DOP853's steps grow
+        # without bound, stepping over a needed force that crosses its limit twice
         sol = solve_ivp(rhs, (t, t_end), y, method="DOP853", rtol=rtol, atol=1e-13,
-                        events=evs)
+                        events=evs, max_step=max_step)
         if sol.status != 1:
             break
         t = float(sol.t[-1])

@@ -9,7 +9,7 @@ the energy balance by Gauss-Legendre quadrature.
 import mpmath
 import numpy as np
 import pytest
-from ndof_reference import forces, reference_events
+from ndof_reference import forces, random_system, reference_events
 
 from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov_spectrum,
                        simulate)
@@ -336,3 +336,19 @@ def test_spring_block_chain_against_solve_ivp():
 def test_spring_block_chain_bad_input(kw, words):
     with pytest.raises(ValueError, match=words):
         spring_block_chain(**kw)
+
+
+# -- random systems -----------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(12))
+def test_random_systems_against_solve_ivp(seed):
+    """A sample of the fuzz campaign: random n <= 4 systems with up to n contacts (some on
+    relative motions), 0-2 harmonics, a random start: the same events as the reference."""
+    rng = np.random.default_rng(seed)
+    s = random_system(rng)
+    if s is None:                                  # a draw with dependent contacts
+        s = random_system(np.random.default_rng(seed + 1000))
+    q0 = rng.normal(size=s.n) * 0.5
+    tr = simulate(s, 30.0, q0=q0)
+    ref = reference_events(s, 30.0, q0, tr(0.0)[1])
+    assert [e[1:] for e in _events(tr)] == [e[1:] for e in ref]
+    np.testing.assert_allclose(tr.events.time, [e[0] for e in ref], rtol=0, atol=1e-8)
