@@ -152,15 +152,29 @@ def _mp_state(s, stuck, sigma, t0, q0, v0, t1, dps=30):
     return np.array([float(Y[i]) for i in range(2 * n)])
 
 
-@pytest.mark.parametrize("stuck", [(), (0,), (1,), (0, 1), (2,)])
-def test_mode_closed_form_against_mpmath(stuck):
-    s = System(**THREE)
+CRITICAL = dict(mass=[1.0, 1.0], stiffness=[1.0, 1.0], damping=[2.0, 2.0],   # defective A
+                contacts=[Contact(dof=0, belt=0.5, friction=Coulomb(1.0, 0.6)),
+                          Contact(direction=(1.0, -1.0), belt=0.0, friction=Coulomb(0.5, 0.3))],
+                forcing=[Harmonic(dof=1, amplitude=0.7, frequency=1.1, phase=0.3)])
+
+
+@pytest.mark.parametrize("params, stuck", [(THREE, ()), (THREE, (0,)), (THREE, (1,)),
+                                           (THREE, (0, 1)), (THREE, (2,)), (CRITICAL, ()),
+                                           (CRITICAL, (1,))],
+                         ids=["3dof-free", "3dof-0", "3dof-1", "3dof-01", "3dof-2",
+                              "critical-free", "critical-1"])
+def test_mode_closed_form_against_mpmath(params, stuck):
+    """Null-space closed form (modal, or the safe path for the critical system's repeated
+    eigenvalue -1) vs a 30-digit matrix exponential of the multiplier formulation."""
+    s = System(**params)
+    if params is CRITICAL:
+        assert not Mode(s, ()).modal
     rng = np.random.default_rng(5)
-    q0 = rng.normal(size=3)
-    v0 = rng.normal(size=3)
+    q0 = rng.normal(size=s.n)
+    v0 = rng.normal(size=s.n)
     for c in stuck:                         # start on the belts of the stuck contacts
         v0 += s.D[c] * (s.belts[c] - s.D[c] @ v0) / (s.D[c] @ s.D[c])
-    sigma = np.array([0.0 if c in stuck else (-1.0) ** c for c in range(3)])
+    sigma = np.array([0.0 if c in stuck else (-1.0) ** c for c in range(len(s.contacts))])
     t0, mode = 2.5, Mode(s, stuck)
     seg = mode.segment(s, t0, q0, v0, sigma)
     for u in (0.3, 2.0, 7.5):
@@ -352,3 +366,22 @@ def test_random_systems_against_solve_ivp(seed):
     ref = reference_events(s, 30.0, q0, tr(0.0)[1])
     assert [e[1:] for e in _events(tr)] == [e[1:] for e in ref]
     np.testing.assert_allclose(tr.events.time, [e[0] for e in ref], rtol=0, atol=1e-8)
+
+
+def test_a_stick_at_one_contact_releases_another_at_the_same_instant():
+    """The mode change at a stick moves the needed force of every stuck contact: in this
+    random 2-contact system contact 0 sticks at t ~ 9.27 and contact 1, stuck, is pushed
+    past its static limit at that instant -- two events at one time, as in the reference
+    (whose own resolution re-checks every stuck contact)."""
+    rng = np.random.default_rng(8)
+    s = random_system(rng)
+    q0 = rng.normal(size=s.n) * 0.5
+    tr = simulate(s, 30.0, q0=q0)
+    ev = _events(tr)
+    pairs = [(a, b) for a, b in zip(ev, ev[1:]) if a[0] == b[0] > 0 and a[2] != b[2]]
+    assert ((0, "slip-stick"), (1, "stick-slip")) in [((a[2], a[1]), (b[2], b[1]))
+                                                      for a, b in pairs]
+    ref = reference_events(s, 30.0, q0, tr(0.0)[1])
+    t = next(a[0] for a, b in pairs if a[1] == "slip-stick")
+    at = [e[1:] for e in ref if abs(e[0] - t) < 1e-8]
+    assert sorted(at) == [("slip-stick", 0), ("stick-slip", 1)]
