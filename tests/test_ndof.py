@@ -255,6 +255,9 @@ def _two(**changes):
     (lambda: simulate(_two(), 1.0, q0=[0.0, 0.0, 0.0]), "q0 must be a finite vector of 2"),
     (lambda: simulate(_two(), 1.0, v0=[0.0]), "v0 must be a finite vector of 2"),
     (lambda: simulate(_two(), -1.0), "t_end must be >= t0"),
+    (lambda: lyapunov_spectrum(_two(), n=0), r"n must be an integer in \[1,"),
+    (lambda: lyapunov_spectrum("two masses"), "system must be a stickslip.System"),
+    (lambda: stroboscopic_map(_two(), [0.0, 0.0], periods=0), "periods must be an integer"),
     (lambda: simulate(System(mass=[1.0], stiffness=[1.0],
                              contacts=[Contact(dof=0, belt=5.0, friction=Coulomb(1.0, 0.5))],
                              forcing=[Harmonic(0, 1.0, 1.0)]), 10.0, v0=[0.0]),
@@ -385,3 +388,21 @@ def test_a_stick_at_one_contact_releases_another_at_the_same_instant():
     t = next(a[0] for a, b in pairs if a[1] == "slip-stick")
     at = [e[1:] for e in ref if abs(e[0] - t) < 1e-8]
     assert sorted(at) == [("slip-stick", 0), ("stick-slip", 1)]
+
+
+def test_samples_transient_and_either_model():
+    """dt samples are the dense solution; a transient drops the early events of the same
+    run; an Oscillator is taken where a System is (its .system)."""
+    s = System(**TWO)
+    full = simulate(s, 50.0, dt=0.25)
+    np.testing.assert_array_equal(full.q, full(full.t)[0].T)
+    tail = simulate(s, 50.0, dt=0.25, transient=20.0)
+    later = full.events.time >= 20.0
+    np.testing.assert_array_equal(tail.events.time, full.events.time[later])
+    assert tail.t[0] == 20.0 and tail.start == 20.0
+    with pytest.raises(ValueError, match=r"t must be finite and in \[20.0"):
+        tail(10.0)
+    osc = Oscillator(eta=0.55, u0=1.0, lam=0.05)
+    a = stroboscopic_map(osc, [0.3], [0.2], periods=2)
+    b = stroboscopic_map(osc.system, [0.3], [0.2], periods=2)
+    np.testing.assert_array_equal(a.jacobian, b.jacobian)
