@@ -406,3 +406,35 @@ def test_samples_transient_and_either_model():
     a = stroboscopic_map(osc, [0.3], [0.2], periods=2)
     b = stroboscopic_map(osc.system, [0.3], [0.2], periods=2)
     np.testing.assert_array_equal(a.jacobian, b.jacobian)
+
+
+def test_floquet_multipliers_against_the_growth_of_a_perturbation():
+    """On the 2-DOF system's period-2 stroboscopic orbit, a small perturbation iterated by
+    the full map shrinks like the powers of the exact Jacobian of P^2, at the rate of its
+    largest multiplier (a complex pair here; one multiplier is 0: a stick)."""
+    s = System(**TWO)
+    on = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=200)
+    q, v = on.q, on.v
+    back = stroboscopic_map(s, q, v, periods=2)
+    assert np.abs(np.concatenate([back.q - q, back.v - v])).max() < 1e-12   # on the orbit
+    J = back.jacobian
+    mu = np.abs(np.linalg.eigvals(J)).max()
+    d0 = 1e-6 * np.random.default_rng(1).normal(size=4)
+    k = 4
+    yq, yv = q + d0[:2], v + d0[2:]
+    base = stroboscopic_map(s, q, v, periods=2 * k)       # the orbit itself, iterated
+    for _ in range(k):
+        step = stroboscopic_map(s, yq, yv, periods=2)
+        yq, yv = step.q, step.v
+    actual = np.concatenate([yq - base.q, yv - base.v])
+    linear = np.linalg.matrix_power(J, k) @ d0
+    np.testing.assert_allclose(actual, linear, rtol=0, atol=1e-4 * np.abs(linear).max())
+    # power iteration with the full map: the mean growth per iterate is the largest |mu|
+    d, logs = d0, []
+    for _ in range(40):
+        step = stroboscopic_map(s, q + d[:2], v + d[2:], periods=2)
+        grown = np.concatenate([step.q - back.q, step.v - back.v])
+        logs.append(np.log(np.linalg.norm(grown) / np.linalg.norm(d)))
+        d = grown * (1e-6 / np.linalg.norm(grown))
+    assert abs(np.mean(logs[10:]) - np.log(mu)) < 0.02
+    assert np.abs(np.linalg.eigvals(J)).min() < 1e-12
