@@ -153,9 +153,20 @@ class _Run:
         self.segments = []
         self.saltations = []               # per segment: its event's (old, u, row, g1) or None
         self.last = None                   # the segment resolve() ended on
+        self._functions = {}
 
     # -- one segment's switching functions ----------------------------------------------
     def functions(self, stuck, sigma):
+        """The switching functions of the mode (stuck, sigma), cached: (the mode's fixed
+        kernel arrays with their rows, consts, labels)."""
+        key = (stuck, tuple(sigma))
+        if key not in self._functions:
+            rows, consts, labels = self._functions_of(stuck, sigma)
+            self._functions[key] = (self.modes(stuck).switching_rows(self.s, rows), consts,
+                                    labels)
+        return self._functions[key]
+
+    def _functions_of(self, stuck, sigma):
         """rows, consts, labels of g >= 0: sigma_c w_c (slipping), mu_c -+ phi_c (stuck)."""
         s, n = self.s, self.s.n
         k = len(stuck)
@@ -290,8 +301,9 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
             seg = run.last
             run.segments.append(seg)
             run.saltations.append(ended)
-        rows, consts, labels = run.functions(stuck, sigma)
-        k = seg.switching(system, rows, consts)
+        fixed, consts, labels = run.functions(stuck, sigma)
+        rows = fixed["rows"]
+        k = seg.switching(fixed, consts)
         status, u, i, _ = first_event(t, u_start, t_end - t, k["lam"], k["acoef"], k["p"],
                                       k["l"], k["P"], k["w"], k["modal"], k["A"], k["L"],
                                       k["LA"], k["LA2n"], k["mu"], k["window"], k["c0"],
