@@ -15,7 +15,7 @@ from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov
                        simulate)
 from stickslip.analysis.system_map import stroboscopic_map
 from stickslip.core._modes import Mode
-from stickslip.friction import Coulomb
+from stickslip.friction import Coulomb, FrictionLaw
 from stickslip.models import spring_block_chain
 
 TWO = dict(mass=[1.0, 1.2], stiffness=[[1.5, -0.5], [-0.5, 0.8]],
@@ -232,6 +232,11 @@ def test_a_stuck_start_above_static_is_released_at_once():
     assert tr.events.contact[0] == 0
 
 
+class _OtherLaw(FrictionLaw):
+    """A law with a kinetic attribute that is not Coulomb's (as issue 21's laws are)."""
+    kinetic, static_limit = 0.5, 1.0
+
+
 def _two(**changes):
     return System(**{**TWO, **changes})
 
@@ -251,6 +256,7 @@ def _two(**changes):
      r"forcing\[0\].dof must be in \[0, 1\]"),
     (lambda: Contact(dof=0, direction=(1.0,), friction=Coulomb()), "exactly one of dof"),
     (lambda: Contact(dof=0, friction=None), "friction must be a friction law"),
+    (lambda: Contact(dof=0, friction=_OtherLaw()), "friction must be Coulomb"),
     (lambda: Harmonic(dof=0, amplitude=1.0, frequency=-1.0), "frequency must be >= 0"),
     (lambda: simulate(_two(), 1.0, q0=[0.0, 0.0, 0.0]), "q0 must be a finite vector of 2"),
     (lambda: simulate(_two(), 1.0, v0=[0.0]), "v0 must be a finite vector of 2"),

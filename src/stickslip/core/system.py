@@ -22,7 +22,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from .friction import FrictionLaw
+from .friction import Coulomb, FrictionLaw
 
 __all__ = ["System", "Contact", "Harmonic"]
 
@@ -103,9 +103,12 @@ class Contact:
         if not isinstance(self.friction, FrictionLaw):
             raise ValueError(f"friction must be a friction law (e.g. stickslip.friction."
                              f"Coulomb(static=..., kinetic=...)); got {self.friction!r}")
-        if not hasattr(self.friction, "kinetic"):
-            raise ValueError(f"friction must have a constant kinetic level (Coulomb) for the "
-                             f"n-DOF engine; got {type(self.friction).__name__}")
+        if type(self.friction) is not Coulomb:
+            # the closed form of a mode needs a constant slip force; other laws (issue 21)
+            # need their own slip segment first, so they are refused rather than misread
+            raise ValueError(f"friction must be Coulomb(static, kinetic) for the n-DOF "
+                             f"engine (other laws are not supported yet); got "
+                             f"{type(self.friction).__name__}")
 
     def vector(self, n: int, name: str = "contact") -> np.ndarray:
         """d, the contact's direction in R^n."""
@@ -245,11 +248,11 @@ class System:
 
 
 def from_oscillator(osc) -> System:
-    """The seed's one-mass oscillator as a System: x'' + lam x' + x = friction + F(tau)."""
-    from .friction import Coulomb
+    """The seed's one-mass oscillator as a System: x'' + lam x' + x = friction + F(tau).
+    An oscillator that carries its own law (``friction``) passes it on (Contact checks it)."""
     amps, mults, phases = osc.harmonics()
+    law = getattr(osc, "friction", None) or Coulomb(static=osc.xfs, kinetic=osc.xfk)
     return System(mass=[1.0], stiffness=[1.0], damping=[osc.lam],
-                  contacts=[Contact(dof=0, belt=osc.xv,
-                                    friction=Coulomb(static=osc.xfs, kinetic=osc.xfk))],
+                  contacts=[Contact(dof=0, belt=osc.xv, friction=law)],
                   forcing=[Harmonic(0, a, n * osc.omega, p)
                            for a, n, p in zip(amps, mults, phases)])
