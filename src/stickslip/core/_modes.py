@@ -151,6 +151,7 @@ class Segment:
     def __init__(self, mode: Mode, system, t0, q0, v0, sigma):
         n = system.n
         self.mode, self.t0 = mode, float(t0)
+        self.q0, self.v0 = np.array(q0, float), np.array(v0, float)   # its start, to rebuild
         self.sigma = np.array(sigma, dtype=float)     # per contact (0 where stuck)
         m, Y, Z = mode.m, mode.Y, mode.Z
         s0 = mode.Ds @ q0

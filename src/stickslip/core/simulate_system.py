@@ -91,11 +91,14 @@ class SystemTrajectory(_ShortRepr):
         A simultaneous switch of several contacts takes the saltation of the one that
         triggered it (the map is not differentiable there).
         """
-        segs, ends = self._segments, [s.t0 for s in self._segments[1:]] + [self.final[0]]
+        segs = self._segments
+        ends = [*segs.starts()[1:], self.final[0]]
         cuts = np.sort(np.asarray(cuts, float))
-        for k, (seg, end) in enumerate(zip(segs, ends)):
+        for k, end in enumerate(ends):
+            seg = segs[k]
             if self._saltations[k] is not None and seg.t0 >= self.start:
-                yield seg.t0, seg.t0, saltation(*self._saltations[k], seg)
+                k_old, u, row, g1 = self._saltations[k]
+                yield seg.t0, seg.t0, saltation(segs[k_old], u, row, g1, seg)
             a = max(seg.t0, self.start)
             inside = cuts[(cuts > a) & (cuts < end)]
             for b in [*inside, end]:
@@ -105,7 +108,7 @@ class SystemTrajectory(_ShortRepr):
 
     def jacobian(self) -> np.ndarray:
         """d(q, v)(final) / d(q, v)(start), exact (2n x 2n)."""
-        n = self._segments[0].mode.Z.shape[0]
+        n = self._segments.system.n
         J = np.eye(2 * n)
         for _, _, m in self.tangent_pieces():
             J = m @ J
@@ -130,10 +133,36 @@ def saltation(old, u, row, g1, new) -> np.ndarray:
     return np.eye(2 * n) + np.outer(f_new - f_old, row @ old.mode.Gy) / g1
 
 
+class _Segments:
+    """The segments of a run, kept as their start states (t0, stuck set, q0, v0, sigma):
+    a segment's closed form is rebuilt from its start when asked for (the same arithmetic,
+    so the same values), so a long run holds O(n) numbers per segment, not its output maps."""
+
+    def __init__(self, system, modes):
+        self.system, self.modes, self.rec, self._recent = system, modes, [], {}
+
+    def append(self, seg):
+        self.rec.append((seg.t0, seg.mode.stuck, seg.q0, seg.v0, seg.sigma))
+
+    def __len__(self) -> int:
+        return len(self.rec)
+
+    def __getitem__(self, k):
+        if k not in self._recent:
+            if len(self._recent) >= 4:
+                self._recent.pop(next(iter(self._recent)))
+            t0, stuck, q0, v0, sigma = self.rec[k]
+            self._recent[k] = self.modes(stuck).segment(self.system, t0, q0, v0, sigma)
+        return self._recent[k]
+
+    def starts(self) -> np.ndarray:
+        return np.array([r[0] for r in self.rec])
+
+
 def _dense(segments, tq) -> np.ndarray:
     """The state at the times tq from the segments' closed forms."""
-    starts = np.array([s.t0 for s in segments])
-    n = segments[0].mode.Z.shape[0]
+    starts = segments.starts()
+    n = segments.system.n
     flat = tq.ravel()
     which = np.maximum(np.searchsorted(starts, flat, side="right") - 1, 0)
     out = np.empty((2 * n, flat.size))
@@ -150,8 +179,8 @@ class _Run:
         self.s = system
         self.modes = ModeCache(system)
         self.ev = []                       # (time, kind, contact, q, v)
-        self.segments = []
-        self.saltations = []               # per segment: its event's (old, u, row, g1) or None
+        self.segments = _Segments(system, self.modes)
+        self.saltations = []               # per segment: its event's (k_old, u, row, g1) or None
         self.last = None                   # the segment resolve() ended on
         self._functions = {}
 
@@ -335,7 +364,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
             u_start = u + 2.0 ** grazes * 4e-16 * (1.0 + abs(t_ev))
             continue
         grazes = 0
-        ended = (seg, u, rows[i], g1[i])
+        ended = (len(run.segments) - 1, u, rows[i], g1[i])
         stuck, sigma, t, u_start, seg = new_stuck, new_sigma, t_ev, 0.0, None
         if len(run.ev) >= max_events and len(run.ev) > n_before:
             stop = "max_events reached"
