@@ -26,6 +26,8 @@ stuck set (``Mode``, cached by ``ModeCache``), at most 2^k of them, lazily.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -218,12 +220,18 @@ class Segment:
 
 
 class ModeCache:
-    """Each stuck set's ``Mode``, built on first use."""
+    """Each stuck set's ``Mode``, built on first use; the ``size`` most recently used are
+    kept (a chain of many blocks visits thousands of the 2^k stuck sets, each mode holding
+    O(n^2) numbers; one dropped and met again is rebuilt with the same arithmetic)."""
 
-    def __init__(self, system):
-        self.system, self._modes = system, {}
+    def __init__(self, system, size: int = 256):
+        self.system, self.size, self._modes = system, size, OrderedDict()
 
     def __call__(self, stuck: tuple) -> Mode:
-        if stuck not in self._modes:
+        if stuck in self._modes:
+            self._modes.move_to_end(stuck)
+        else:
+            if len(self._modes) >= self.size:
+                self._modes.popitem(last=False)
             self._modes[stuck] = Mode(self.system, stuck)
         return self._modes[stuck]

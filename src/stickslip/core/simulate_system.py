@@ -190,6 +190,8 @@ class _Run:
         kernel arrays with their rows, consts, labels)."""
         key = (stuck, tuple(sigma))
         if key not in self._functions:
+            if len(self._functions) >= self.modes.size:         # bounded, as the modes
+                self._functions.pop(next(iter(self._functions)))
             rows, consts, labels = self._functions_of(stuck, sigma)
             self._functions[key] = (self.modes(stuck).switching_rows(self.s, rows), consts,
                                     labels)
@@ -364,7 +366,8 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
             u_start = u + 2.0 ** grazes * 4e-16 * (1.0 + abs(t_ev))
             continue
         grazes = 0
-        ended = (len(run.segments) - 1, u, rows[i], g1[i])
+        ended = (len(run.segments) - 1, u, rows[i].copy(), g1[i])   # not a view: it would
+        # keep the whole cached row matrix alive
         stuck, sigma, t, u_start, seg = new_stuck, new_sigma, t_ev, 0.0, None
         if len(run.ev) >= max_events and len(run.ev) > n_before:
             stop = "max_events reached"
