@@ -14,7 +14,7 @@ from ndof_reference import forces, random_system, reference_events
 from stickslip import (Contact, Harmonic, Oscillator, System, lyapunov, lyapunov_spectrum,
                        simulate)
 from stickslip.analysis.system_map import stroboscopic_map
-from stickslip.core._modes import Mode
+from stickslip.core._modes import Mode, ModeCache
 from stickslip.friction import Coulomb, FrictionLaw
 from stickslip.models import spring_block_chain
 
@@ -444,3 +444,17 @@ def test_floquet_multipliers_against_the_growth_of_a_perturbation():
         d = grown * (1e-6 / np.linalg.norm(grown))
     assert abs(np.mean(logs[10:]) - np.log(mu)) < 0.02
     assert np.abs(np.linalg.eigvals(J)).min() < 1e-12
+
+
+def test_a_rebuilt_mode_gives_the_same_run(monkeypatch):
+    """Modes dropped from the bounded cache and rebuilt give the same events, bit for bit."""
+    s = spring_block_chain(5, coupling=0.3, leaf=0.5, driver_speed=0.1, damping=0.05)
+    q0 = np.linalg.solve(s.K, np.random.default_rng(3).uniform(-0.9, 0.9, 5))
+    wide = simulate(s, 200.0, q0=q0)
+    monkeypatch.setattr(ModeCache.__init__, "__defaults__", (2,))
+    narrow = simulate(s, 200.0, q0=q0)
+    assert len(narrow._segments.modes._modes) <= 2 < len(wide._segments.modes._modes)
+    np.testing.assert_array_equal(narrow.events.time, wide.events.time)
+    np.testing.assert_array_equal(narrow.events.q, wide.events.q)
+    t = np.linspace(0.0, 200.0, 301)
+    np.testing.assert_array_equal(narrow(t), wide(t))
