@@ -184,17 +184,25 @@ def test_mode_closed_form_against_mpmath(params, stuck):
 
 
 # -- energy balance -------------------------------------------------------------------------
-def test_energy_balance():
+def _chain():
+    return spring_block_chain(4, coupling=0.3, leaf=0.5, driver_speed=0.1, damping=0.05)
+
+
+@pytest.mark.parametrize("make, t_end", [(lambda: System(**THREE), 40.0), (_chain, 80.0)],
+                         ids=["3dof", "chain"])
+def test_energy_balance(make, t_end):
     """E(t) - E(0) = work of forcing + friction - dissipated by damping, the friction force
     of a stuck contact from the reference's multipliers, by Gauss-Legendre quadrature."""
-    s = System(**THREE)
-    t_end = 40.0
-    tr = simulate(s, t_end)
+    s = make()
+    nc = len(s.contacts)
+    q0 = np.linalg.solve(s.K, np.random.default_rng(3).uniform(-0.9, 0.9, s.n)) \
+        if make is _chain else np.zeros(s.n)
+    tr = simulate(s, t_end, q0=q0)
     ev = tr.events
     cuts = np.unique(np.concatenate([[0.0], ev.time, [t_end]]))
     x, wq = np.polynomial.legendre.leggauss(30)
     # replay the modes from the events (a release at 0 is an event at t = 0)
-    stuck, sigma = set(range(3)), np.zeros(3)
+    stuck, sigma = set(range(nc)), np.zeros(nc)
     work, i = 0.0, 0
     for a, b in zip(cuts[:-1], cuts[1:]):
         while i < len(ev) and ev.time[i] <= a:
@@ -214,13 +222,14 @@ def test_energy_balance():
             for k, t in enumerate(tt):
                 q, v = st[0][:, k], st[1][:, k]
                 _, lam = forces(s, t, q, v, sorted(stuck), sigma)
-                phi = np.array([-s.kinetic[c] * sigma[c] for c in range(3)])
+                phi = np.array([-s.kinetic[c] * sigma[c] for c in range(nc)])
                 for j, c in enumerate(sorted(stuck)):
                     phi[c] = lam[j]
                 power = v @ s.force(t) - v @ s.C @ v + phi @ (s.D @ v)
                 work += 0.5 * (hi - piece) * wq[k] * power
     end = tr(t_end)
-    dE = s.energy(end[0], end[1]) - s.energy(np.zeros(3), tr(0.0)[1])
+    dE = s.energy(end[0], end[1]) - s.energy(q0, tr(0.0)[1])
+    assert len(ev) >= 10
     assert abs(dE - work) <= 1e-10 * max(1.0, abs(dE))
 
 
