@@ -145,8 +145,8 @@ def _matrix(name: str, value, n: int | None, definite: bool) -> np.ndarray:
     scale = max(np.abs(a).max(), 1e-300)
     if np.abs(a - a.T).max() > SYM_TOL * scale:
         i, j = np.unravel_index(np.argmax(np.abs(a - a.T)), a.shape)
-        raise ValueError(f"{name} must be symmetric; got {name}[{i},{j}]={a[i, j]!r} != "
-                         f"{name}[{j},{i}]={a[j, i]!r}")
+        raise ValueError(f"{name} must be symmetric; got {name}[{i},{j}]={float(a[i, j])!r} != "
+                         f"{name}[{j},{i}]={float(a[j, i])!r}")
     a = 0.5 * (a + a.T)
     low = float(np.linalg.eigvalsh(a).min())
     if definite and low <= 1e-14 * scale:
