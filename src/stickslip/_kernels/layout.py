@@ -14,6 +14,9 @@ Base entries (written by :mod:`stickslip.core.model`)
     OMEGA omega, base circular frequency of the forcing, eta/N  (1/time)
     PER_HI, PER_LO  forcing period T = 2 pi / omega as a double-double (hi + lo)
     NH    number of harmonics H
+    LAW   the friction law's code (0 Coulomb, 1 Stribeck, 2 Rational; ``core/friction.py``)
+    LP0 .. LP3  its parameters: Stribeck (kinetic, vs, shape, viscous), Rational (delta);
+          XFS holds mu(0) and XFK mu(0+), the slip level at belt speed, for every law
     per harmonic k (offset ``HEAD + STRIDE*k``): AMP a_k, MULT n_k, PSI psi_k, so that
           F(tau) = sum_k a_k cos(n_k omega tau + psi_k);  derived: OM = n_k omega, BETA,
           COSTH, SINTH (steady response), COSPSI, SINPSI = e^{i psi_k}.
@@ -40,7 +43,10 @@ F2SUM = 18    # sum |a| Omega^2: bound of |F''| (curvature of the stick switchin
 F3SUM = 19    # sum |a| Omega^3
 F4SUM = 21    # sum |a| Omega^4
 KRES = 20     # index of the harmonic treated in resonant form, or -1
-HEAD = 24
+LAW = 22      # friction law code: COULOMB (closed-form slip) or a law of _kernels/series.py
+LP0, LP1, LP2, LP3 = 23, 24, 25, 26
+HEAD = 28
+COULOMB, STRIBECK, RATIONAL = 0, 1, 2
 
 AMP, MULT, PSI, OM, BETA, COSTH, SINTH, COSPSI, SINPSI = 0, 1, 2, 3, 4, 5, 6, 7, 8
 STRIDE = 10
@@ -139,11 +145,13 @@ def derive(prm):
     prm[F4SUM] = f4
 
 
-def new_row(lam, xfk, xfs, xv, omega, amps, mults, phases, nh_max=None):
-    """A fresh derived row (NumPy) from the paper's quantities."""
+def new_row(lam, xfk, xfs, xv, omega, amps, mults, phases, nh_max=None,
+            law=(COULOMB, 0.0, 0.0, 0.0, 0.0)):
+    """A fresh derived row (NumPy) from the paper's quantities; law = (code, LP0 .. LP3)."""
     nh = len(amps)
     row = np.zeros(row_length(nh if nh_max is None else nh_max))
     row[LAM], row[XFK], row[XFS], row[XV], row[OMEGA], row[NH] = lam, xfk, xfs, xv, omega, nh
+    row[LAW], row[LP0], row[LP1], row[LP2], row[LP3] = law
     for k in range(nh):
         o = HEAD + STRIDE * k
         row[o + AMP], row[o + MULT], row[o + PSI] = amps[k], mults[k], phases[k]

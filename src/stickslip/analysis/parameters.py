@@ -2,7 +2,9 @@
 
 One piece of logic for the bifurcation diagrams and the parameter-plane sweeps.  A parameter
 is an Oscillator field (PARAMETERS) or one harmonic of a general forcing, written
-``amplitudes[k]`` / ``phases[k]`` (its coordinate is then named ``amplitudes_k``).
+``amplitudes[k]`` / ``phases[k]`` (its coordinate is then named ``amplitudes_k``), or a
+parameter of the friction law, written ``friction.vs``, ``friction.static``, ... (coordinate
+``friction_vs``; the law's names: ``core.model.LAW_PARAMETERS``).
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ..core.model import Oscillator
+from ..core.model import LAW_PARAMETERS, Oscillator
 
 __all__ = ["PARAMETERS", "iter_oscillators_along", "oscillators_along", "values_of"]
 
 PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
 _HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
+_LAW = re.compile(r"^friction\.(\w+)$")
 
 
 def oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
@@ -45,6 +48,12 @@ def iter_oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, Ite
     h = _HARMONIC.match(parameter)
     if h:
         return _harmonic_oscillators(osc, h.group(1), int(h.group(2)), arr)
+    if _LAW.match(parameter):
+        law = osc.law
+        if _LAW.match(parameter).group(1) not in LAW_PARAMETERS[law.name]:
+            raise ValueError(f"parameter {parameter!r}: the {law.name} law has "
+                             + ", ".join(f"friction.{n}" for n in LAW_PARAMETERS[law.name]))
+        return dimension(parameter), (osc.replace(**{parameter: v.item()}) for v in arr)
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} or "
                          f"'amplitudes[k]' / 'phases[k]' (general forcing); got {parameter!r}")
@@ -70,6 +79,11 @@ def _harmonic_oscillators(osc, field, k, arr):
     return f"{field}_{k}", (with_harmonic(v) for v in arr)
 
 
+def dimension(parameter: str) -> str:
+    """The coordinate name of a parameter: ``friction.vs`` -> ``friction_vs``."""
+    return parameter.replace(".", "_")
+
+
 def values_of(oscs, parameter) -> np.ndarray:
     """The value of `parameter` in each oscillator (the coordinate of a sweep); `oscs` may
     be an iterator, consumed one oscillator at a time."""
@@ -77,4 +91,7 @@ def values_of(oscs, parameter) -> np.ndarray:
     if h:
         field, k = h.group(1), int(h.group(2))
         return np.array([getattr(o, field)[k] for o in oscs])
+    law = _LAW.match(parameter)
+    if law:
+        return np.array([getattr(o.law, law.group(1)) for o in oscs])
     return np.array([getattr(o, parameter) for o in oscs])

@@ -7,6 +7,15 @@ units as the paper's x_f: force / (m omega_0^2), a length).  In slip the force i
 magnitude is at most the static limit mu(0).
 
 ``Coulomb`` is the seed's law (Cheng & Zu, eq. 6): mu(0) = x_fs, mu(s > 0) = x_fk.
+``Stribeck`` and ``Rational`` fall with the sliding speed (velocity weakening, the cause of
+self-excited stick-slip); both are continuous at s = 0 (mu(0+) = mu(0)), so a breakaway
+leaves the belt tangentially (shared/notes/models-and-proofs.md, section 1).  ``Custom``
+takes any Numba-compilable mu(s) >= 0 and its slope.
+
+Each law gives its static limit mu(0), its slip level at belt speed mu(0+) (``slip_limit``),
+mu(s) and the slope mu'(s) (the viscous term inside mu, so one slope covers it), and for the
+compiled engine a code and its parameters (``row_code``, ``row_params``: see
+``_kernels/layout.py``).
 """
 
 from __future__ import annotations
@@ -15,7 +24,10 @@ import math
 from dataclasses import dataclass
 from numbers import Real
 
-__all__ = ["FrictionLaw", "Coulomb"]
+__all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES"]
+
+# law codes of the parameter row (``_kernels/layout.py: LAW``)
+LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2}
 
 
 def check_real(name: str, value, lo: float = 0.0) -> float:
@@ -30,13 +42,30 @@ def check_real(name: str, value, lo: float = 0.0) -> float:
 class FrictionLaw:
     """The interface every law provides: its static limit and mu(s) for s > 0."""
 
+    #: the law's name (``LAW_CODES``, the CLI's ``--friction``)
+    name = "law"
+
     @property
     def static_limit(self) -> float:
         """mu(0): the largest force magnitude the belt can supply to a stuck contact."""
         raise NotImplementedError
 
+    @property
+    def slip_limit(self) -> float:
+        """mu(0+): the force magnitude of a slip at belt speed (= mu(0) for a law continuous
+        at 0, the kinetic level for Coulomb)."""
+        return self.mu(0.0)
+
     def mu(self, s: float) -> float:
         """The friction force magnitude at sliding speed s > 0."""
+        raise NotImplementedError
+
+    def dmu(self, s: float) -> float:
+        """The slope mu'(s) at sliding speed s > 0."""
+        raise NotImplementedError
+
+    def row_params(self) -> tuple:
+        """(code, p0, p1, p2, p3): the law in the kernels' parameter row (layout.LAW ...)."""
         raise NotImplementedError
 
 
@@ -58,14 +87,178 @@ class Coulomb(FrictionLaw):
     def __post_init__(self):
         object.__setattr__(self, "kinetic", check_real("kinetic", self.kinetic))
         object.__setattr__(self, "static", check_real("static", self.static))
-        if self.static < self.kinetic:
-            raise ValueError(f"static must be >= kinetic (the static limit is at least the "
-                             f"kinetic level); got static={self.static!r} < "
-                             f"kinetic={self.kinetic!r}")
+        _static_at_least_kinetic(self.static, self.kinetic)
+
+    @property
+    def static_limit(self) -> float:
+        return self.static
+
+    name = "coulomb"
+
+    def mu(self, s: float) -> float:
+        return self.kinetic
+
+    @property
+    def slip_limit(self) -> float:
+        return self.kinetic
+
+    def dmu(self, s: float) -> float:
+        return 0.0
+
+    def row_params(self) -> tuple:
+        return (LAW_CODES["coulomb"], 0.0, 0.0, 0.0, 0.0)
+
+
+def _static_at_least_kinetic(static, kinetic):
+    if static < kinetic:
+        raise ValueError(f"static must be >= kinetic (the static limit is at least the "
+                         f"kinetic level); got static={static!r} < kinetic={kinetic!r}")
+
+
+@dataclass(frozen=True)
+class Stribeck(FrictionLaw):
+    """Exponential Stribeck law with a viscous term:
+
+        mu(s) = kinetic + (static - kinetic) exp(-(s / vs)^shape) + viscous s.
+
+    Parameters
+    ----------
+    static : float >= kinetic
+        mu(0), the static limit; mu is continuous at 0, so the slip starts at this level.
+    kinetic : float >= 0
+        The level the law falls to at large speed (without the viscous term).
+    vs : float > 0
+        The Stribeck speed: the width of the fall.
+    shape : float > 0
+        The exponent of the fall (1: exponential, 2: Gaussian).  The compiled engine runs
+        shape = 1, 2, 3 or 4 (whole powers keep the series of the law analytic at s = 0).
+    viscous : float >= 0
+        The viscous coefficient b of the term b s.
+    """
+
+    static: float
+    kinetic: float
+    vs: float
+    shape: float = 1.0
+    viscous: float = 0.0
+
+    name = "stribeck"
+
+    def __post_init__(self):
+        for f in ("static", "kinetic", "viscous"):
+            object.__setattr__(self, f, check_real(f, getattr(self, f)))
+        for f in ("vs", "shape"):
+            v = getattr(self, f)
+            if isinstance(v, bool) or not isinstance(v, Real) or not v > 0 or not math.isfinite(v):
+                raise ValueError(f"{f} must be a finite real number > 0; got {v!r}")
+            object.__setattr__(self, f, float(v))
+        _static_at_least_kinetic(self.static, self.kinetic)
 
     @property
     def static_limit(self) -> float:
         return self.static
 
     def mu(self, s: float) -> float:
-        return self.kinetic
+        return (self.kinetic + (self.static - self.kinetic) * math.exp(-(s / self.vs) ** self.shape)
+                + self.viscous * s)
+
+    def dmu(self, s: float) -> float:
+        # d/ds (s/vs)^shape = shape (s/vs)^(shape - 1) / vs (at s = 0: 1/vs for shape 1)
+        u = s / self.vs
+        dz = self.shape * u ** (self.shape - 1.0) / self.vs if u > 0 or self.shape >= 1 else math.inf
+        return -(self.static - self.kinetic) * dz * math.exp(-u ** self.shape) + self.viscous
+
+    def row_params(self) -> tuple:
+        return (LAW_CODES["stribeck"], self.kinetic, self.vs, self.shape, self.viscous)
+
+
+@dataclass(frozen=True)
+class Rational(FrictionLaw):
+    """The rational law of the block-on-belt textbook example: mu(s) = static / (1 + delta s).
+
+    static : float >= 0, mu(0);  delta : float >= 0, how fast it falls (0: constant).
+    """
+
+    static: float
+    delta: float
+
+    name = "rational"
+
+    def __post_init__(self):
+        for f in ("static", "delta"):
+            object.__setattr__(self, f, check_real(f, getattr(self, f)))
+
+    @property
+    def static_limit(self) -> float:
+        return self.static
+
+    def mu(self, s: float) -> float:
+        return self.static / (1.0 + self.delta * s)
+
+    def dmu(self, s: float) -> float:
+        return -self.static * self.delta / (1.0 + self.delta * s) ** 2
+
+    def row_params(self) -> tuple:
+        return (LAW_CODES["rational"], self.delta, 0.0, 0.0, 0.0)
+
+
+# speeds at which a Custom law is checked (0 and a wide range of slips)
+CUSTOM_SAMPLES = (0.0, 1e-6, 1e-3, 0.01, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 100.0, 1e4)
+
+
+@dataclass(frozen=True, init=False)
+class Custom(FrictionLaw):
+    """A user's law: mu(s) >= 0 and its slope dmu(s), both Numba-compilable functions of one
+    float (s = |w| >= 0).  Checked when made: both compile in nopython mode and give finite
+    values, mu >= 0, at the speeds ``CUSTOM_SAMPLES``.
+
+    The compiled engine has no series of an arbitrary function (it would need mu's Taylor
+    coefficients along the slip, which mu and dmu do not give), so an Oscillator refuses a
+    Custom law for now; the law's own values serve the Python side.
+    """
+
+    mu_function: object
+    dmu_function: object
+
+    name = "custom"
+
+    def __init__(self, mu, dmu):
+        object.__setattr__(self, "mu_function", _compiled("mu", mu))
+        object.__setattr__(self, "dmu_function", _compiled("dmu", dmu))
+        for s in CUSTOM_SAMPLES:
+            m = self.mu(s)
+            if not math.isfinite(m) or m < 0.0:
+                raise ValueError(f"mu must return a finite value >= 0 at every speed s >= 0; "
+                                 f"got mu({s:g}) = {m!r}")
+            d = self.dmu(s)
+            if not math.isfinite(d):
+                raise ValueError(f"dmu must return a finite slope at every speed s >= 0; "
+                                 f"got dmu({s:g}) = {d!r}")
+
+    @property
+    def static_limit(self) -> float:
+        return self.mu(0.0)
+
+    def mu(self, s: float) -> float:
+        return float(self.mu_function(float(s)))
+
+    def dmu(self, s: float) -> float:
+        return float(self.dmu_function(float(s)))
+
+    def row_params(self) -> tuple:
+        raise ValueError("friction: a Custom law cannot run in the compiled engine yet (it "
+                         "needs the law's Taylor coefficients along a slip); use Stribeck, "
+                         "Rational or Coulomb")
+
+
+def _compiled(name, fn):
+    """fn compiled with numba in nopython mode for one float64, else a ValueError naming it."""
+    from .._kernels.user import compile_scalar
+    if not callable(fn):
+        raise ValueError(f"{name} must be a Numba-compilable function of one float; got {fn!r}")
+    try:
+        return compile_scalar(fn)
+    except Exception as e:     # numba's typing errors have many types: report them as one
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"{name} must be a Numba-compilable function of one float "
+                         f"(nopython mode); compiling it failed: {first}") from None

@@ -23,8 +23,9 @@ from numbers import Integral, Real
 import numpy as np
 
 from .._kernels.layout import new_row
+from .friction import Coulomb, FrictionLaw
 
-__all__ = ["Oscillator"]
+__all__ = ["Oscillator", "law_with", "LAW_PARAMETERS"]
 
 
 def _real(name: str, value, lo=-math.inf, hi=math.inf, lo_open=False, rng: str = "") -> float:
@@ -64,6 +65,36 @@ def _positive_int(name: str, value) -> int:
 # a sweep that checked every axis value alone still needs the full checks at each grid
 # point where its axes hold both fields of such a pair.
 CHECKED_TOGETHER = (frozenset({"M", "N"}), frozenset({"xfk", "xfs"}))
+DEFAULT_XFK, DEFAULT_XFS = 2.5, 4.0
+# the Stribeck shapes the compiled engine runs (whole powers: the series stays analytic)
+ENGINE_SHAPES = (1.0, 2.0, 3.0, 4.0)
+
+
+def _check_engine_law(law):
+    shape = getattr(law, "shape", None)
+    if shape is not None and shape not in ENGINE_SHAPES:
+        raise ValueError(f"friction.shape must be 1, 2, 3 or 4 for the compiled engine (the "
+                         f"series of exp(-(s/vs)^shape) at s = 0 needs a whole power); got "
+                         f"{shape!r}")
+
+
+def law_with(law: FrictionLaw, paths: dict) -> FrictionLaw:
+    """The law with parameters changed, given as paths {"friction.vs": 0.6} (checked)."""
+    names = LAW_PARAMETERS.get(law.name, ())
+    new = {}
+    for path, v in paths.items():
+        f = path.split(".", 1)[1]
+        if f not in names:
+            raise ValueError(f"parameter {path!r}: the {law.name} law has "
+                             f"{', '.join('friction.' + n for n in names) or 'no parameters'}")
+        new[f] = v
+    return dataclasses.replace(law, **new)
+
+
+# the continuable and sweepable parameters of each law (paths "friction.<name>")
+LAW_PARAMETERS = {"coulomb": ("static", "kinetic"),
+                  "stribeck": ("static", "kinetic", "vs", "shape", "viscous"),
+                  "rational": ("static", "delta")}
 
 
 @dataclass(frozen=True)
@@ -83,9 +114,16 @@ class Oscillator:
         critical damping is lam = 2.  Any value: under-damped (< 2), critical (= 2) and
         over-damped (> 2) motion are all handled.
     xfk : float >= 0
-        Kinetic friction displacement mu_k F_N / k (length).
+        Kinetic friction displacement mu_k F_N / k (length); default 2.5.
     xfs : float >= xfk
-        Static friction displacement mu_s F_N / k (length).
+        Static friction displacement mu_s F_N / k (length); default 4.0.
+    friction : FrictionLaw, optional
+        The friction law (``stickslip.friction``: Coulomb, Stribeck, Rational); default
+        Coulomb(static=xfs, kinetic=xfk).  Give either friction= or xfk=/xfs=, not both.
+        A Coulomb law is kept as xfk, xfs (friction is then None: one representation, the
+        seed's).  With another law xfs and xfk are derived: xfs = mu(0), the static limit,
+        and xfk = mu(0+), the law's level in a slip at belt speed (the formulas of
+        ``core/physics.py`` read them so).
     xv : float
         Belt speed v_0/omega_0 (length per unit time); any sign.
     amplitudes, multiples, phases : optional tuples
@@ -99,12 +137,13 @@ class Oscillator:
     N: int = 1
     u0: float = 0.25
     lam: float = 0.0
-    xfk: float = 2.5
-    xfs: float = 4.0
+    xfk: float | None = None
+    xfs: float | None = None
     xv: float = 1.0
     amplitudes: tuple | None = None
     multiples: tuple | None = None
     phases: tuple | None = None
+    friction: FrictionLaw | None = None
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -120,6 +159,7 @@ class Oscillator:
                 " with the shortest period")
         s(self, "u0", _real("u0", self.u0, 0.0))
         s(self, "lam", _real("lam", self.lam, 0.0))
+        self._resolve_friction()
         s(self, "xfk", _real("xfk", self.xfk, 0.0))
         s(self, "xfs", _real("xfs", self.xfs, 0.0))
         if self.xfs < self.xfk:
@@ -128,6 +168,37 @@ class Oscillator:
         s(self, "xv", _real("xv", self.xv))
         self._check_general()
         s(self, "_row", self._pack())
+
+    def _resolve_friction(self):
+        """Settle (xfk, xfs, friction): a Coulomb law as xfk, xfs; another law kept, with
+        xfs = mu(0) and xfk = mu(0+) derived from it."""
+        s = object.__setattr__
+        law = self.friction
+        if law is None:
+            s(self, "xfk", DEFAULT_XFK if self.xfk is None else self.xfk)
+            s(self, "xfs", DEFAULT_XFS if self.xfs is None else self.xfs)
+            return
+        if self.xfk is not None or self.xfs is not None:
+            raise ValueError("give either friction= or xfk=/xfs= (Coulomb's levels), not both;"
+                             " for Coulomb friction use friction=Coulomb(static=..., "
+                             "kinetic=...)")
+        if not isinstance(law, FrictionLaw):
+            raise ValueError(f"friction must be a law of stickslip.friction (Coulomb, "
+                             f"Stribeck, Rational); got {law!r}")
+        law.row_params()          # a law the engine cannot run is refused here, by name
+        _check_engine_law(law)
+        if isinstance(law, Coulomb):
+            s(self, "xfk", law.kinetic)
+            s(self, "xfs", law.static)
+            s(self, "friction", None)
+        else:
+            s(self, "xfk", law.slip_limit)
+            s(self, "xfs", law.static_limit)
+
+    @property
+    def law(self) -> FrictionLaw:
+        """The friction law (Coulomb(xfs, xfk) when friction is None)."""
+        return Coulomb(static=self.xfs, kinetic=self.xfk) if self.friction is None else self.friction
 
     def _check_general(self):
         given = [f for f in ("amplitudes", "multiples", "phases") if getattr(self, f) is not None]
@@ -155,28 +226,61 @@ class Oscillator:
         """A general forcing F(tau) = sum_k a_k cos(n_k omega tau + psi_k).
 
         omega > 0 is the base frequency (the map phase is phi = omega tau mod 2 pi);
-        ``friction`` takes lam, xfk, xfs, xv.
+        ``friction`` takes lam, xfk, xfs, xv and friction (a law).
         """
-        bad = set(friction) - {"lam", "xfk", "xfs", "xv"}
+        bad = set(friction) - {"lam", "xfk", "xfs", "xv", "friction"}
         if bad:
-            raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: lam, xfk, xfs, xv")
+            raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: lam, xfk, xfs, xv,"
+                             " friction")
         omega = _real("omega", omega, 0.0, lo_open=True)  # name the caller's parameter
         return cls(eta=omega, M=1, N=1, u0=0.0, amplitudes=tuple(amplitudes),
                    multiples=tuple(multiples),
                    phases=None if phases is None else tuple(phases), **friction)
 
     def replace(self, **changes) -> Oscillator:
-        """A new oscillator with some parameters changed (validated again)."""
+        """A new oscillator with some parameters changed (validated again).
+
+        A law's parameter is a path ``"friction.vs"`` (``replace(**{"friction.vs": 0.6})``);
+        xfk/xfs change a Coulomb law, friction= replaces the law.
+        """
+        changes = self._law_changes(changes)
         names = {f.name for f in dataclasses.fields(self) if f.init}
         bad = set(changes) - names
         if bad:
-            raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: {sorted(names)}")
+            raise ValueError(f"unknown parameter(s) {sorted(bad)}; allowed: {sorted(names)}"
+                             " or friction.<parameter>")
         return dataclasses.replace(self, **changes)
+
+    def _law_changes(self, changes: dict) -> dict:
+        """changes with law paths folded into friction=, and xfk/xfs dropped where the law
+        gives them (dataclasses.replace passes every field again)."""
+        paths = {k: v for k, v in changes.items() if k.startswith("friction.")}
+        changes = {k: v for k, v in changes.items() if k not in paths}
+        coulomb_levels = {"xfk", "xfs"} & set(changes)
+        if paths:
+            if "friction" in changes or coulomb_levels:
+                raise ValueError("give friction=, xfk=/xfs= or friction.<parameter>, not two")
+            changes["friction"] = law_with(self.law, paths)
+        if changes.get("friction") is not None:
+            if coulomb_levels:
+                raise ValueError("give either friction= or xfk=/xfs= (Coulomb's levels), not "
+                                 "both")
+            changes.update(xfk=None, xfs=None)
+        elif self.friction is not None and "friction" not in changes:
+            if coulomb_levels:
+                raise ValueError(f"xfk/xfs are Coulomb's levels; this oscillator's law is "
+                                 f"{self.friction!r}: change 'friction.static' etc. or give "
+                                 "friction=")
+            changes.update(xfk=None, xfs=None)
+        return changes
 
     def _prechecked(self, **changes) -> Oscillator:
         """replace() with values that passed its checks already, as Python floats and ints
         (a sweep checks each axis value once, not at every grid point): the same oscillator,
-        row included, several times faster."""
+        row included, several times faster.  Law paths (``friction.vs``) and a law's own
+        xfk/xfs go through replace() (the law's checks are cheap)."""
+        if self.friction is not None or any(k.startswith("friction") for k in changes):
+            return self.replace(**changes)
         new = object.__new__(type(self))
         new.__dict__.update(self.__dict__, **changes)
         object.__setattr__(new, "_row", new._pack())
@@ -221,7 +325,11 @@ class Oscillator:
 
     def _pack(self) -> np.ndarray:
         amps, mults, phases = self.harmonics()
-        return new_row(self.lam, self.xfk, self.xfs, self.xv, self.omega, amps, mults, phases)
+        if self.friction is None:
+            return new_row(self.lam, self.xfk, self.xfs, self.xv, self.omega, amps, mults,
+                           phases)
+        return new_row(self.lam, self.xfk, self.xfs, self.xv, self.omega, amps, mults, phases,
+                       law=self.friction.row_params())
 
     @property
     def row(self) -> np.ndarray:
@@ -231,4 +339,11 @@ class Oscillator:
     def params(self) -> dict:
         """Every parameter as a plain dict (for file attributes)."""
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
-        return {k: v for k, v in d.items() if v is not None}
+        d = {k: v for k, v in d.items() if v is not None}
+        if self.friction is not None:     # a law as plain values: "friction.vs" etc.
+            law = d.pop("friction")
+            d.pop("xfk"), d.pop("xfs")
+            d["friction"] = law.name
+            d.update({f"friction.{f.name}": getattr(law, f.name)
+                      for f in dataclasses.fields(law)})
+        return d

@@ -99,10 +99,12 @@ def breakaway_x(osc, phi, direction):
 
 def slip_at_belt_speed(osc, tau: float, G: float, sig: int) -> tuple[float, float]:
     """(x'', x''') of a slip in direction sig at the instant it runs at belt speed (x' = x_v)
-    at time tau, G the needed friction there: the friction is -sig x_fk, so
-    x'' = G - sig x_fk and x''' = -lam x'' - x_v + F'(tau)."""
+    at time tau, G the needed friction there: the friction is -sig mu(0+) = -sig x_fk, so
+    x'' = G - sig x_fk and x''' = -(lam + mu'(0+)) x'' - x_v + F'(tau) (d|w|/dt = sig x'':
+    a law's slope acts as damping; Coulomb's slope is 0)."""
     acc = G - sig * osc.xfk
-    return acc, -osc.lam * acc - osc.xv + forcing_derivative(osc, tau, 1)
+    lam = osc.lam if osc.friction is None else osc.lam + osc.friction.dmu(0.0)
+    return acc, -lam * acc - osc.xv + forcing_derivative(osc, tau, 1)
 
 
 def stuck_bound(osc) -> float:

@@ -1,0 +1,18 @@
+"""A user's scalar function (a Custom friction law's mu, dmu) compiled with Numba.
+
+Here because every compiled function of the package lives in ``_kernels`` (the cache guard
+and tests/test_architecture.py); ``core/friction.py`` calls it and turns its failure into
+a ValueError that names the parameter.
+"""
+
+import numba
+
+
+def compile_scalar(fn):
+    """fn as a Numba dispatcher compiled for one float64 (nopython mode), tried at 0.5.
+
+    Raises whatever Numba raises when it cannot compile or run the function."""
+    disp = fn if isinstance(fn, numba.core.registry.CPUDispatcher) else numba.njit(fn)
+    disp.compile((numba.float64,))
+    disp(0.5)
+    return disp
