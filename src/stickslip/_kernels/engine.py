@@ -27,8 +27,9 @@ from numba import njit, prange
 from .closed_form import NO_FWD, needed_friction, slip_setup, slip_state
 from .events import (FOUND, PERM_SLIP, PERM_STICK, REACHED, STEP_LIMIT,
                      slip_search, stick_search, ROUND)
-from .layout import (FSUM, HLAM, LAM, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFK, XFS, XV,
-                     two_prod)
+from .layout import (COULOMB, FSUM, HLAM, LAM, LAW, OMEGA, PER_HI, PER_LO, TWO_PI_HI, XFK,
+                     XFS, XV, two_prod)
+from .series import law_slip_search
 
 # event kinds
 NO_KIND, SLIP_STICK, STICK_SLIP, REVERSAL = 0, 1, 2, 3
@@ -41,6 +42,7 @@ PAUSED = 8       # a part of a run ended (run_map_part, run_section_part, run_tr
 MAX_BETWEEN = 10_000
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
+MAX_SERIES_STEPS = 1_000_000   # series steps of one dense sample (segment_state)
 REBASE = 64.0    # restart a long segment from its current state every REBASE periods
 
 
@@ -107,6 +109,22 @@ def resolve_start(prm, state):
 
 
 @njit(cache=True, _nrt=False)
+def slip_segment(prm, r, x, v, sig, s_lim, max_steps, fwd):
+    """The slip search of the row's law: the closed form for Coulomb (``events``), the
+    series method for a law with none (``series``).  Returns (outcome, s, x, v, acc, a11,
+    a12, a21, a22, acc0, evaluations, F1, F2, F3): Psi(s) = [[a11, a12], [a21, a22]] is the
+    state transition matrix of the slip from its start (Coulomb: [[ec + lam eS/2, eS],
+    [-eS, ec - lam eS/2]], ``closed_form.free_transition``), F1..F3 the forcing's first
+    three derivatives at s."""
+    if prm[LAW] != COULOMB:
+        return law_slip_search(prm, r, x, v, sig, s_lim, max_steps)
+    hl = prm[HLAM]
+    out, s, x1, v1, acc, ec, eS, acc0, n, F1, F2, F3 = slip_search(prm, r, x, v, sig, s_lim,
+                                                                   max_steps, fwd)
+    return out, s, x1, v1, acc, ec + hl * eS, eS, -eS, ec - hl * eS, acc0, n, F1, F2, F3
+
+
+@njit(cache=True, _nrt=False)
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 
@@ -118,7 +136,6 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
     """
     xv = prm[XV]
     xfs = prm[XFS]
-    hl = prm[HLAM]
     s_total = 0.0
     steps = 0
     rebase = REBASE * prm[PER_HI]
@@ -143,8 +160,8 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
             x = x1
         else:
             sig = float(mode)
-            out, s, x1, v1, acc, ec, eS, acc0, n, F1, F2, F3 = slip_search(prm, r, x, v, sig,
-                                                                           s_lim, max_steps, fwd)
+            out, s, x1, v1, acc, a11, a12, a21, a22, acc0, n, F1, F2, F3 = slip_segment(
+                prm, r, x, v, sig, s_lim, max_steps, fwd)
             fwd = NO_FWD
             steps += n
             s_total += s
@@ -152,8 +169,8 @@ def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd
             # dy_fixed = Psi(s) (dy0 - f+ dtau0)
             ux = dx - v * dtau
             uv = dv - acc0 * dtau
-            fx = (ec + hl * eS) * ux + eS * uv
-            fv = -eS * ux + (ec - hl * eS) * uv
+            fx = a11 * ux + a12 * uv
+            fv = a21 * ux + a22 * uv
             if out == REACHED:
                 x, v = x1, v1
                 dtau, dx, dv = 0.0, fx, fv
@@ -190,6 +207,9 @@ def segment_state(prm, mode, r0, x0, v0, s):
     if mode == 0:
         return x0 + prm[XV] * s, prm[XV]
     sig = float(mode)
+    if prm[LAW] != COULOMB:        # the series from the segment start, up to s
+        q = law_slip_search(prm, r0, x0, v0, sig, s, MAX_SERIES_STEPS)
+        return q[2], q[3]
     X, V, c0, s0, f0, f1, f2, f3, n = slip_setup(prm, r0, x0, v0, sig, NO_FWD)
     x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, r0, sig, X, V, c0, s0, s)
     return x, v

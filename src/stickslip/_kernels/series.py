@@ -1,0 +1,361 @@
+"""The slip of a friction law with no closed form: a Taylor series method (issue 21).
+
+Slip in direction sig = sgn(w), w = x' - x_v, s = sig w = |w| >= 0:
+
+    x' = v,   v' = -lam v - x - sig mu(s) + F(t),
+
+and the variational equation of the state (for H', nonsmooth-sensitivity.md): with
+C(t) = lam + mu'(s(t)) (d s / d v = sig, sig^2 = 1),
+
+    p' = q,   q' = -C q - p        (two columns, from the identity at the segment start).
+
+Coefficients.  On each step the Taylor coefficients at the step start t follow by
+recurrences (automatic differentiation, Jorba & Zou, Exp. Math. 14 (2005) 99):
+x_{k+1} = v_k/(k+1), v_{k+1} = (-lam v_k - x_k - sig mu_k + F_k)/(k+1), where mu_k comes
+from the law's own recurrence:
+
+* Stribeck, mu = kinetic + (static - kinetic) e + b s, e = exp(-z), z = u^n, u = s/vs, n a
+  whole power 1..4 (powers by Cauchy products, so u = 0 at a breakaway is no singularity);
+  k e_k = -sum_{j=1..k} j z_j e_{k-j};  mu' = -(static - kinetic) n u^{n-1} e / vs + b;
+* Rational, mu = q = static / d, d = 1 + delta s: d_0 q_k = -sum_{j=1..k} d_j q_{k-j}
+  (k >= 1); mu' = -delta q^2 / static;
+* the forcing F_k = sum_h Re(a_h e^{i(Om_h t + psi_h)} (i Om_h)^k) / k!, in closed form.
+
+Order and error.  ORDER = 26 terms.  The step is h = min_j (TOL / |c_j|)^{1/j}, j = K-1, K,
+over the scaled series of x, v and the variational columns (Jorba & Zou's step control):
+the last kept terms are at most TOL = 1e-16 relative, so where the coefficients decay at
+the geometric rate the last two show (h at most 0.25 of the radius they indicate), the
+truncation error of a step is at most 2 TOL relative: near rounding.  This is an estimate
+(not an enclosure: a rigorous tail needs a bound of the solution on a complex disc);
+tests/test_friction_engine.py checks event times against a 30-digit mpmath Taylor series.
+
+Events.  On a step, g(u) = s(t + u) is the polynomial sum s_k u^k (plus the truncation
+tail, below TOL relative).  Its first root on [0, h] is bracketed as the Coulomb engine does
+(``events.safe_step``): with B a bound of |g''| on the whole step from the coefficients
+(sum k (k-1) |s_k| h^{k-2}), g > 0 is proved on [u, u + safe_step(g, g', B)); the walk goes
+on to h or to a point where g is within its rounding and tail allowance and falling (the
+root), then Newton's method on the polynomial polishes it.  A slip that starts at belt
+speed (a breakaway, a reversal) has g(0) = 0: the leading coefficients at rounding level are
+dropped and the walk runs on g(u)/u^m, m the order of the first kept one.  For a law
+continuous at w = 0 a breakaway has g'(0) = x'' = G - sig mu(0) = 0 too: the slip leaves the
+belt tangentially, g ~ (G'/2) u^2 (models-and-proofs.md, section 1), m = 2.
+
+Scratch.  The coefficients live on the stack (``scratch``: an LLVM alloca of a fixed size,
+no allocator: the kernels run with _nrt=False), read and written by ``get`` / ``put``.
+"""
+
+import math
+
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from .events import EPS, FOUND, NONFINITE, REACHED, ROUND, STEP_LIMIT, safe_step
+from .layout import (AMP, HEAD, LAM, LAW, LP0, LP1, LP2, LP3, NH, OM, PSI, RATIONAL,
+                     STRIDE, XFS, XV)
+
+ORDER = 26              # K: the series' degree
+N1 = ORDER + 1          # coefficients per series
+TOL = 1e-16             # relative size of the last kept terms (step control)
+# the series, each N1 coefficients: state, |w|, powers of u (Stribeck) or d (Rational),
+# exp(-z), mu, mu', a product, forcing, two variational columns
+X, V, S, U1 = 0, 1, 2, 3    # U1 .. U1 + 3 hold u, u^2, u^3, u^4 (Rational: d in U1)
+E, MU, D, T, FF, P1, Q1, P2, Q2 = 7, 8, 9, 10, 11, 12, 13, 14, 15
+NSER = 16
+SIZE = 432              # NSER * N1, a literal for the stack array
+ZMAX = 2.0              # largest move of a Stribeck exponent over one step (exponent_step)
+ZCUT = 40.0             # exp(-ZCUT): an exponential term below this level is negligible
+MAX_WALK = 400          # safe steps on one polynomial before the step is cut to the proved part
+
+
+@intrinsic
+def scratch(typingctx, n):
+    """A stack array of n (a literal) float64, as a pointer (no allocator involved)."""
+    if not isinstance(n, types.IntegerLiteral):
+        return None
+    size = n.literal_value
+
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, ir.DoubleType(), size=size)
+    return types.CPointer(types.float64)(n), codegen
+
+
+@intrinsic
+def get(typingctx, p, i):
+    """p[i] of a scratch pointer."""
+    def codegen(context, builder, signature, args):
+        return builder.load(builder.gep(args[0], [args[1]]))
+    return types.float64(p, types.intp), codegen
+
+
+@intrinsic
+def put(typingctx, p, i, v):
+    """p[i] = v on a scratch pointer."""
+    def codegen(context, builder, signature, args):
+        builder.store(args[2], builder.gep(args[0], [args[1]]))
+        return context.get_dummy_value()
+    return types.void(p, types.intp, types.float64), codegen
+
+
+@njit(cache=True, inline="always")
+def at(ser, k):
+    return ser * N1 + k
+
+
+@njit(cache=True, inline="always")
+def cauchy(c, a, b, k, j0):
+    """sum_{j=j0..k} a_j b_{k-j}: the k-th coefficient of a product (j0 = 0), or its part
+    without the term that holds the unknown (j0 = 1)."""
+    acc = 0.0
+    for j in range(j0, k + 1):
+        acc += get(c, at(a, j)) * get(c, at(b, k - j))
+    return acc
+
+
+@njit(cache=True, _nrt=False)
+def forcing_series(prm, c, t):
+    """F_k at t, k = 0..K, into series FF."""
+    for k in range(N1):
+        put(c, at(FF, k), 0.0)
+    for h in range(int(prm[NH])):
+        o = HEAD + STRIDE * h
+        om = prm[o + OM]
+        alpha = om * t + prm[o + PSI]
+        re = prm[o + AMP] * math.cos(alpha)
+        im = prm[o + AMP] * math.sin(alpha)
+        for k in range(N1):
+            put(c, at(FF, k), get(c, at(FF, k)) + re)
+            # times i Om / (k + 1)
+            re, im = -im * om / (k + 1), re * om / (k + 1)
+
+
+@njit(cache=True, _nrt=False)
+def law_terms(prm, c, k):
+    """mu_k and mu'_k (series MU, D) from s_0 .. s_k (series S), the law's recurrences."""
+    s_k = get(c, at(S, k))
+    if prm[LAW] == RATIONAL:
+        delta = prm[LP0]
+        static = prm[XFS]
+        put(c, at(U1, k), (1.0 if k == 0 else 0.0) + delta * s_k)          # d
+        q = ((static if k == 0 else 0.0) - cauchy(c, U1, MU, k, 1)) / get(c, at(U1, 0))
+        put(c, at(MU, k), q)
+        put(c, at(T, k), cauchy(c, MU, MU, k, 0))                           # q^2
+        put(c, at(D, k), -delta / static * get(c, at(T, k)) if static > 0.0 else 0.0)
+        return
+    # Stribeck: LP0 kinetic, LP1 vs, LP2 shape n, LP3 viscous b
+    kin = prm[LP0]
+    vs = prm[LP1]
+    n = int(prm[LP2])
+    b = prm[LP3]
+    drop = prm[XFS] - kin
+    put(c, at(U1, k), s_k / vs)
+    for m in range(1, n):                                                  # u^(m+1)
+        put(c, at(U1 + m, k), cauchy(c, U1 + m - 1, U1, k, 0))
+    z = U1 + n - 1
+    if k == 0:
+        e = math.exp(-get(c, at(z, 0)))
+    else:
+        acc = 0.0
+        for j in range(1, k + 1):
+            acc += j * get(c, at(z, j)) * get(c, at(E, k - j))
+        e = -acc / k
+    put(c, at(E, k), e)
+    put(c, at(MU, k), (kin if k == 0 else 0.0) + drop * e + b * s_k)
+    tk = e if n == 1 else cauchy(c, U1 + n - 2, E, k, 0)                   # u^(n-1) e
+    put(c, at(T, k), tk)
+    put(c, at(D, k), -drop * n / vs * tk + (b if k == 0 else 0.0))
+
+
+@njit(cache=True, _nrt=False)
+def expand(prm, c, t, x0, v0, sig, p10, q10, p20, q20):
+    """Every series at time t from the state (x0, v0) and the variational columns."""
+    lam = prm[LAM]
+    xv = prm[XV]
+    forcing_series(prm, c, t)
+    put(c, at(X, 0), x0)
+    put(c, at(V, 0), v0)
+    put(c, at(P1, 0), p10)
+    put(c, at(Q1, 0), q10)
+    put(c, at(P2, 0), p20)
+    put(c, at(Q2, 0), q20)
+    for k in range(N1):
+        vk = get(c, at(V, k))
+        put(c, at(S, k), sig * (vk - xv) if k == 0 else sig * vk)
+        law_terms(prm, c, k)
+        if k == ORDER:
+            break
+        r = 1.0 / (k + 1)
+        put(c, at(X, k + 1), vk * r)
+        put(c, at(V, k + 1), (-lam * vk - get(c, at(X, k)) - sig * get(c, at(MU, k))
+                              + get(c, at(FF, k))) * r)
+        for pp, qq in ((P1, Q1), (P2, Q2)):
+            cq = cauchy(c, D, qq, k, 0) + lam * get(c, at(qq, k))
+            put(c, at(pp, k + 1), get(c, at(qq, k)) * r)
+            put(c, at(qq, k + 1), -(cq + get(c, at(pp, k))) * r)
+
+
+@njit(cache=True, _nrt=False)
+def step_size(prm, c):
+    """Jorba & Zou's step: the last two terms of each scaled series at most TOL; for
+    Stribeck also the exponent's bound (``exponent_step``)."""
+    h = math.inf
+    for ser in (X, V, P1, Q1, P2, Q2):
+        scale = max(abs(get(c, at(ser, 0))), 1.0)
+        for j in (ORDER - 1, ORDER):
+            a = abs(get(c, at(ser, j)))
+            if a > 0.0:
+                h = min(h, (TOL * scale / a) ** (1.0 / j))
+    if prm[LAW] != RATIONAL:
+        h = exponent_step(c, U1 + int(prm[LP2]) - 1, h)
+    return h
+
+
+@njit(cache=True, _nrt=False)
+def exponent_step(c, z, h):
+    """h cut so that the exponent z of e = exp(-z) moves by at most
+    D(h) = sum_{j>=1} |z_j| h^j <= max(ZMAX, z_0 - ZCUT) on the step.
+
+    Why: the coefficients of e are e^{-z_0} (dz)^k / k!-like; where z falls by far more
+    than the order over a step (a fast slip back from s >> vs), the last two terms are
+    still tiny (e^{-z_0}) and say nothing of the terms near k ~ dz that bring e up to
+    e^{-z(h)}: the step rule above would take that step and miss its truncation error.
+    With dz <= ZMAX = 2 the terms beyond ORDER are below 2^27/27! ~ 1e-20 of e's largest
+    value on the step; with dz <= z_0 - ZCUT, e and its partial sums stay below
+    e^{-ZCUT} = 4e-18 on the whole step (negligible in mu).  D is convex and increasing in
+    h, so Newton's method from above converges to the largest allowed h from the right (stopped within 0.1 %).
+    """
+    allowed = max(ZMAX, get(c, at(z, 0)) - ZCUT)
+    if not math.isfinite(h):
+        h = 1.0
+    for it in range(60):
+        d = 0.0
+        dd = 0.0
+        for j in range(ORDER, 0, -1):
+            dd = dd * h + j * abs(get(c, at(z, j)))
+            d = d * h + abs(get(c, at(z, j)))
+        d *= h
+        if d <= 1.001 * allowed:
+            return h
+        h -= (d - allowed) / dd
+    return h
+
+
+@njit(cache=True, inline="always")
+def poly(c, ser, u, m):
+    """(sum_{k>=m} a_k u^(k-m), its derivative in u) by Horner's rule."""
+    p = 0.0
+    dp = 0.0
+    for k in range(ORDER, m - 1, -1):
+        dp = dp * u + p
+        p = p * u + get(c, at(ser, k))
+    return p, dp
+
+
+@njit(cache=True, inline="always")
+def deriv(c, ser, u, d):
+    """d-th derivative of series ser at u (d = 0..3)."""
+    p = 0.0
+    for k in range(ORDER, d - 1, -1):
+        f = 1.0
+        for i in range(d):
+            f *= k - i
+        p = p * u + f * get(c, at(ser, k))
+    return p
+
+
+@njit(cache=True, _nrt=False)
+def first_root(c, h, m, tolg):
+    """First root of g = S's polynomial on [0, h] (g(u)/u^m with m leading terms dropped).
+
+    Returns (found, u): found = True and the root, or False and the end of the part of
+    [0, h] where g > 0 is proved (h, or less after MAX_WALK safe steps).
+    """
+    b2 = 0.0
+    hp = 1.0
+    for k in range(m + 2, ORDER + 1):
+        b2 += (k - m) * (k - m - 1) * abs(get(c, at(S, k))) * hp
+        hp *= h
+    u = 0.0
+    for it in range(MAX_WALK):
+        g, gp = poly(c, S, u, m)
+        if not (math.isfinite(g) and math.isfinite(gp)):
+            return False, u
+        if g <= tolg and (gp <= 0.0 or g < 0.0):
+            return True, polish(c, u, h)
+        du = safe_step(max(g - tolg, 0.0), gp, b2)
+        if u + du >= h:
+            return False, h
+        if u + du == u:
+            return True, polish(c, u, h)
+        u += du
+    return False, u
+
+
+@njit(cache=True, _nrt=False)
+def polish(c, u, h):
+    """Newton's method on g from u (below the first root, g falling), kept in [u, h]."""
+    r = u
+    for it in range(8):
+        g, gp = poly(c, S, r, 0)
+        if gp >= 0.0:
+            break
+        dr = -g / gp
+        r = min(max(r + dr, u), h)
+        if abs(dr) <= 4.0 * EPS * max(r, 1.0):
+            break
+    return r
+
+
+@njit(cache=True, _nrt=False)
+def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
+    """First time s in (0, s_max] at which x' = x_v during a slip of a law with no closed
+    form (series method above): the entry next_event takes in place of events.slip_search.
+
+    Returns (outcome, s, x, v, acc, a11, a12, a21, a22, acc0, steps, F', F'', F''') with the
+    state at s (v = x_v exactly at a root), acc = x'' there, the variational matrix
+    [[a11, a12], [a21, a22]] from the start to s, acc0 = x'' at the start and the forcing's
+    derivatives at s (the stick that starts there takes them over).
+    """
+    c = scratch(SIZE)
+    xv = prm[XV]
+    s = 0.0
+    x, v = x0, v0
+    p1, q1, p2, q2 = 1.0, 0.0, 0.0, 1.0
+    acc0 = math.nan
+    for step in range(max_steps):
+        expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2)
+        if step == 0:
+            acc0 = get(c, at(V, 1))
+        h = min(step_size(prm, c), s_max - s)
+        g0 = get(c, at(S, 0))
+        scale = abs(v) + abs(xv) + abs(x) + prm[XFS] + abs(get(c, at(FF, 0)))
+        tolg = ROUND * scale + 2.0 * TOL * max(abs(v), 1.0)
+        m = 0
+        if g0 <= tolg:
+            # at belt speed: drop the terms at rounding level (g, then g' = x'')
+            m = 1
+            if abs(get(c, at(S, 1))) <= 64.0 * ROUND * scale:
+                m = 2
+            if get(c, at(S, m)) <= 0.0:
+                m = 0                    # it goes back at once: the root is here
+        if not math.isfinite(g0):
+            return NONFINITE, s, x, v, math.nan, p1, p2, q1, q2, acc0, step, 0.0, 0.0, 0.0
+        found, u = (True, 0.0) if (m == 0 and g0 <= tolg) else first_root(c, h, m, tolg)
+        x = deriv(c, X, u, 0)
+        v = deriv(c, V, u, 0)
+        p1, q1 = deriv(c, P1, u, 0), deriv(c, Q1, u, 0)
+        p2, q2 = deriv(c, P2, u, 0), deriv(c, Q2, u, 0)
+        s += u
+        if found:
+            acc = deriv(c, V, u, 1)
+            return (FOUND, s, x, xv, acc, p1, p2, q1, q2, acc0, step + 1,
+                    deriv(c, FF, u, 1), deriv(c, FF, u, 2), deriv(c, FF, u, 3))
+        if s >= s_max:
+            acc = deriv(c, V, u, 1)
+            return (REACHED, s, x, v, acc, p1, p2, q1, q2, acc0, step + 1,
+                    deriv(c, FF, u, 1), deriv(c, FF, u, 2), deriv(c, FF, u, 3))
+    return (STEP_LIMIT, s, x, v, math.nan, p1, p2, q1, q2, acc0, max_steps, 0.0, 0.0, 0.0)
+
+
+assert SIZE == NSER * N1

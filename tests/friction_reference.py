@@ -1,0 +1,78 @@
+"""An independent 30-digit reference for the slip of a friction law (issue 21 tests).
+
+mpmath.odefun (a Taylor series method at the working precision) integrates the slip
+x'' = -lam x' - x - sig mu(sig (x' - x_v)) + F(t) from a given start, with the law written
+here again with mpmath functions (not the package's); the first root of w = x' - x_v is
+bracketed by sampling its sign on a fine grid and polished by mpmath.findroot.  The stick
+that follows is the package-independent closed form x = x0 + x_v s with the breakaway where
+|G| = mu(0), G = -lam x_v - x + F(t).
+"""
+
+import mpmath as mp
+
+DPS = 30
+
+
+def law_mu(law):
+    """mu(s) of a law object of stickslip.friction, in mpmath."""
+    name = type(law).__name__
+    if name == "Stribeck":
+        st, kin, vs, n, b = (mp.mpf(law.static), mp.mpf(law.kinetic), mp.mpf(law.vs),
+                             int(law.shape), mp.mpf(law.viscous))
+        return lambda s: kin + (st - kin) * mp.exp(-(s / vs) ** n) + b * s
+    if name == "Rational":
+        st, de = mp.mpf(law.static), mp.mpf(law.delta)
+        return lambda s: st / (1 + de * s)
+    if name == "Coulomb":
+        return lambda s: mp.mpf(law.kinetic)
+    raise ValueError(name)
+
+
+class LawReference:
+    def __init__(self, osc):
+        mp.mp.dps = DPS
+        self.osc = osc
+        self.lam, self.xv = mp.mpf(osc.lam), mp.mpf(osc.xv)
+        self.mu = law_mu(osc.law)
+        self.mu0 = mp.mpf(osc.xfs)
+        amps, mults, phases = osc.harmonics()
+        self.harm = [(mp.mpf(a), mp.mpf(n) * mp.mpf(osc.omega), mp.mpf(p))
+                     for a, n, p in zip(amps, mults, phases)]
+
+    def F(self, t):
+        return sum((a * mp.cos(om * t + p) for a, om, p in self.harm), mp.mpf(0))
+
+    def slip_root(self, t0, x0, v0, sig, t_guess, grid=400):
+        """First root t > t0 of w in slip direction sig, searched up to 1.5 (t_guess - t0)
+        past t0: (t_root, x there, sampled w values before it all of sign sig)."""
+        t0, x0, v0 = mp.mpf(t0), mp.mpf(x0), mp.mpf(v0)
+        lam, xv, mu, F = self.lam, self.xv, self.mu, self.F
+
+        def rhs(t, y):
+            return [y[1], -lam * y[1] - y[0] - sig * mu(sig * (y[1] - xv)) + F(t)]
+        sol = mp.odefun(rhs, t0, [x0, v0])
+        span = 1.5 * (mp.mpf(t_guess) - t0)
+        prev = t0
+        for i in range(1, grid + 1):
+            t = t0 + span * i / grid
+            w = sol(t)[1] - xv
+            if sig * w <= 0:
+                root = mp.findroot(lambda tt: sol(tt)[1] - xv, (prev, t), solver="anderson")
+                return root, sol(root)[0]
+            prev = t
+        return None, None
+
+    def breakaway(self, t0, x0, t_guess, grid=400):
+        """First time after t0 at which |G| = mu(0) on a stick from (t0, x0)."""
+        t0, x0 = mp.mpf(t0), mp.mpf(x0)
+        G = lambda t: -self.lam * self.xv - (x0 + self.xv * (t - t0)) + self.F(t)
+        span = 1.5 * (mp.mpf(t_guess) - t0)
+        prev = t0
+        for i in range(1, grid + 1):
+            t = t0 + span * i / grid
+            if abs(G(t)) >= self.mu0:
+                d = 1 if G(t) > 0 else -1
+                return mp.findroot(lambda tt: d * G(tt) - self.mu0, (prev, t),
+                                   solver="anderson")
+            prev = t
+        return None

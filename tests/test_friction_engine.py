@@ -1,0 +1,146 @@
+"""The engine on friction laws with no closed form (issue 21): the slip by the series
+method of _kernels/series.py, checked against independent methods.
+
+* each segment of a run against a 30-digit mpmath Taylor integration (mpmath.odefun) from
+  the engine's own segment start: every event time within 1e-10, and no crossing of belt
+  speed sampled before it (tests/friction_reference.py);
+* the laws' special cases against the Coulomb closed form: Stribeck with static = kinetic
+  and Rational with delta = 0 run the series engine on a law that is Coulomb;
+* a long run with many sticks against scipy's solve_ivp (DOP853, rtol 1e-12, terminal
+  events on w = 0, the stick in closed form);
+* H' (from the variational equation along the slip) against finite differences of H taken
+  through the public API.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from friction_reference import LawReference
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import stickslip as ss
+from stickslip.friction import Coulomb, Rational, Stribeck
+
+CASES = {
+    "stribeck unforced": ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.5), u0=0.0, lam=0.05,
+                                       xv=0.3),
+    "stribeck gaussian viscous forced": ss.Oscillator(
+        friction=Stribeck(1.0, 0.4, 0.3, shape=2.0, viscous=0.1), u0=0.6, eta=0.9, lam=0.1,
+        xv=0.4),
+    "rational forced M=2 N=3": ss.Oscillator(friction=Rational(1.2, 0.8), u0=0.5, eta=1.3,
+                                             M=2, N=3, lam=0.2, xv=0.5),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_event_times_match_mpmath(name):
+    osc = CASES[name]
+    ev = ss.simulate(osc, t_end=25.0).events
+    assert len(ev) >= 5
+    ref = LawReference(osc)
+    kinds = set()
+    for i in range(min(len(ev) - 1, 7)):        # 7 segments: mpmath takes ~3 s a segment
+        if ev.mode[i] != 0:
+            t_ref, _ = ref.slip_root(ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]),
+                                     ev.time[i + 1])
+        else:
+            t_ref = ref.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
+        assert t_ref is not None, (i, ev.kind[i])
+        assert abs(float(t_ref) - ev.time[i + 1]) <= 1e-10, (i, ev.kind[i], float(t_ref))
+        kinds.add(ev.kind[i])
+    assert "stick-slip" in kinds      # the tangential start of a continuous law was met
+
+
+def _same_events(a, b, tol):
+    assert len(a.events) == len(b.events) > 5
+    assert list(a.events.kind) == list(b.events.kind)
+    assert np.max(np.abs(a.events.time - b.events.time)) <= tol
+
+
+@pytest.mark.parametrize("forcing", [dict(u0=0.8, eta=0.7), dict(u0=2.0, eta=1.9, M=2, N=3)])
+def test_special_cases_run_as_coulomb(forcing):
+    base = dict(lam=0.15, xv=0.4, **forcing)
+    coul = ss.simulate(ss.Oscillator(friction=Coulomb(2.0, 2.0), **base), t_end=80.0)
+    flat = ss.Oscillator(friction=Stribeck(2.0, 2.0, 0.3), **base)
+    assert flat._row[22] != 0         # the series engine runs it, not the closed form
+    _same_events(ss.simulate(flat, t_end=80.0), coul, 1e-12)
+    _same_events(ss.simulate(ss.Oscillator(friction=Rational(2.0, 0.0), **base), t_end=80.0),
+                 coul, 1e-12)
+    m1 = ss.stick_slip_map(flat, 20, transient=5)
+    m2 = ss.stick_slip_map(ss.Oscillator(friction=Coulomb(2.0, 2.0), **base), 20, transient=5)
+    assert np.max(np.abs(m1.derivative - m2.derivative)) <= 1e-9 * np.max(np.abs(m2.derivative))
+
+
+def reference_run(osc, t_end):
+    """Events of a run from rest on the belt at t = 0, x = 0: slips by solve_ivp (DOP853,
+    rtol 1e-12) with terminal events on w = 0, sticks in closed form with brentq."""
+    lam, xv, mu0 = osc.lam, osc.xv, osc.xfs
+    law = osc.law
+    F = osc.forcing
+    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + float(F(t))
+    t, x, mode, events = 0.0, 0.0, 0, []
+    while t < t_end and len(events) < 400:
+        if mode == 0:
+            grid = np.linspace(t, t + 60.0, 60001)
+            g = np.abs([G(s, t, x) for s in grid]) - mu0
+            i = int(np.argmax(g[1:] >= 0)) + 1
+            tb = brentq(lambda s: abs(G(s, t, x)) - mu0, grid[i - 1], grid[i], xtol=1e-15)
+            mode = 1 if G(tb, t, x) > 0 else -1
+            x, t = x + xv * (tb - t), tb
+            events.append(("stick-slip", t))
+            continue
+        sig = mode
+
+        def rhs(s, y):
+            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + float(F(s))]
+        ev = lambda s, y: y[1] - xv
+        ev.terminal, ev.direction = True, -sig
+        sol = solve_ivp(rhs, (t, t + 200.0), [x, xv], method="DOP853", rtol=1e-12,
+                        atol=1e-13, events=ev, first_step=1e-6)
+        t, x = float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
+        Gs = G(t, t, x)
+        if abs(Gs) <= mu0:
+            mode = 0
+            events.append(("slip-stick", t))
+        else:
+            mode = 1 if Gs > 0 else -1
+            events.append(("reversal", t))
+    return events
+
+
+def test_long_run_matches_solve_ivp_with_many_sticks():
+    osc = ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.4), u0=0.4, eta=0.5, lam=0.1, xv=0.3)
+    t_end = 450.0
+    ref = reference_run(osc, t_end)
+    ev = ss.simulate(osc, t_end=t_end, x0=0.0).events
+    n = min(len(ev), len(ref))
+    assert n >= 60 and sum(k == "slip-stick" for k, _ in ref[:n]) >= 25
+    assert [k for k, _ in ref[:n]] == list(ev.kind[:n])
+    err = np.abs(np.array([t for _, t in ref[:n]]) - ev.time[:n])
+    assert err.max() <= 1e-8, err.max()
+
+
+@pytest.mark.parametrize("osc", [
+    ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.4), u0=0.4, eta=0.5, lam=0.1, xv=0.3),
+    ss.Oscillator(friction=Stribeck(1.2, 0.5, 0.3, shape=2.0, viscous=0.05), u0=0.7, eta=0.6,
+                  lam=0.1, xv=0.3),
+    CASES["rational forced M=2 N=3"]])
+def test_map_derivative_against_finite_differences(osc):
+    orbit = ss.stick_slip_map(osc, 6, transient=3)
+    assert orbit.stop_reason is None and np.all(np.isfinite(orbit.derivative))
+    d = 1e-6
+    checked = 0
+    for t, direction, der in zip(orbit.t, orbit.direction, orbit.derivative):
+        nxt = []
+        for t0 in (t - d, t + d):
+            x0 = float(ss.core.physics.breakaway_x(osc, osc.omega * t0, int(direction)))
+            ev = ss.simulate(osc, t_end=t0 + 100.0, x0=x0, t0=t0).events
+            # the release at t0 itself is not the next breakaway
+            later = ev.time[(ev.kind == "stick-slip") & (ev.time > t0 + 1e-9)]
+            nxt.append(later[0])
+        fd = (nxt[1] - nxt[0]) / (2 * d)
+        assert abs(der - fd) <= 1e-5 * max(1.0, abs(fd)), (t, der, fd)
+        checked += 1
+    assert checked == 6
