@@ -12,13 +12,10 @@ method of _kernels/series.py, checked against independent methods.
   through the public API.
 """
 
-import math
 
 import numpy as np
 import pytest
-from friction_reference import LawReference
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+from friction_reference import LawReference, reference_run
 
 import stickslip as ss
 from stickslip.friction import Coulomb, Rational, Stribeck
@@ -71,43 +68,6 @@ def test_special_cases_run_as_coulomb(forcing):
     m1 = ss.stick_slip_map(flat, 20, transient=5)
     m2 = ss.stick_slip_map(ss.Oscillator(friction=Coulomb(2.0, 2.0), **base), 20, transient=5)
     assert np.max(np.abs(m1.derivative - m2.derivative)) <= 1e-9 * np.max(np.abs(m2.derivative))
-
-
-def reference_run(osc, t_end):
-    """Events of a run from rest on the belt at t = 0, x = 0: slips by solve_ivp (DOP853,
-    rtol 1e-12) with terminal events on w = 0, sticks in closed form with brentq."""
-    lam, xv, mu0 = osc.lam, osc.xv, osc.xfs
-    law = osc.law
-    F = osc.forcing
-    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + float(F(t))
-    t, x, mode, events = 0.0, 0.0, 0, []
-    while t < t_end and len(events) < 400:
-        if mode == 0:
-            grid = np.linspace(t, t + 60.0, 60001)
-            g = np.abs([G(s, t, x) for s in grid]) - mu0
-            i = int(np.argmax(g[1:] >= 0)) + 1
-            tb = brentq(lambda s: abs(G(s, t, x)) - mu0, grid[i - 1], grid[i], xtol=1e-15)
-            mode = 1 if G(tb, t, x) > 0 else -1
-            x, t = x + xv * (tb - t), tb
-            events.append(("stick-slip", t))
-            continue
-        sig = mode
-
-        def rhs(s, y):
-            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + float(F(s))]
-        ev = lambda s, y: y[1] - xv
-        ev.terminal, ev.direction = True, -sig
-        sol = solve_ivp(rhs, (t, t + 200.0), [x, xv], method="DOP853", rtol=1e-12,
-                        atol=1e-13, events=ev, first_step=1e-6)
-        t, x = float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
-        Gs = G(t, t, x)
-        if abs(Gs) <= mu0:
-            mode = 0
-            events.append(("slip-stick", t))
-        else:
-            mode = 1 if Gs > 0 else -1
-            events.append(("reversal", t))
-    return events
 
 
 def test_long_run_matches_solve_ivp_with_many_sticks():

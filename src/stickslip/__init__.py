@@ -13,6 +13,7 @@ from ._version import __version__  # noqa: F401  (stickslip.__version__)
 from .analysis import bifurcation, lyapunov, poincare_section
 from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
+from .analysis.equilibria import find_equilibrium, stick_slip_cycle
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
@@ -22,4 +23,5 @@ from .sweeps import sweep
 __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_section",
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
-           "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable"]
+           "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
+           "find_equilibrium", "stick_slip_cycle"]

@@ -125,6 +125,14 @@ def slip_segment(prm, r, x, v, sig, s_lim, max_steps, fwd):
 
 
 @njit(cache=True, _nrt=False)
+def slip_transition(prm, r, x, v, sig, s):
+    """(status, x, v, a11, a12, a21, a22): a slip in direction sig from (r, x, v) carried
+    s ahead (no event search beyond s) and its state transition matrix Psi(s)."""
+    q = slip_segment(prm, r, x, v, sig, s, 1_000_000, NO_FWD)
+    return q[0], q[2], q[3], q[5], q[6], q[7], q[8]
+
+
+@njit(cache=True, _nrt=False)
 def next_event(prm, k, r, x, v, mode, s_end, dtau, dx, dv, max_steps, s_cap, fwd):
     """Advance from (k, r, x, v, mode) to the next switching event, or to s_end.
 

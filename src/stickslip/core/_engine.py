@@ -9,16 +9,19 @@ Entry points  resolve_start (settle a start state's mode), segment_state (the cl
               in parts: ``_runner.in_parts``), walk / walk_batch (H^p from a breakaway,
               with its events / at many starts), strobe (the state a fixed time later, with
               the fixed-time perturbation), settled_on_cycle (the breakaway after which
-              each orbit stays on a cycle: attractor matching)
+              each orbit stays on a cycle: attractor matching), slip_transition (a slip
+              carried a given time with its transition matrix: equilibria's eigenvalues)
 Bounds        MAX_BETWEEN (switches between two breakaways before "no breakaway")
 """
 
 from .._kernels.engine import (MAX_BETWEEN, REVERSAL, SECTION_START, SLIP_STICK, STICK_SLIP,
-                               resolve_start, run_section_part, segment_state)
+                               resolve_start, run_section_part, segment_state,
+                               slip_transition)
 from .._kernels.layout import OMEGA, PER_HI, XV
 from .._kernels.orbit_stats import settled_on_cycle
 from .._kernels.walk import strobe, walk, walk_batch
 
 __all__ = ["MAX_BETWEEN", "REVERSAL", "SLIP_STICK", "STICK_SLIP", "OMEGA", "PER_HI", "XV", "resolve_start",
-           "SECTION_START", "run_section_part", "segment_state", "settled_on_cycle", "strobe",
+           "SECTION_START", "run_section_part", "segment_state", "settled_on_cycle", "slip_transition",
+           "strobe",
            "walk", "walk_batch"]

@@ -30,7 +30,8 @@ import numpy as np
 
 __all__ = ["state_dimension", "forcing_derivative", "needed_friction",
            "needed_friction_derivative", "needed_friction_along", "stick_margin",
-           "breakaway_excess", "breakaway_x", "slip_at_belt_speed", "stuck_bound"]
+           "breakaway_excess", "breakaway_x", "slip_at_belt_speed", "stuck_bound",
+           "is_unforced", "steady_sliding", "sliding_damping"]
 
 
 def state_dimension(osc) -> int:
@@ -112,3 +113,23 @@ def stuck_bound(osc) -> float:
     |x| <= X (from |G| = |-lam x_v - x + F| <= x_fs and |F| <= sum |a_k|)."""
     amps = osc.harmonics()[0]
     return osc.xfs + float(sum(amps)) + abs(osc.lam * osc.xv)
+
+
+def is_unforced(osc) -> bool:
+    """True when F = 0 (u0 = 0, or every amplitude of a general forcing 0): the system is
+    autonomous, the self-excited case (steady sliding, a stick-slip limit cycle)."""
+    return not any(a != 0.0 for a in osc.harmonics()[0])
+
+
+def steady_sliding(osc) -> tuple[float, int]:
+    """(x*, sig) of steady sliding, unforced: the mass at rest (x' = 0) so w = -x_v,
+    sig = sgn(-x_v), and x'' = 0 = -x* - sig mu(|x_v|): x* = -sig mu(|x_v|)
+    (models-and-proofs.md, section 1)."""
+    sig = -1 if osc.xv > 0 else 1
+    return -sig * osc.law.mu(abs(osc.xv)), sig
+
+
+def sliding_damping(osc) -> float:
+    """lam + mu'(|x_v|): the effective damping of small motions about steady sliding
+    (x'' + (lam + mu') x' + x = 0); negative on the falling part of a law: unstable."""
+    return osc.lam + osc.law.dmu(abs(osc.xv))

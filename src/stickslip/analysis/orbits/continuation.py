@@ -30,7 +30,9 @@ import numpy as np
 
 from ...core import _runner
 from ...core.model import _real
+from ..equilibria import Equilibrium
 from .curves import continue_curve
+from .equilibrium import continue_equilibrium
 from .find import _minimal_period, check_minimal_period, subperiod_gap
 from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .kinds import End, Ending, Kind
@@ -107,6 +109,10 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
     such points in that plane (``curves.continue_curve``); a "tangent-breakaway" one, the
     curve of tangent breakaways (``tangent_curve.continue_tangent_curve``).
 
+    An Equilibrium (steady sliding of an unforced oscillator, ``find_equilibrium``) is
+    continued at 201 parameter values with its "hopf" points located to 1e-12
+    (``equilibrium.continue_equilibrium``).
+
     An orbit that never sticks (a StroboscopicOrbit, fixed point of the stroboscopic map)
     is continued by natural continuation instead (``strobe.continue_strobe``; ds is then
     the parameter step).
@@ -123,6 +129,8 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
                     progress=progress)
     if at is not None:
         return _switch(orb, at, parameter, bounds, settings)
+    if isinstance(orb, Equilibrium):
+        return continue_equilibrium(orb, parameter, bounds)
     if isinstance(orb, SpecialPoint) and orb.kind == Kind.TANGENT_BREAKAWAY:
         return continue_tangent_curve(orb, parameter, bounds, max_points=max_points)
     if isinstance(orb, SpecialPoint):

@@ -34,6 +34,7 @@ class Kind(_Name):
     GRAZING_STICK = "grazing-stick"
     STICK_REVERSAL = "stick-reversal"
     TANGENT_BREAKAWAY = "tangent-breakaway"
+    HOPF = "hopf"                          # an equilibrium's complex pair crosses Re = 0
     END = "end"                            # an end of the branch or curve
 
     @property

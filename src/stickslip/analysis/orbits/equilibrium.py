@@ -1,0 +1,81 @@
+"""Steady sliding continued in one parameter, with its Hopf points (issue 21).
+
+Natural continuation: the equilibrium of ``analysis.equilibria.find_equilibrium`` at each of
+`points` parameter values between the bounds (it is explicit, x* = mu(|x_v|), so no
+predictor or corrector is needed).  A "hopf" special point is where the largest real part
+of the two eigenvalues changes sign between two neighbours with a complex pair there
+(|effective damping| < 2); it is located by regula falsi on that real part
+(``search.regula_falsi``) until the bracket is below HOPF_TOL.  The eigenvalues come from
+the engine's variational matrix (not the linearised formula), so the located point is held
+to its closed form by the tests (xv_H = vs ln((static - kinetic) / (vs lam)) for an
+exponential Stribeck law).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..equilibria import Equilibrium, find_equilibrium
+from ..parameters import dimension, oscillators_along, values_of
+from .kinds import End, Kind
+from .problem import check_bounds, check_continuable
+from .result import Branch, SpecialPoint, special_variables
+from .search import regula_falsi
+
+HOPF_TOL = 1e-12          # width of the final bracket of a Hopf point (relative to 1 + |mu|)
+MAX_ITER = 200
+
+
+def _growth(eq: Equilibrium) -> float:
+    """The largest real part of the eigenvalues: < 0 stable, > 0 unstable."""
+    return float(eq.eigenvalues.real.max())
+
+
+def continue_equilibrium(eq: Equilibrium, parameter: str, bounds, points: int = 201) -> Branch:
+    """The branch of steady sliding over [lo, hi] of `parameter` (any continuable one,
+    ``friction.vs`` included) at `points` values, with its Hopf points and two ends."""
+    if not isinstance(eq, Equilibrium):
+        raise ValueError(f"eq must be an Equilibrium (find_equilibrium); got {type(eq).__name__}")
+    osc = eq.osc
+    if not parameter.startswith("friction."):
+        parameter = check_continuable(osc, parameter)
+    value = float(values_of([osc], parameter)[0])
+    lo, hi = check_bounds(bounds, value, parameter)
+    mus = np.linspace(lo, hi, points)
+    dim, oscs = oscillators_along(osc, parameter, mus)
+    eqs = [find_equilibrium(o) for o in oscs]
+    growth = np.array([_growth(e) for e in eqs])
+    special = [SpecialPoint(Kind.END, parameter, lo, eqs[0], detail="lower bound",
+                            code=End.BOUND)]
+    for i in np.flatnonzero(np.sign(growth[:-1]) * np.sign(growth[1:]) < 0):
+        if abs(eqs[i].damping) < 2.0 or abs(eqs[i + 1].damping) < 2.0:
+            special.append(_hopf(osc, parameter, mus[i], mus[i + 1], growth[i], growth[i + 1]))
+    special.append(SpecialPoint(Kind.END, parameter, hi, eqs[-1], detail="upper bound",
+                                code=End.BOUND))
+    lam = np.array([e.eigenvalues for e in eqs])
+    ds = Branch({
+        "x": ("s", np.array([e.x for e in eqs])),
+        "damping": ("s", np.array([e.damping for e in eqs])),
+        "eigenvalue_real": (("s", "eigen"), lam.real),
+        "eigenvalue_imag": (("s", "eigen"), lam.imag),
+        "stable": ("s", growth < 0),
+        **special_variables(special),
+    }, coords={dim: ("s", mus), "s": ("s", mus - value)})
+    ds.special = special
+    return ds
+
+
+def _hopf(osc, parameter, a, b, fa, fb) -> SpecialPoint:
+    def growth_at(mu):
+        return _growth(find_equilibrium(oscillators_along(osc, parameter, [mu])[1][0]))
+
+    def stop(a, b, fa, fb, last):
+        return abs(b - a) <= HOPF_TOL * (1.0 + abs(a)) or last == 0.0
+
+    a, b, fa, fb, failed = regula_falsi(growth_at, a, b, fa, fb, stop, MAX_ITER)
+    mu = a if abs(fa) <= abs(fb) else b
+    eq = find_equilibrium(oscillators_along(osc, parameter, [mu])[1][0])
+    return SpecialPoint(Kind.HOPF, parameter, float(mu), eq, error=float(abs(b - a)),
+                        detail=f"a complex pair crosses the imaginary axis at "
+                               f"+-{abs(eq.eigenvalues.imag).max():.6g} i")

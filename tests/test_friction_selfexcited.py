@@ -1,0 +1,96 @@
+"""The unforced (u0 = 0) self-excited oscillator of a velocity-weakening law (issue 21).
+
+* steady sliding's eigenvalues (from the engine's variational matrix) against the roots of
+  the analytic linearisation l^2 + (lam + mu'(x_v)) l + 1 = 0, mu' written out here;
+* the Hopf point of the continued equilibrium against its closed form
+  x_vH = vs ln((static - kinetic) / (vs lam)) (exponential Stribeck, no viscous term);
+* the stick-slip cycle: period against solve_ivp (tests/friction_reference.py), the stick
+  duration against the closed form of the stick, and which attractor a start ends on;
+* the map of an autonomous system is a rotation: H' = 1 and the exponent 0.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from friction_reference import reference_run
+from scipy.optimize import brentq
+
+import stickslip as ss
+from stickslip.friction import Rational, Stribeck
+
+S, K, VS, LAM = 1.0, 0.5, 0.5, 0.05
+
+
+def stribeck_slope(s, static, kinetic, vs, viscous=0.0):
+    return -(static - kinetic) / vs * math.exp(-s / vs) + viscous
+
+
+@pytest.mark.parametrize("law, slope", [
+    (Stribeck(S, K, VS), lambda xv: stribeck_slope(xv, S, K, VS)),
+    (Stribeck(S, K, VS, viscous=0.2), lambda xv: stribeck_slope(xv, S, K, VS, 0.2)),
+    (Rational(1.3, 0.9), lambda xv: -1.3 * 0.9 / (1 + 0.9 * xv) ** 2),
+])
+@pytest.mark.parametrize("xv", [0.2, 1.0, 1.6, 3.0])
+def test_equilibrium_eigenvalues_match_the_linearisation(law, slope, xv):
+    eq = ss.find_equilibrium(ss.Oscillator(friction=law, u0=0.0, lam=LAM, xv=xv))
+    c = LAM + slope(xv)
+    roots = sorted(np.roots([1.0, c, 1.0]), key=lambda z: (z.real, z.imag))
+    assert eq.x == pytest.approx(law.mu(xv), rel=1e-15) and eq.v == 0.0 and eq.direction == -1
+    assert eq.damping == pytest.approx(c, rel=1e-12)
+    assert np.max(np.abs(eq.eigenvalues - roots)) <= 1e-10
+    assert eq.stability == ("stable" if c > 0 else "unstable")
+
+
+def test_hopf_point_matches_its_closed_form():
+    eq = ss.find_equilibrium(ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=1.0))
+    branch = ss.continuation(eq, "xv", (0.5, 2.5))
+    hopf = [sp for sp in branch.special if sp.kind == "hopf"]
+    assert len(hopf) == 1
+    assert abs(hopf[0].value - VS * math.log((S - K) / (VS * LAM))) <= 1e-10
+    assert bool(branch.stable.values[0]) is False and bool(branch.stable.values[-1]) is True
+    # the law's own parameter, by path: vs with vs ln((S - K)/(vs lam)) = x_v = 1
+    vb = ss.continuation(eq, "friction.vs", (0.2, 0.9))
+    vh = [sp.value for sp in vb.special if sp.kind == "hopf"]
+    exact = brentq(lambda v: v * math.log((S - K) / (v * LAM)) - 1.0, 0.2, 0.45, xtol=1e-15)
+    assert len(vh) == 1 and abs(vh[0] - exact) <= 1e-10
+
+
+def test_stick_slip_cycle_against_solve_ivp_and_the_stick_closed_form():
+    osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=0.3)
+    cyc = ss.stick_slip_cycle(osc)
+    assert cyc.attractor == "stick-slip"
+    ref = [t for k, t in reference_run(osc, 60.0) if k == "stick-slip"]
+    assert abs(cyc.period - (ref[-1] - ref[-2])) <= 1e-8
+    assert [m for m, _ in cyc.segments] == [-1, 0]
+    ev = cyc.trajectory.events
+    stick = ev.x[ev.kind == "slip-stick"][-1]
+    # stuck at x moving with the belt until G = -lam xv - x = -mu(0)
+    assert cyc.stick_time == pytest.approx((S - LAM * 0.3 - stick) / 0.3, rel=1e-10)
+    assert cyc.slip_time + cyc.stick_time == pytest.approx(cyc.period, rel=1e-14)
+    # the mass runs on past the breakaway x (v = x_v > 0 there) and turns where v = 0
+    assert cyc.x_max > S - LAM * 0.3 and cyc.x_min <= stick
+    assert 0 < cyc.amplitude < 2
+
+
+def test_which_attractor_a_start_ends_on():
+    osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=2.0)
+    eq = ss.find_equilibrium(osc)
+    assert eq.stability == "stable"
+    assert ss.stick_slip_cycle(osc, x0=eq.x + 0.01, v0=0.0).attractor == "steady sliding"
+    assert ss.stick_slip_cycle(osc).attractor == "stick-slip"     # bistable: from the belt
+
+
+def test_unforced_map_is_a_rotation():
+    osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=0.3)
+    orbit = ss.stick_slip_map(osc, 10, transient=2)
+    assert orbit.stop_reason is None
+    assert np.max(np.abs(orbit.derivative - 1.0)) <= 1e-9
+    assert abs(ss.lyapunov(osc, n=50, transient=5).exponent) <= 1e-9
+
+
+@pytest.mark.parametrize("kw, words", [(dict(u0=0.3), "needs an unforced oscillator"),
+                                       (dict(u0=0.0, xv=0.0), "needs a moving belt")])
+def test_equilibrium_refuses_forced_or_resting_belts(kw, words):
+    with pytest.raises(ValueError, match=words):
+        ss.find_equilibrium(ss.Oscillator(friction=Stribeck(S, K, VS), lam=LAM, **kw))
