@@ -99,3 +99,33 @@ def test_law_paths_replace_and_sweep():
     assert ss.Oscillator().replace(**{"friction.static": 5.0}).xfs == 5.0
     p = osc.params()
     assert p["friction"] == "stribeck" and p["friction.vs"] == 0.5 and "xfk" not in p
+
+
+def test_cli_friction_law_options(tmp_path, capsys):
+    from stickslip.face.cli import main
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", "--friction", "stribeck", "--vs", "0.5", "--static", "1",
+                 "--kinetic", "0.5", "--u0", "0", "--lam", "0.05", "--xv", "0.3",
+                 "--t-end", "30", "-o", str(out), "--no-figure"]) == 0
+    import xarray as xr
+    ds = xr.open_dataset(out)
+    assert ds.attrs["friction"] == "stribeck" and ds.attrs["friction.vs"] == 0.5
+    # the same run from the library
+    ev = ss.simulate(ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.5), u0=0.0, lam=0.05,
+                                   xv=0.3), t_end=30.0).events
+    assert len(ev) > 3
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--friction", "stribeck", "--vs", "0.5", "--static", "1"], "--friction stribeck needs --kinetic"),
+    (["--friction", "rational", "--static", "1", "--vs", "0.5"], "--vs is not a parameter of the rational law"),
+    (["--delta", "0.5"], "--delta is a friction law parameter: give --friction too"),
+    (["--friction", "stribeck", "--vs", "0.5", "--static", "1", "--kinetic", "2"], "static must be >= kinetic"),
+])
+def test_cli_bad_friction_options_are_one_line(tmp_path, capsys, argv, words):
+    from stickslip.face.cli import main
+    with pytest.raises(SystemExit) as exit_:
+        main(["simulate", *argv, "-o", str(tmp_path / "s.nc"), "--no-figure"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and words in err and err.strip().count("\n") == 0

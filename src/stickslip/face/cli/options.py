@@ -16,7 +16,8 @@ import numpy as np
 from ... import plots
 from . import interrupt
 from ...core.backend import BACKENDS, BackendUnavailable
-from ...core.model import Oscillator
+from ...core.friction import Coulomb, Rational, Stribeck
+from ...core.model import LAW_PARAMETERS, Oscillator
 
 __all__ = ["add_oscillator_options", "add_output_options", "add_length_options",
            "oscillator_from", "write_data",
@@ -183,10 +184,20 @@ def add_oscillator_options(p):
     g.add_argument("--M", type=int, default=d.M, help="nu = M/N (default 1)")
     g.add_argument("--N", type=int, default=d.N, help="nu = M/N (default 1)")
     for name, what in (("u0", "excitation amplitude"), ("lam", "damping lambda = c/(m omega_0), critical at 2"),
-                       ("xfk", "kinetic friction x_fk"), ("xfs", "static friction x_fs"),
+                       ("xfk", "kinetic friction x_fk of the Coulomb law"),
+                       ("xfs", "static friction x_fs of the Coulomb law"),
                        ("xv", "belt speed x_v")):
-        g.add_argument(f"--{name}", type=float, default=getattr(d, name),
+        # xfk, xfs default to None: given with --friction they are a conflict (Oscillator)
+        g.add_argument(f"--{name}", type=float,
+                       default=None if name in ("xfk", "xfs") else getattr(d, name),
                        help=f"{what} (default {getattr(d, name):g})")
+    g.add_argument("--friction", choices=sorted(LAW_PARAMETERS), default=None,
+                   help="the friction law (default: Coulomb with --xfs, --xfk); its "
+                        "parameters: " + "; ".join(f"{k}: " + ", ".join(f"--{n}" for n in v)
+                                                   for k, v in sorted(LAW_PARAMETERS.items())))
+    for name in LAW_OPTIONS:
+        g.add_argument(f"--{name}", type=float, default=None,
+                       help=f"friction law parameter {name} (with --friction)")
     g.add_argument("--harmonic", action="append", metavar="A,n[,psi]",
                    help="general forcing: a harmonic A cos(n omega tau + psi) with omega = "
                         "eta/N (repeat for several; replaces u0, M)")
@@ -223,9 +234,41 @@ def add_output_options(p, default_stem):
     p.set_defaults(check=check_outputs)
 
 
+# every law parameter option (--static, --kinetic, --vs, ...), in a stable order
+LAW_OPTIONS = tuple(dict.fromkeys(n for names in LAW_PARAMETERS.values() for n in names))
+# the parameters a law cannot do without (the others have defaults)
+LAW_REQUIRED = {"coulomb": ("static", "kinetic"), "stribeck": ("static", "kinetic", "vs"),
+                "rational": ("static", "delta")}
+LAWS = {law.name: law for law in (Coulomb, Stribeck, Rational)}
+
+
+def law_from(args):
+    """The friction law of --friction and its parameter options, or None (Coulomb from
+    --xfk/--xfs); ValueError naming the option that is missing or not the law's."""
+    given = {n: getattr(args, n) for n in LAW_OPTIONS if getattr(args, n, None) is not None}
+    name = getattr(args, "friction", None)
+    if name is None:
+        if given:
+            raise ValueError(f"--{next(iter(given))} is a friction law parameter: give "
+                             "--friction too")
+        return None
+    allowed = LAW_PARAMETERS[name]
+    bad = [n for n in given if n not in allowed]
+    if bad:
+        raise ValueError(f"--{bad[0]} is not a parameter of the {name} law (it takes "
+                         + ", ".join(f"--{n}" for n in allowed) + ")")
+    missing = [n for n in LAW_REQUIRED[name] if n not in given]
+    if missing:
+        raise ValueError(f"--friction {name} needs " + ", ".join(f"--{n}" for n in missing))
+    return LAWS[name](**given)
+
+
 def oscillator_from(args) -> Oscillator:
     """The Oscillator the options describe (ValueError on a bad value)."""
     friction = {k: getattr(args, k) for k in ("lam", "xfk", "xfs", "xv")}
+    law = law_from(args)
+    if law is not None:
+        friction["friction"] = law
     if not args.harmonic:
         return Oscillator(eta=args.eta, M=args.M, N=args.N, u0=args.u0, **friction)
     amps, mults, phases = [], [], []
