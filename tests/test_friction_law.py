@@ -7,7 +7,8 @@ Coulomb's law between events.
 * at the events: x' = x_v; slip -> stick has |G| <= x_fs, a reversal |G| > x_fs with
   sgn G the new direction, a breakaway |G| = x_fs with sgn G its direction.
 
-G is computed here from the oscillator's forcing (NumPy), not by the engine.
+G is computed here from the oscillator's forcing (NumPy), not by the engine.  The same
+checks run on random Stribeck and Rational laws (x_fs = mu(0) their static limit).
 """
 
 import math
@@ -17,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import stickslip as ss
+from stickslip.friction import Rational, Stribeck
 
 # rounding level of the checks (relative to the sizes involved)
 EPS_CHECK = 1e-12
@@ -54,11 +56,34 @@ def needed(osc, t, x):
 @given(osc=oscillators(), x0=st.floats(-5.0, 5.0),
        dv=st.one_of(st.just(0.0), st.floats(-3.0, 3.0)), t0=st.floats(0.0, 50.0))
 def test_friction_law_between_and_at_events(osc, x0, dv, t0):
+    check_run(osc, x0, dv, t0, HORIZON)
+
+
+@st.composite
+def laws(draw):
+    """A velocity-weakening law of issue 21, with x_fs = mu(0) its static limit."""
+    static = draw(st.floats(0.1, 3.0))
+    if draw(st.booleans()):
+        return Rational(static, draw(st.floats(0.0, 3.0)))
+    return Stribeck(static, static * draw(st.floats(0.0, 1.0)), draw(st.floats(0.05, 2.0)),
+                    shape=float(draw(st.integers(1, 4))), viscous=draw(st.floats(0.0, 0.5)))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(osc=oscillators(), law=laws(), x0=st.floats(-5.0, 5.0),
+       dv=st.one_of(st.just(0.0), st.floats(-3.0, 3.0)), t0=st.floats(0.0, 50.0))
+def test_friction_laws_between_and_at_events(osc, law, x0, dv, t0):
+    """The same checks on the laws with no closed form (the series slip, issue 21)."""
+    check_run(osc.replace(friction=law), x0, dv, t0, HORIZON / 2)
+
+
+def check_run(osc, x0, dv, t0, horizon):
     v0 = None if dv == 0.0 else osc.xv + dv
-    tr = ss.simulate(osc, t0 + HORIZON, x0=x0, v0=v0, t0=t0, dt=0.01)
+    tr = ss.simulate(osc, t0 + horizon, x0=x0, v0=v0, t0=t0, dt=0.01)
     ev = tr.events
     assert tr.stop_reason in (None, "permanent slip", "permanent stick")
-    assert np.all(np.isfinite(tr.x)) and len(tr.t) == int(HORIZON / 0.01 + 1e-9) + 1
+    assert np.all(np.isfinite(tr.x)) and len(tr.t) == int(horizon / 0.01 + 1e-9) + 1
     scale = osc.xfs + abs(osc.lam * osc.xv) + float(np.max(np.abs(tr.x))) + sum(
         osc.harmonics()[0])
     tol = EPS_CHECK * scale

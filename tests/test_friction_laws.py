@@ -22,6 +22,9 @@ def test_stribeck_values_and_slope_against_the_formula():
         h = 1e-6
         assert law.dmu(s) == pytest.approx((law.mu(s + h) - law.mu(s - h)) / (2 * h), rel=1e-7)
     assert law.static_limit == law.slip_limit == 1.0     # continuous at 0
+    # exactly static, also where kinetic + (static - kinetic) rounds away from it
+    odd = Stribeck(static=0.8607086872813635, kinetic=0.3, vs=0.2)
+    assert ss.Oscillator(friction=odd).xfk == odd.static
 
 
 def test_special_cases_are_coulomb():

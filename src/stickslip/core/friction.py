@@ -158,6 +158,11 @@ class Stribeck(FrictionLaw):
     def static_limit(self) -> float:
         return self.static
 
+    @property
+    def slip_limit(self) -> float:
+        # mu(0) written out would be kinetic + (static - kinetic), not static to the last bit
+        return self.static
+
     def mu(self, s: float) -> float:
         return (self.kinetic + (self.static - self.kinetic) * math.exp(-(s / self.vs) ** self.shape)
                 + self.viscous * s)
