@@ -94,3 +94,10 @@ def test_unforced_map_is_a_rotation():
 def test_equilibrium_refuses_forced_or_resting_belts(kw, words):
     with pytest.raises(ValueError, match=words):
         ss.find_equilibrium(ss.Oscillator(friction=Stribeck(S, K, VS), lam=LAM, **kw))
+
+
+@pytest.mark.parametrize("tool", [ss.find_orbit, ss.periodic_orbits])
+def test_orbit_tools_point_unforced_systems_to_the_cycle(tool):
+    osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=0.3)
+    with pytest.raises(ValueError, match="use stickslip.stick_slip_cycle"):
+        tool(osc)

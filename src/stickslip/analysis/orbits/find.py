@@ -14,6 +14,7 @@ import numpy as np
 
 from ...core import _runner
 from ...core.maps import stick_slip_map
+from ...core.physics import is_unforced
 from ...core.model import Oscillator, _real
 from .residual import (
     TWO_PI,
@@ -100,6 +101,18 @@ def _newton_step(w: Walk) -> float:
     return float(np.clip(-w.residual / slope, -1.0, 1.0))
 
 
+def _check_forced(osc) -> Oscillator:
+    """An oscillator with forcing: unforced, H is a rotation (every breakaway leaves from
+    the same state, H' = 1), whose fixed points are not its orbits."""
+    osc = _runner.check_oscillator(osc)
+    if is_unforced(osc):
+        raise ValueError("osc is unforced (u0=0): its map H is a rotation by the stick-slip "
+                         "cycle's period (H' = 1) and has no periodic orbits in phi; use "
+                         "stickslip.stick_slip_cycle for the cycle and find_equilibrium for "
+                         "steady sliding")
+    return osc
+
+
 def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
                transient: int = 500) -> PeriodicOrbit:
     """The period-p orbit of H through a guess, by Newton on R(phi) = wrap(H^p(phi) - phi).
@@ -124,7 +137,7 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     never sticks (no breakaway: slip with reversals only), the message points to
     ``find_strobe_orbit``, the orbit as a fixed point of the stroboscopic map.
     """
-    osc = _runner.check_oscillator(osc)
+    osc = _check_forced(osc)
     p = check_period(period)
     transient = _runner.check_count("transient", transient, lo=0)
     att = None                # the run from the default start, made once where needed
@@ -183,7 +196,7 @@ def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048) -> lis
     sorted by that phase and direction.  Roots where R touches 0 without changing sign
     (exactly at a fold) are not found.
     """
-    osc = _runner.check_oscillator(osc)
+    osc = _check_forced(osc)
     p = check_period(period)
     n_grid = _runner.check_count("n_grid", n_grid, lo=16, hi=10**6)
     orbits = []
