@@ -13,6 +13,8 @@ method of _kernels/series.py, checked against independent methods.
 """
 
 
+import math
+
 import numpy as np
 import pytest
 from friction_reference import LawReference, reference_run
@@ -104,3 +106,22 @@ def test_map_derivative_against_finite_differences(osc):
         assert abs(der - fd) <= 1e-5 * max(1.0, abs(fd)), (t, der, fd)
         checked += 1
     assert checked == 6
+
+
+def test_lyapunov_against_two_trajectories():
+    """The exponent from H' (variational equation) against the separation of two nearby
+    orbits of the map, started on breakaways delta apart in time."""
+    osc = CASES["rational forced M=2 N=3"]
+    n = 40
+    orbit = ss.stick_slip_map(osc, n + 1, transient=3)
+    t, d = orbit.t[0], int(orbit.direction[0])
+    delta = 1e-6
+    runs = []
+    for t0 in (t, t + delta):
+        x0 = float(ss.core.physics.breakaway_x(osc, osc.omega * t0, d))
+        ev = ss.simulate(osc, t_end=t0 + 2 * (orbit.t[-1] - t), x0=x0, t0=t0).events
+        runs.append(ev.time[(ev.kind == "stick-slip") & (ev.time > t0 + 1e-9)][:n])
+    sep = np.abs(runs[1] - runs[0])
+    two = math.log(sep[-1] / delta) / n
+    A = float(np.sum(np.log(np.abs(orbit.derivative[:n])))) / n
+    assert abs(A) > 0.05 and abs(two - A) <= 1e-3 * abs(A) + 2e-4, (A, two)
