@@ -132,3 +132,16 @@ def test_cli_bad_friction_options_are_one_line(tmp_path, capsys, argv, words):
         main(["simulate", *argv, "-o", str(tmp_path / "s.nc"), "--no-figure"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and words in err and err.strip().count("\n") == 0
+
+
+def test_tools_run_along_a_law_parameter(tmp_path):
+    osc = ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.4), u0=0.4, eta=0.5, lam=0.1, xv=0.3)
+    vs = [0.3, 0.45]
+    d = ss.bifurcation(osc, "friction.vs", vs, n=10, transient=20)
+    assert list(d.friction_vs.values) == vs
+    for i, v in enumerate(vs):
+        orbit = ss.stick_slip_map(osc.replace(**{"friction.vs": v}), 10, transient=20)
+        assert np.array_equal(d.x.values[i], orbit.x)       # the same orbit, point by point
+    ds = ss.sweep(osc, {"friction.vs": vs, "u0": [0.3, 0.4]}, n=20, transient=10,
+                  store=str(tmp_path / "s.zarr"), progress=False)
+    assert ds.lyapunov.shape == (2, 2) and np.all(np.isfinite(ds.lyapunov.values))
