@@ -101,3 +101,35 @@ def test_orbit_tools_point_unforced_systems_to_the_cycle(tool):
     osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=0.3)
     with pytest.raises(ValueError, match="use stickslip.stick_slip_cycle"):
         tool(osc)
+
+
+def first_approach(osc):
+    """max of w over the first approach of the slip from the breakaway state back towards
+    the belt, by solve_ivp (DOP853, rtol 1e-12, dense output), the slip continued through
+    w = 0 (no event): >= 0 the cycle sticks, < 0 it slips past the belt."""
+    from scipy.integrate import solve_ivp
+    lam, xv, mu = osc.lam, osc.xv, osc.law.mu
+    x_b = osc.xfs - lam * xv                          # G = -lam xv - x = -mu(0)
+
+    def rhs(t, y):
+        return [y[1], -lam * y[1] - y[0] + mu(xv - y[1])]    # slip with w < 0
+    sol = solve_ivp(rhs, (0.0, 4 * np.pi), [x_b, xv], method="DOP853", rtol=1e-12,
+                    atol=1e-13, dense_output=True)
+    t = np.linspace(0.0, 4 * np.pi, 40001)
+    w = sol.sol(t)[1] - xv
+    i = int(np.argmin(w[: len(t) // 2]))
+    while w[i + 1] > w[i]:                            # up to the first local maximum
+        i += 1
+    return float(w[i])
+
+
+def test_cycle_grazing_against_solve_ivp():
+    osc = ss.Oscillator(friction=Stribeck(S, K, VS), u0=0.0, lam=LAM, xv=1.0)
+    g = ss.cycle_grazing(osc, "xv", (2.5, 3.5))
+    assert g.kind == "grazing-slip" and g.error <= 1e-10
+    below = osc.replace(xv=g.value - 1e-6)
+    above = osc.replace(xv=g.value + 1e-6)
+    assert first_approach(below) > 0 > first_approach(above)
+    assert ss.stick_slip_cycle(below).attractor == "stick-slip"
+    with pytest.raises(ValueError, match="do not bracket a grazing"):
+        ss.cycle_grazing(osc, "xv", (0.5, 2.0))

@@ -15,6 +15,7 @@ from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
 from .analysis.equilibria import find_equilibrium, stick_slip_cycle
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
+from .analysis.orbits.equilibrium import cycle_grazing
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
 from .core.backend import BackendUnavailable
@@ -24,4 +25,4 @@ __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_sec
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
            "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
-           "find_equilibrium", "stick_slip_cycle"]
+           "find_equilibrium", "stick_slip_cycle", "cycle_grazing"]

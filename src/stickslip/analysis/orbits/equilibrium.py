@@ -9,6 +9,9 @@ of the two eigenvalues changes sign between two neighbours with a complex pair t
 the engine's variational matrix (not the linearised formula), so the located point is held
 to its closed form by the tests (xv_H = vs ln((static - kinetic) / (vs lam)) for an
 exponential Stribeck law).
+
+``cycle_grazing`` finds where the stick-slip cycle stops sticking along a parameter: the
+slip from the breakaway state just touches belt speed (grazing-sliding).
 """
 
 from __future__ import annotations
@@ -16,12 +19,14 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ...core import physics as P
+from ...core.simulate import simulate
 from ..equilibria import Equilibrium, find_equilibrium
 from ..parameters import dimension, oscillators_along, values_of
 from .kinds import End, Kind
 from .problem import check_bounds, check_continuable
 from .result import Branch, SpecialPoint, special_variables
-from .search import regula_falsi
+from .search import bisect, regula_falsi
 
 HOPF_TOL = 1e-12          # width of the final bracket of a Hopf point (relative to 1 + |mu|)
 MAX_ITER = 200
@@ -79,3 +84,57 @@ def _hopf(osc, parameter, a, b, fa, fb) -> SpecialPoint:
     return SpecialPoint(Kind.HOPF, parameter, float(mu), eq, error=float(abs(b - a)),
                         detail=f"a complex pair crosses the imaginary axis at "
                                f"+-{abs(eq.eigenvalues.imag).max():.6g} i")
+
+
+# the grazing of the stick-slip cycle
+GRAZE_TOL = 1e-11         # width of the final bracket (relative to 1 + |mu|)
+WINDOW = 6.0 * np.pi      # the first slip is watched this long (three free oscillations)
+DT = 0.01                 # samples of it, to tell a first approach that turns back
+
+
+def first_slip_returns(osc) -> bool:
+    """True when the slip that leaves the belt at a breakaway of the unforced cycle comes
+    back to belt speed on its first approach (the cycle sticks); False when |w| turns up
+    again short of 0 (a sampled interior minimum of |w|: the slip passes the belt by).
+
+    The engine decides the return (its event search: a touch to rounding counts), so the
+    grazing it brackets is the engine's; the samples only tell the two shapes apart.
+    """
+    d = -1 if osc.xv > 0 else 1            # the slip a stick on a moving belt ends in
+    x_b = float(P.breakaway_x(osc, 0.0, d))
+    traj = simulate(osc, WINDOW, x0=x_b, dt=DT)
+    ev = traj.events
+    end = ev.time[1] if len(ev) > 1 else np.inf
+    inside = (traj.t > ev.time[0]) & (traj.t < end)
+    s = d * (traj.v[inside] - osc.xv)      # |w| on the first slip
+    turned = np.any((s[1:-1] < s[:-2]) & (s[1:-1] <= s[2:]))
+    return bool(len(ev) > 1 and not turned)
+
+
+def cycle_grazing(osc, parameter: str, bounds) -> SpecialPoint:
+    """Where along `parameter` in bounds (lo, hi) the stick-slip cycle of an unforced
+    oscillator stops sticking: its slip just touches belt speed (a "grazing-slip"),
+    located by bisection on ``first_slip_returns`` to GRAZE_TOL.  The bounds must bracket
+    it (the cycle sticks at one end and not at the other)."""
+    eq = find_equilibrium(osc)                  # the checks: unforced, moving belt
+    try:
+        first = float(bounds[0])
+    except (TypeError, ValueError, IndexError):
+        first = 0.0                             # check_bounds names the bad bounds
+    lo, hi = check_bounds(bounds, first, parameter)   # need not hold osc's own value
+
+    def at(mu):
+        return first_slip_returns(oscillators_along(eq.osc, parameter, [mu])[1][0])
+    a, b = at(lo), at(hi)
+    if a == b:
+        raise ValueError(f"bounds ({lo:g}, {hi:g}) do not bracket a grazing: the cycle "
+                         f"{'sticks' if a else 'does not stick'} at both ends")
+    good, bad = (lo, hi) if a else (hi, lo)
+    good, bad, _, _ = bisect(lambda x, g, p: (at(x), None), good, bad, None, GRAZE_TOL,
+                             MAX_ITER, scale=1.0 / (1.0 + abs(good)))
+    mid = 0.5 * (good + bad)
+    return SpecialPoint(Kind.GRAZING_SLIP, parameter, float(mid),
+                        find_equilibrium(oscillators_along(eq.osc, parameter, [mid])[1][0]),
+                        error=float(abs(bad - good)),
+                        detail=f"the stick-slip cycle sticks on the {parameter} = "
+                               f"{good:.12g} side and slips past the belt on the other")
