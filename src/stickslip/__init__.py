@@ -14,7 +14,9 @@ from .analysis import bifurcation, lyapunov, poincare_section
 from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
 from .analysis.certify import certify
+from .analysis.equilibria import find_equilibrium, stick_slip_cycle
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
+from .analysis.orbits.equilibrium import cycle_grazing
 from .analysis.spectrum import lyapunov_spectrum
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
@@ -26,4 +28,5 @@ __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_sec
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
            "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
-           "certify", "System", "Contact", "Harmonic", "lyapunov_spectrum"]
+           "certify", "System", "Contact", "Harmonic", "lyapunov_spectrum",
+           "find_equilibrium", "stick_slip_cycle", "cycle_grazing"]

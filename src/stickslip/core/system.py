@@ -251,7 +251,7 @@ def from_oscillator(osc) -> System:
     """The seed's one-mass oscillator as a System: x'' + lam x' + x = friction + F(tau).
     An oscillator that carries its own law (``friction``) passes it on (Contact checks it)."""
     amps, mults, phases = osc.harmonics()
-    law = getattr(osc, "friction", None) or Coulomb(static=osc.xfs, kinetic=osc.xfk)
+    law = osc.law
     return System(mass=[1.0], stiffness=[1.0], damping=[osc.lam],
                   contacts=[Contact(dof=0, belt=osc.xv, friction=law)],
                   forcing=[Harmonic(0, a, n * osc.omega, p)
