@@ -14,6 +14,7 @@ from .analysis import bifurcation, lyapunov, poincare_section
 from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
 from .analysis.certify import certify
+from .analysis.chaos import certify_chaos
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
@@ -24,4 +25,4 @@ __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_sec
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
            "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
-           "certify"]
+           "certify", "certify_chaos"]

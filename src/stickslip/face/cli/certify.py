@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from flint import arb
+
 from .options import add_oscillator_options, check_output, oscillator_from, subcommand
 
-__all__ = ["register", "ball", "proof_json"]
+__all__ = ["register", "ball", "proof_json", "any_proof_json"]
 
 EXAMPLES = {
     "certify": "stickslip certify --M 1 --N 3 --eta 2.46 -o fig3b.json   # Fig. 3(b)'s four "
@@ -48,6 +50,38 @@ def proof_json(proof) -> dict:
         "float_orbit": {"phi": [float(v) for v in proof.orbit.phi],
                         "multiplier": float(proof.orbit.multiplier)},
     }
+
+
+def special_json(proof) -> dict:
+    """A SpecialProof (a fold or period doubling) as plain JSON types."""
+    return {"ok": proof.ok, "reason": proof.reason, "kind": proof.kind,
+            "parameter": proof.parameter, "value": ball(proof.value), "phi": ball(proof.phi),
+            "float_value": float(proof.point.value)}
+
+
+def chaos_json(proof) -> dict:
+    """A ChaosProof as plain JSON types: the cells' ends are exact floats (written as
+    their exact decimals), the entropy bound is the lower end of the ball."""
+    return {"ok": proof.ok, "reason": proof.reason, "k": proof.k,
+            "entropy": ball(proof.entropy),
+            "entropy_lower_bound": None if proof.entropy is None
+            else float(proof.entropy.lower()),
+            "rate": None if proof.rate is None else str(proof.rate),
+            "float_rate": proof.float_rate, "seconds": proof.seconds,
+            "intervals": [{"lo": exact_decimal(arb(lo)), "hi": exact_decimal(arb(hi)),
+                           "direction": d} for (lo, hi), d in proof.intervals],
+            "covers": [list(c) for c in proof.covers]}
+
+
+def any_proof_json(proof) -> dict:
+    """Any proof of ``analysis.certify`` / ``analysis.chaos`` as plain JSON types."""
+    from ...analysis.certify import OrbitProof, SpecialProof
+    from ...analysis.chaos import ChaosProof
+    for kind, write in ((OrbitProof, proof_json), (SpecialProof, special_json),
+                        (ChaosProof, chaos_json)):
+        if isinstance(proof, kind):
+            return {"type": kind.__name__, **write(proof)}
+    raise ValueError(f"proof: not a proof of stickslip ({type(proof).__name__})")
 
 
 def cmd_certify(args):

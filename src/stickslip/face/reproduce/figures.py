@@ -16,6 +16,9 @@ feature its text names (section 4) and are written into each data file and the r
                  [2.30, 2.60]; Fig. 6's cascade located from eta = 1.956 on [1.95, 1.962];
                  the fold and period-doubling curves of the period-1 to 3 orbits of
                  M/N = 3/5 over eta in [0.5, 3], u0 in [0.05, 1.5] (the README's map)
+    proofs       (issue 24) the folds and orbits of Fig. 3(b)'s loop and the first
+                 doublings of Fig. 6 proven in ball arithmetic; chaos at M/N = 3/5,
+                 eta = 2.304 (Fig. 4) proven by covering relations of H^k, or not
 
 Other parameters are eq. (22): lam = 0, xfk = 2.5, xfs = 4, xv = 1, u0 = 0.25, eta = 2/3.
 """
@@ -26,8 +29,8 @@ from dataclasses import dataclass
 
 from ...core.model import Oscillator
 
-__all__ = ["DIAGRAMS", "POINTS", "LYAPUNOV_STARTS", "ORBITS", "CURVES_PLANE", "Grid",
-           "Diagram", "OrbitStudy"]
+__all__ = ["DIAGRAMS", "POINTS", "LYAPUNOV_STARTS", "ORBITS", "CURVES_PLANE", "CHAOS_POINT",
+           "Grid", "Diagram", "OrbitStudy"]
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,15 @@ ORBITS = (
                "N = 5", dict(lines=(0.25, 0.8, 1.3), starts=12, grid=(100, 60), n=200,
                              transient=200),
                dict(lines=(0.25, 0.8), starts=6, grid=(50, 30), n=150, transient=150)),
+    # the paper's claims proven in ball arithmetic (issue 24), from the two studies above:
+    # doublings: Fig. 6 doublings proven (None: every level located); chaos: keyword
+    # arguments of certify_chaos at CHAOS_POINT
+    OrbitStudy("proofs", "Proofs: the paper's claims in ball arithmetic",
+               dict(doublings=None, chaos=dict(max_k=20, cells=1024)),
+               dict(doublings=2, chaos=dict(max_k=12, cells=256))),
 )
+#: the point where the paper reports chaos (exponent 0.051), for the proofs study
+CHAOS_POINT = dict(M=3, N=5, eta=2.304)
 #: the plane of the "curves" study: the README's (eta, u0) map
 CURVES_PLANE = dict(M=3, N=5, parameters=("eta", "u0"), bounds=((0.5, 3.0), (0.05, 1.5)),
                     periods=(1, 2, 3))

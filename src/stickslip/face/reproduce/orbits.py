@@ -11,24 +11,33 @@
 curves     the fold and period-doubling curves of the period-1 to 3 orbits of M/N = 3/5 in
            (eta, u0) (``analysis.orbits.plane``) over a coarse period map of the same plane
            (``sweep``)                               -> figcurves.nc, figcurves_map.nc / .png
+proofs     the claims of the two first studies proven in ball arithmetic
+           (``analysis.certify.paper_proofs``: Fig. 3(b)'s folds and orbits, Fig. 6's first
+           doublings) and chaos at Fig. 4's point (``analysis.chaos.certify_chaos``), from
+           the studies this run computed (computed here only when ``only`` left them out)
+                                                                           -> proofs.json
 """
 
 from __future__ import annotations
 
+import json
 import tempfile
 import time
 
 import numpy as np
 import xarray as xr
 
-from ...analysis.orbits.paper import FEIGENBAUM, fig3b_loop, fig6_cascade
+from ...analysis.certify import paper_proofs
+from ...analysis.chaos import certify_chaos
+from ...analysis.orbits.paper import FEIGENBAUM, Cascade, fig3b_loop, fig6_cascade
 from ...analysis.orbits.plane import join_curves, plane_curves
 from ...core.metadata import describe
 from ...core.model import Oscillator
 from ...plots import new_axes, plot_map
 from ...plots.orbits import cascade_zoom, draw_branch, draw_cascade, draw_curves
 from ...sweeps import sweep
-from .figures import CURVES_PLANE, DIAGRAMS
+from ..cli.certify import any_proof_json
+from .figures import CHAOS_POINT, CURVES_PLANE, DIAGRAMS, ORBITS
 from .stages import diagram
 
 __all__ = ["run_orbits"]
@@ -47,8 +56,8 @@ def run_orbits(rep, study) -> None:
     """Compute one study into rep.orbits[study.key]; its files into rep.files."""
     t0 = time.perf_counter()
     settings = study.quick if rep.quick else study.full
-    {"3b_loop": _loop, "6_cascade": _cascade, "curves": _curves}[study.key](rep, study,
-                                                                            settings)
+    {"3b_loop": _loop, "6_cascade": _cascade, "curves": _curves,
+     "proofs": _proofs}[study.key](rep, study, settings)
     rep.seconds[study.key] = time.perf_counter() - t0
 
 
@@ -167,3 +176,33 @@ def _curves(rep, study, settings):
     ax.set_title(f"{study.title} ({len(curves)} curves; map {settings['grid'][0]} x "
                  f"{settings['grid'][1]}, n = {settings['n']})", fontsize=9)
     rep.files += [*paths, *rep.save(ax, "figcurves")]
+
+
+def _proofs(rep, study, settings):
+    """Prove the claims of the loop and the cascade (those of this run; computed with their
+    own settings where ``only`` left them out) and chaos at CHAOS_POINT; proofs.json."""
+    studies = {}
+    for key, compute in (("3b_loop", fig3b_loop), ("6_cascade", fig6_cascade)):
+        studies[key] = rep.orbits.get(key)
+        if studies[key] is None:
+            s = next(o for o in ORBITS if o.key == key)
+            kw = dict(s.quick if rep.quick else s.full)
+            if key == "6_cascade" and settings["doublings"] is not None:
+                kw["levels"] = settings["doublings"]       # no more levels than proven
+            studies[key] = compute(**kw)
+    c, n = studies["6_cascade"], settings["doublings"]
+    if n is not None:                    # the first n levels (their doublings only)
+        c = Cascade(c.doublings[:n], c.deltas[:max(n - 2, 0)], c.branches[:n])
+    t0 = time.perf_counter()
+    claims = paper_proofs(studies["3b_loop"], c)
+    t1 = time.perf_counter()
+    chaos = certify_chaos(Oscillator(**CHAOS_POINT), **settings["chaos"])
+    claims.append(("Fig. 4: chaos at " + ", ".join(f"{k} = {v:g}" for k, v in
+                                                   CHAOS_POINT.items()), chaos))
+    seconds = (t1 - t0, time.perf_counter() - t1)
+    rep.orbits[study.key] = (claims, seconds)        # (only now: Ctrl-C keeps nothing)
+    path = rep.out / "proofs.json"
+    doc = {"seconds": {"periodic": seconds[0], "chaos": seconds[1]},
+           "claims": [{"claim": claim, "proof": any_proof_json(p)} for claim, p in claims]}
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    rep.files.append(path)

@@ -20,7 +20,7 @@ CONVERGED = 0.05       # delta_k within 5 % of Feigenbaum's constant: "approache
 
 def orbit_sections(rep) -> list:
     """Markdown lines of the section (none when no study ran)."""
-    done = [o for o in ORBITS if o.key in rep.orbits]
+    done = [o for o in ORBITS if o.key in rep.orbits and o.key != "proofs"]  # (own section)
     if not done:
         return []
     lines = ["## Periodic orbits and continuation", "",

@@ -22,6 +22,7 @@ from .figures import DIAGRAMS, LYAPUNOV_STARTS, ORBITS, POINTS, Diagram
 from .orbits import run_orbits
 from .report import write_report
 from .report_orbits import orbit_sections
+from .report_proofs import proof_section
 from .stages import diagram
 
 __all__ = ["reproduce", "Reproduction"]
@@ -88,8 +89,9 @@ def reproduce(out="stickslip-figures", quick: bool = False, progress: bool | Non
               only=None, format: str = "png", dpi: float | None = None) -> Reproduction:
     """Compute every figure of the paper, save data (NetCDF) and pictures into ``out``, and
     write ``out/report.md`` (see :mod:`.report`).  ``only``: figure keys to do
-    (default all; the diagrams', "4", "8", and the orbit studies "3b_loop", "6_cascade",
-    "curves").  Ctrl-C stops the run: the figures finished before are saved and reported
+    (default all; the diagrams', "4", "8", the orbit studies "3b_loop", "6_cascade",
+    "curves", and "proofs": the paper's claims proven in ball arithmetic).  Ctrl-C stops
+    the run: the figures finished before are saved and reported
     (``rep.interrupted``), the one being computed is left out.
 
     format : "png" (default), "pdf" or "svg".  dpi : pixels per inch of a PNG (default
@@ -123,7 +125,7 @@ def reproduce(out="stickslip-figures", quick: bool = False, progress: bool | Non
     finally:
         bar.close()
     rep.seconds["total"] = time.perf_counter() - t_all
-    rep.files.append(write_report(rep, orbit_sections(rep)))
+    rep.files.append(write_report(rep, orbit_sections(rep) + proof_section(rep)))
     return rep
 
 
