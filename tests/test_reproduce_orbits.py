@@ -17,7 +17,7 @@ from stickslip.face.reproduce.orbits import doubling_of
 from stickslip.plots import new_axes
 from stickslip.plots.orbits import cascade_zoom, curve_pieces, draw_cascade, draw_curves
 
-STUDIES = ("3b_loop", "6_cascade", "curves")
+STUDIES = ("3b_loop", "6_cascade", "curves", "proofs")
 LOOP = Oscillator(M=1, N=3, eta=2.45)
 
 
@@ -44,6 +44,80 @@ def test_files_pictures_and_cf(run):
         for v in ds.variables:
             assert {"long_name", "units"} <= set(ds[v].attrs), (name, v)
     assert set(STUDIES) <= set(rep.seconds)
+
+
+def _ball(b):
+    """A JSON ball {"mid", "rad"} as exact Fractions (lo, hi)."""
+    from fractions import Fraction
+    mid, rad = Fraction(b["mid"]), Fraction(b["rad"])
+    return mid - rad, mid + rad
+
+
+def test_proofs_section_holds_the_run_s_claims(run):
+    """The proofs section (issue 24): Fig. 3(b)'s two folds and three orbits (two proven
+    stable) and Fig. 6's first two doublings proven, each enclosure holding the float value
+    the run's own data files give (fig3b_loop.nc, fig6_cascade.nc); the chaos claim is
+    there with its status; the report's midpoint +- radius contains proofs.json's exact
+    ball; the proofs reuse the run's studies (not computed twice)."""
+    import json
+    from fractions import Fraction
+    out, rep, text = run
+    doc = json.loads((out / "proofs.json").read_text())
+    claims = doc["claims"]
+    kinds = [c["proof"]["type"] for c in claims]
+    assert kinds == ["SpecialProof"] * 2 + ["OrbitProof"] * 3 + ["SpecialProof"] * 2 + \
+        ["ChaosProof"]
+    assert all(c["proof"]["ok"] for c in claims[:7]), [c["proof"]["reason"] for c in claims]
+    loop = xr.load_dataset(out / "fig3b_loop.nc", engine="scipy")
+    folds = np.sort(loop.special_value.values[loop.special_kind.values.astype(str) == "fold"])
+    casc = xr.load_dataset(out / "fig6_cascade.nc", engine="scipy")
+    floats = [*folds, *casc.doubling_eta.values[:2]]
+    for c, value in zip(claims[:2] + claims[5:7], floats):
+        lo, hi = _ball(c["proof"]["value"])
+        assert lo <= Fraction(float(value)) <= hi and hi - lo < 1e-8, (c["claim"], value)
+    for c, phi in zip(claims[2:5], loop.orbit_phi.values):
+        lo, hi = _ball(c["proof"]["phi"][0])
+        assert lo <= Fraction(float(phi)) <= hi and hi - lo <= 1e-12
+    assert [c["proof"]["stable"] for c in claims[2:5]] == list(loop.orbit_stable.values == 1)
+    n_ok = sum(c["proof"]["ok"] for c in claims)
+    assert "## Proofs (ball arithmetic)" in text and f"{n_ok} of 8 claims proven" in text
+    rows = [ln for ln in text.splitlines() if ln.startswith("| Fig. ")
+            and ("| proven |" in ln or "| not proven" in ln)]
+    assert len(rows) == 8
+    for c, row in zip(claims, rows):
+        assert row.startswith(f"| {c['claim']} | ")
+        status = "| proven |" if c["proof"]["ok"] else "| not proven: "
+        assert status in row
+    # the row's "mid ± rad" is an interval containing the exact ball
+    for c, row in zip(claims[:2], rows):
+        shown = row.split("eta = ")[-1].split(" |")[0]
+        mid, rad = (Fraction(v) for v in shown.split(" ± "))
+        lo, hi = _ball(c["proof"]["value"])
+        assert mid - rad <= lo and hi <= mid + rad
+    chaos = claims[7]["proof"]
+    assert chaos["ok"] == (chaos["entropy"] is not None)
+    if not chaos["ok"]:
+        assert "not proven: " + chaos["reason"].split(":")[0] in text
+    # the proofs are of the run's own studies
+    assert rep.orbits["proofs"][0][0][1].point is rep.orbits["3b_loop"].ends[0]
+
+
+def test_proofs_pass_ctrl_c_on(run, tmp_path, monkeypatch):
+    """Ctrl-C during the proofs stops the run: it is reported interrupted, the stage
+    keeps nothing (no proofs.json, no section)."""
+    import stickslip.face.reproduce.orbits as O
+    _, rep, _ = run
+    monkeypatch.setattr(O, "fig3b_loop", lambda **kw: rep.orbits["3b_loop"])
+    monkeypatch.setattr(O, "fig6_cascade", lambda **kw: rep.orbits["6_cascade"])
+
+    def interrupted(*a, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(O, "paper_proofs", interrupted)
+    got = reproduce(tmp_path, quick=True, only=("proofs",), progress=False)
+    text = (tmp_path / "report.md").read_text()
+    assert got.interrupted and "proofs" not in got.orbits
+    assert not (tmp_path / "proofs.json").exists() and "## Proofs" not in text
+    assert "Interrupted" in text
 
 
 def test_loop_folds_are_where_brute_force_counts_change(run):

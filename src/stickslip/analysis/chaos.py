@@ -2,21 +2,24 @@
 
 The space.  H maps a breakaway (phi, d), phi on the circle [0, 2 pi) and d = +-1 the slip
 direction after it, to the next one: H lives on two circles.  Lifted to the line (phi plus
-2 pi times the forcing periods elapsed), H^k is continuous and strictly monotone on every
-interval where its event sequence is constant and (H^k)' != 0.
+2 pi times the forcing periods elapsed), H^k is continuous on every
+interval where its event sequence is constant.
 
 Cells.  Disjoint compact phase intervals C_1, ..., C_n, each on one circle (direction d),
 cut evenly from [0, 2 pi) and shrunk by GAP at both ends.  On each the proof shows, with
 the enclosures of ``core.interval`` (``certify._chain``: every event of every step proven
 over the whole cell, the later steps on mean-value image boxes), that the event sequence
-of H^k is the float walk's from the cell's midpoint, so H^k is continuous there, that
-(H^k)' = prod H' is enclosed away from 0 (strictly monotone), and that the direction after
-k steps is a proven d'.  The lifted images of the cell's two ends are enclosed.
+of H^k is the float walk's from the cell's midpoint (on pieces, bisected where the
+enclosures are too wide: one function, continuous on each closed piece, is continuous on
+their union), so H^k is continuous there, and that the direction after k steps is a proven
+d'.  The lifted images of the cell's two ends are enclosed.
 
 Covering.  C_i covers C_j (A_ij = 1) where those end enclosures lie strictly beyond a lift
-C_j + 2 pi m and d' is C_j's direction: by continuity H^k(C_i) contains C_j.  Then every
-path of the graph A is followed by an orbit of H^k, and the topological entropy of H is at
-least ln(rho(A)) / k (Misiurewicz & Szlenk 1980; Block, Guckenheimer, Misiurewicz & Young
+C_j + 2 pi m and d' is C_j's direction: by continuity (intermediate values) H^k(C_i)
+contains C_j.  Then every path of the graph A is followed by an orbit of H^k: the points
+whose H^k-orbits stay in the cells form a compact invariant set on which H^k is continuous
+and which maps onto the subshift of finite type of A (itineraries; the cells are disjoint),
+so the topological entropy of H is at least ln(rho(A)) / k (Misiurewicz & Szlenk 1980; Block, Guckenheimer, Misiurewicz & Young
 1980; Galias & Zgliczynski, proofs by computer).  Two cells each covering both (the
 horseshoe) is A = [[1, 1], [1, 1]], rho = 2.  rho(A) is bounded from below exactly: for a
 positive vector v on a strongly connected part B of A, rho(B) >= min_i (B v)_i / v_i
@@ -66,10 +69,11 @@ class ChaosProof:
         whose lower end is the bound), None when not proven;
     k : the power of H whose covering relations are proven (0 when none was tried);
     intervals : the proven cells, ((lo, hi), direction) with lo, hi exact floats: H^k is
-        continuous and strictly monotone on each;
+        continuous on each (its event sequence proven constant there);
     covers : the proven covering relations (i, j): H^k(interval i) contains interval j;
     rate : exact lower bound (a Fraction) of the spectral radius of the covering graph;
-    float_rate : the float search's spectral radius at k (what the proof aimed for);
+    float_rate : the float search's spectral radius of the cells tried (what the proof
+        aimed for);
     seconds : time of the proof (search included).
     """
     ok: bool
@@ -129,7 +133,7 @@ def certify_chaos(osc: Oscillator, max_k: int = 30, cells: int = 256, k: int | N
                                  f"covering graphs of H^k on {cells} cells per direction do "
                                  "not grow (spectral radius <= 1)", k=j, float_rate=rho,
                           seconds=time.perf_counter() - t0, osc=osc)
-    pick = _trim(pick, A, max_cells)
+    pick, rho = _trim(pick, A, rho, max_cells)
     with ctx.workprec(PREC):
         try:
             model = _model(osc)
@@ -142,7 +146,7 @@ def certify_chaos(osc: Oscillator, max_k: int = 30, cells: int = 256, k: int | N
         cells_out = tuple(((c[0], c[1]), c[2]) for c in found)
         if rate is None or rate <= 1:
             return ChaosProof(False, f"k = {j}: of {len(pick)} cells tried {len(found)} were "
-                                     f"proven continuous and monotone, and their proven "
+                                     f"proven continuous, and their proven "
                                      f"covering graph does not grow (rate "
                                      f"{'none' if rate is None else f'{float(rate):.4g}'} "
                                      f"<= 1; float radius {rho:.4g})", k=j,
@@ -203,8 +207,15 @@ def _float_graph(scan, j):
             b = index.get((d2, c % n_cells))
             if b is not None:
                 A[a, b] = 1
+    rho, idx, sub = _strongest(A)
+    return rho, [laps[a][:2] for a in idx], sub
+
+
+def _strongest(A):
+    """(spectral radius, indices, submatrix) of the strongly connected component of the
+    0/1 matrix A of largest float spectral radius (1.0, [], None where none has a cycle)."""
     n_comp, labels = connected_components(A, directed=True, connection="strong")
-    best = (1.0, [], A)
+    best = (1.0, [], None)
     for comp in range(n_comp):
         idx = np.flatnonzero(labels == comp)
         sub = A[np.ix_(idx, idx)]
@@ -212,17 +223,23 @@ def _float_graph(scan, j):
             continue
         rho = float(np.max(np.abs(np.linalg.eigvals(sub))))
         if rho > best[0]:
-            best = (rho, [laps[a][:2] for a in idx], sub)
+            best = (rho, list(idx), sub)
     return best
 
 
-def _trim(pick, A, max_cells):
-    """At most max_cells of the component's cells: those of most covers in and out."""
-    if len(pick) <= max_cells:
-        return pick
-    score = A.sum(axis=0) + A.sum(axis=1)
-    keep = np.sort(np.argsort(-score, kind="stable")[:max_cells])
-    return [pick[i] for i in keep]
+def _trim(pick, A, rho, max_cells):
+    """At most max_cells of the component's cells whose float graph still grows: the cell
+    of fewest covers in and out dropped one at a time, each time keeping the strongest
+    component of the rest (its spectral radius > 1), until max_cells are left: (cells,
+    their float spectral radius)."""
+    while len(pick) > max_cells:
+        score = A.sum(axis=0) + A.sum(axis=1)
+        keep = np.delete(np.arange(len(pick)), int(np.argmin(score)))
+        r, idx, sub = _strongest(A[np.ix_(keep, keep)])
+        if r <= 1 + 1e-9:
+            break                        # no smaller growing graph found this way
+        pick, A, rho = [pick[keep[i]] for i in idx], sub, r
+    return pick, rho
 
 
 # -- the proof -------------------------------------------------------------------------------
@@ -283,26 +300,21 @@ def _covers(found):
 
 
 def _rate(n, covers):
-    """Exact lower bound of the spectral radius of the 0/1 matrix of covers (a Fraction):
-    Collatz-Wielandt on each strongly connected part, the largest."""
+    """Exact lower bound (a Fraction) of the spectral radius of the 0/1 matrix of covers:
+    Collatz-Wielandt, min_i (B v)_i / v_i <= rho(B) <= rho(A) for any positive v, on the
+    strongest component B, v its float Perron vector made exact."""
     if not covers:
         return None
     A = np.zeros((n, n))
     for i, j in covers:
         A[i, j] = 1
-    n_comp, labels = connected_components(A, directed=True, connection="strong")
-    best = None
-    for c in range(n_comp):
-        idx = np.flatnonzero(labels == c)
-        sub = A[np.ix_(idx, idx)]
-        if sub.sum() == 0:
-            continue
-        vals, vecs = np.linalg.eig(sub)
-        v = np.abs(vecs[:, int(np.argmax(np.abs(vals)))].real)
-        if np.any(v <= 0):
-            continue
-        fv = [Fraction(float(x)) for x in v]
-        r = min(sum((fv[j] for j in np.flatnonzero(sub[i])), Fraction(0)) / fv[i]
-                for i in range(len(idx)))
-        best = r if best is None or r > best else best
-    return best
+    _, idx, sub = _strongest(A)
+    if not idx:
+        return None
+    vals, vecs = np.linalg.eig(sub)
+    v = np.abs(vecs[:, int(np.argmax(np.abs(vals)))].real)
+    if np.any(v <= 0):
+        return None
+    fv = [Fraction(float(x)) for x in v]
+    return min(sum((fv[j] for j in np.flatnonzero(sub[i])), Fraction(0)) / fv[i]
+               for i in range(len(idx)))
