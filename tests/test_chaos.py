@@ -1,16 +1,17 @@
 """certify_chaos (issue 24): a proven lower bound on the topological entropy of H from
 covering relations of H^k, checked against independent float evidence: the covers on a
 fine grid of H^k through map_batch (the engine alone, ``test_orbits.brute_residual``), and
-the bound against the float Lyapunov exponent; refused for periodic windows."""
+the bound against the float lap-growth estimate of the entropy; refused for periodic
+windows."""
 
 import math
 
 import numpy as np
 import pytest
 from flint import arb
-from test_orbits import brute_residual
+from test_orbits import breakaway_states, brute_residual
 
-from stickslip import Oscillator, certify_chaos, lyapunov
+from stickslip import Oscillator, certify_chaos, lyapunov, map_batch
 
 CHAOS = Oscillator(M=3, N=5, eta=2.304)       # the paper's chaotic point (Fig. 4)
 
@@ -61,13 +62,31 @@ def test_covers_seen_on_a_fine_grid(proof):
         assert np.any((img.min() < lo_j + m) & (img.max() > hi_j + m)), (i, j)
 
 
-def test_bound_below_the_float_exponent(proof):
-    """The proven bound stays below the paper's (and the float) Lyapunov exponent of the
-    attractor, 0.051: a bound far above it would point to a wrong cover (a sanity check
-    from independent evidence, not a theorem for every map)."""
-    lam = lyapunov(CHAOS, n=20_000, transient=1000).exponent
-    assert 0.04 < lam < 0.06
-    assert float(proof.entropy.upper()) < lam
+def laps(osc, n, points=100_001):
+    """Pieces of H^n on which it is continuous and monotone, counted on a grid of both
+    circles through map_batch: a new piece where the direction after n steps changes,
+    the image jumps (> 0.05 rad between grid points) or turns."""
+    grid = np.linspace(0, 2 * math.pi, points)
+    total = 0
+    for d in (1, -1):
+        rows = np.repeat(osc.row[None], points, axis=0)
+        orb = map_batch(rows, n, 0, breakaway_states(osc, grid, d))
+        img, dirs = orb.phi[:, n - 1], orb.direction[:, n - 1]
+        step = np.mod(np.diff(img) + math.pi, 2 * math.pi) - math.pi
+        turn = np.concatenate([[False], np.sign(step[1:]) * np.sign(step[:-1]) < 0])
+        total += 1 + int(np.sum((dirs[1:] != dirs[:-1]) | (np.abs(step) > 0.05) | turn))
+    return total
+
+
+def test_bound_below_the_lap_growth(proof):
+    """The proven bound is below the float estimate of the topological entropy from the
+    growth of the number of laps of H^n (Misiurewicz-Szlenk: h = lim ln(laps(H^n)) / n),
+    ln(laps(H^20) / laps(H^12)) / 8, ~0.15 here (above the attractor's Lyapunov exponent
+    0.051, as h_top >= h_mu = lambda_mu)."""
+    growth = math.log(laps(CHAOS, 20) / laps(CHAOS, 12)) / 8
+    assert 0.05 < growth < 0.5
+    assert float(proof.entropy.upper()) < growth
+    assert lyapunov(CHAOS, n=20_000, transient=1000).exponent < growth
 
 
 @pytest.mark.parametrize("osc", [Oscillator(M=1, N=3, eta=2.46),      # Fig. 3(b): period 1

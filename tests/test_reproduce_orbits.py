@@ -76,8 +76,9 @@ def test_proofs_section_holds_the_run_s_claims(run):
         lo, hi = _ball(c["proof"]["value"])
         assert lo <= Fraction(float(value)) <= hi and hi - lo < 1e-8, (c["claim"], value)
     for c, phi in zip(claims[2:5], loop.orbit_phi.values):
+        # the ball is far narrower than the float orbit's error (its Newton tolerance)
         lo, hi = _ball(c["proof"]["phi"][0])
-        assert lo <= Fraction(float(phi)) <= hi and hi - lo <= 1e-12
+        assert lo - 1e-10 <= Fraction(float(phi)) <= hi + 1e-10 and hi - lo <= 1e-12
     assert [c["proof"]["stable"] for c in claims[2:5]] == list(loop.orbit_stable.values == 1)
     n_ok = sum(c["proof"]["ok"] for c in claims)
     assert "## Proofs (ball arithmetic)" in text and f"{n_ok} of 8 claims proven" in text

@@ -27,8 +27,8 @@ positive vector v on a strongly connected part B of A, rho(B) >= min_i (B v)_i /
 
 The search.  Which k and which cells is found from floats: one batch of walks of H^K on a
 fine grid (``walk_batch``) gives every H^j, j <= K; a cell whose sub-grid shows one
-direction, one sign of (H^j)' and no jump is a float lap, its covers are read off the
-grid, and the k of largest float ln(rho) / k is proven.  Only the proof counts: the float
+direction after j steps and no jump is a float cell, its covers are read off the images of
+its ends, and the k of largest float ln(rho) / k is proven.  Only the proof counts: the float
 search only chooses what to prove.
 """
 
@@ -190,11 +190,12 @@ def _float_graph(scan, j):
     for d, (phis, Y, dirs, D, found) in data.items():
         y, dd, der = Y[:, :, j - 1], dirs[:, :, j - 1], D[:, :, j - 1]
         ok = (found >= j).all(axis=1) & (dd == dd[:, :1]).all(axis=1)
-        ok &= (np.sign(der) == np.sign(der[:, :1])).all(axis=1) & (der[:, 0] != 0)
         big = np.maximum(np.abs(der[:, 1:]), np.abs(der[:, :-1]))
         ok &= (np.abs(np.diff(y, axis=1)) <= JUMP * big * h + 1e-12).all(axis=1)
+        # what the proof uses: the images of the cell's two ends (intermediate values)
+        ends = np.sort(y[:, [0, -1]], axis=1)
         for i in np.flatnonzero(ok):
-            laps.append((d, i, int(dd[i, 0]), y[i].min(), y[i].max()))
+            laps.append((d, i, int(dd[i, 0]), ends[i, 0], ends[i, 1]))
     if not laps:
         return 1.0, [], None
     n_cells = data[1][0].shape[0]
