@@ -41,6 +41,7 @@ from fractions import Fraction
 
 import numpy as np
 from flint import arb, ctx
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ..core import _runner
@@ -55,6 +56,7 @@ __all__ = ["certify_chaos", "ChaosProof"]
 TWO_PI = 2.0 * math.pi
 GAP = 1e-6               # relative shrink of each cell at both ends: the cells are disjoint
 SUB = 8                  # float sub-grid points per cell (laps, jumps, covers)
+MAX_WORK = 400_000       # cells x powers of the float scan (~230 MB of arrays)
 MAX_SPLIT = 8            # bisections of a cell's piece whose enclosures are too wide
 JUMP = 4.0               # a sub-step whose |dY| exceeds JUMP x |(H^j)'| h is a jump
 
@@ -109,8 +111,11 @@ def certify_chaos(osc: Oscillator, max_k: int = 30, cells: int = 256, k: int | N
     k : int in [1, 200] or None
         Prove this power only (default: the float search's best k <= max_k).
     max_cells : int in [2, 100000]
-        Most cells proven (the float graph's strongest component, cut to its cells of most
-        covers): bounds the time of the proof.
+        Most cells proven (~1-2 s each at k = 12): the float graph's strongest component,
+        its cell of fewest covers dropped one at a time while the rest still grows.  Fewer
+        cells: a quicker proof of a smaller bound.
+
+    cells x max_k (k) is at most MAX_WORK (the float scan's memory).
 
     Returns a ChaosProof: ok = False with the reason where nothing is proven (a periodic
     window has no covering graph that grows), never an exception for "not proven".
@@ -121,6 +126,9 @@ def certify_chaos(osc: Oscillator, max_k: int = 30, cells: int = 256, k: int | N
     max_cells = _runner.check_count("max_cells", max_cells, lo=2, hi=100000)
     if k is not None:
         k = _runner.check_count("k", k, lo=1, hi=200)
+    if cells * (k or max_k) > MAX_WORK:
+        raise ValueError(f"cells x max_k (or k) must be <= {MAX_WORK} (the float scan's "
+                         f"memory); got {cells} x {k or max_k}")
     t0 = time.perf_counter()
     edges = np.linspace(0.0, TWO_PI, cells + 1)
     scan = _float_scan(osc, edges, k or max_k)
@@ -201,13 +209,15 @@ def _float_graph(scan, j):
     n_cells = data[1][0].shape[0]
     index = {(d, i): a for a, (d, i, *_) in enumerate(laps)}
     step = TWO_PI / n_cells
-    A = np.zeros((len(laps), len(laps)))
+    rows, cols = [], []
     for a, (_, _, d2, lo, hi) in enumerate(laps):
         # cells c of circle d2 with [c step, (c + 1) step] + 2 pi m inside [lo, hi]
         for c in range(int(math.ceil(lo / step)), int(math.floor(hi / step))):
             b = index.get((d2, c % n_cells))
             if b is not None:
-                A[a, b] = 1
+                rows.append(a)
+                cols.append(b)
+    A = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(laps), len(laps)))
     rho, idx, sub = _strongest(A)
     return rho, [laps[a][:2] for a in idx], sub
 
@@ -215,11 +225,14 @@ def _float_graph(scan, j):
 def _strongest(A):
     """(spectral radius, indices, submatrix) of the strongly connected component of the
     0/1 matrix A of largest float spectral radius (1.0, [], None where none has a cycle)."""
+    A = csr_matrix(A)
     n_comp, labels = connected_components(A, directed=True, connection="strong")
     best = (1.0, [], None)
     for comp in range(n_comp):
         idx = np.flatnonzero(labels == comp)
-        sub = A[np.ix_(idx, idx)]
+        if len(idx) == 1 and A[idx[0], idx[0]] == 0:
+            continue
+        sub = A[idx][:, idx].toarray()
         if sub.sum() == 0:
             continue
         rho = float(np.max(np.abs(np.linalg.eigvals(sub))))
