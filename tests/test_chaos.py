@@ -104,3 +104,31 @@ def test_bad_input(kw, name):
         certify_chaos(CHAOS, **kw)
     with pytest.raises(ValueError, match="osc"):
         certify_chaos("not an oscillator")
+
+
+def test_cli_certify_chaos(tmp_path, capsys):
+    """`stickslip certify --chaos` writes the ChaosProof as JSON: in Fig. 3(b)'s periodic
+    window not proven, with the reason (exit 0: "not proven" is a result, not an error)."""
+    import json
+
+    from stickslip.face.cli import main
+    out = tmp_path / "c.json"
+    assert main(["certify", "--M", "1", "--N", "3", "--eta", "2.46", "--chaos", "--cells",
+                 "256", "-o", str(out)]) in (0, None)
+    doc = json.loads(out.read_text())["chaos"]
+    assert doc["type"] == "ChaosProof" and doc["ok"] is False and doc["entropy"] is None
+    assert "no covering relation found up to k = 12" in doc["reason"]
+    assert "chaos: not proven: no covering relation" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, what", [(["--cells", "1"], "--cells"),
+                                        (["--max-k", "0"], "--max-k"),
+                                        (["--cells", "20000", "--max-k", "100"], "--cells x")])
+def test_cli_certify_chaos_bad_input(tmp_path, capsys, argv, what):
+    from stickslip.face.cli import main
+    with pytest.raises(SystemExit) as e:
+        main(["certify", "--M", "3", "--N", "5", "--chaos", "-o", str(tmp_path / "c.json")]
+             + argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("stickslip: error:") and what in err and "Traceback" not in err

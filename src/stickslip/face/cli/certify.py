@@ -14,7 +14,9 @@ __all__ = ["register", "ball", "proof_json", "any_proof_json"]
 
 EXAMPLES = {
     "certify": "stickslip certify --M 1 --N 3 --eta 2.46 -o fig3b.json   # Fig. 3(b)'s four "
-               "period-1 orbits proven, two of them stable",
+               "period-1 orbits proven, two of them stable\n"
+               "  stickslip certify --M 3 --N 5 --eta 2.304 --chaos -o chaos.json   # entropy "
+               ">= 0.0428 proven (~100 s)",
 }
 
 
@@ -88,6 +90,8 @@ def cmd_certify(args):
     from ...analysis.certify import certify
     from ...analysis.orbits import find_orbit, periodic_orbits
     osc = oscillator_from(args)
+    if args.chaos:
+        return _chaos(args, osc)
     if args.phi is None:
         orbits = periodic_orbits(osc, period=args.period)
     else:
@@ -98,9 +102,22 @@ def cmd_certify(args):
                 if p.ok else f"not proven: {p.reason}")
         print(f"period-{o.period} orbit at phi = {o.phi[0]:.12g} (direction "
               f"{int(o.direction[0]):+d}): {what}")
-    doc = {"oscillator": osc.params(), "radius": args.radius,
-           "orbits": [proof_json(p) for p in proofs]}
-    out = Path(args.out).expanduser()
+    _write(args.out, {"oscillator": osc.params(), "radius": args.radius,
+                      "orbits": [proof_json(p) for p in proofs]})
+
+
+def _chaos(args, osc):
+    """--chaos: certify_chaos, its proof written as JSON."""
+    from ...analysis.chaos import certify_chaos
+    p = certify_chaos(osc, max_k=args.max_k, cells=args.cells, max_cells=args.max_cells)
+    print(f"chaos: proven, topological entropy >= {float(p.entropy.lower()):.6g} (k = {p.k}, "
+          f"{len(p.intervals)} intervals, {p.seconds:.1f} s)" if p.ok
+          else f"chaos: not proven: {p.reason}")
+    _write(args.out, {"oscillator": osc.params(), "chaos": any_proof_json(p)})
+
+
+def _write(path, doc):
+    out = Path(path).expanduser()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(doc, indent=1) + "\n")
     print(f"wrote {out}")
@@ -110,6 +127,15 @@ def _check(args):
     """The options checked before any work."""
     from ...core.model import _real
     _real("--radius", args.radius, 0.0, 0.1, lo_open=True)
+    if args.chaos:
+        from ...core._runner import check_count
+        from ...analysis.chaos import MAX_WORK
+        check_count("--max-k", args.max_k, lo=1, hi=200)
+        check_count("--cells", args.cells, lo=2, hi=20000)
+        check_count("--max-cells", args.max_cells, lo=2, hi=100000)
+        if args.cells * args.max_k > MAX_WORK:
+            raise ValueError(f"--cells x --max-k must be <= {MAX_WORK}; got {args.cells} x "
+                             f"{args.max_k}")
     check_output(args.out, "--out", (".json",))
 
 
@@ -126,5 +152,14 @@ def register(sub) -> None:
                    help="slip direction after the breakaway (with --phi; default: both tried)")
     p.add_argument("--radius", type=float, default=1e-7,
                    help="half-width of the phase box of the uniqueness proof (default 1e-7)")
+    c = p.add_argument_group("chaos instead (certify_chaos: covering relations of H^k)")
+    c.add_argument("--chaos", action="store_true",
+                   help="prove a lower bound on the topological entropy instead of orbits")
+    c.add_argument("--max-k", type=int, default=12, help="largest power of H searched "
+                   "(default 12)")
+    c.add_argument("--cells", type=int, default=1024, help="cells per direction (default "
+                   "1024)")
+    c.add_argument("--max-cells", type=int, default=400, help="most cells proven, ~1-2 s "
+                   "each (default 400)")
     p.add_argument("-o", "--out", default="certify.json", help="the JSON file (certify.json)")
     p.set_defaults(check=_check)
