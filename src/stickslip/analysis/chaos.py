@@ -96,7 +96,7 @@ class ChaosProof:
                 f"k={self.k}, intervals={len(self.intervals)}, rate={float(self.rate):.6g})")
 
 
-def certify_chaos(osc: Oscillator, max_k: int = 30, cells: int = 256, k: int | None = None,
+def certify_chaos(osc: Oscillator, max_k: int = 12, cells: int = 1024, k: int | None = None,
                   max_cells: int = 400) -> ChaosProof:
     """Prove a positive lower bound of the topological entropy of H by covering relations
     of H^k (see the module docstring).

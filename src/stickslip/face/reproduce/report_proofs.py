@@ -57,8 +57,9 @@ def _enclosure(proof) -> str:
     if isinstance(proof, OrbitProof):
         return f"phi_0 = {enclosure(proof.phi[0])}, m = {enclosure(proof.multiplier)}"
     if isinstance(proof, ChaosProof):
-        return f"entropy >= {float(proof.entropy.lower()):.6g} (ln {float(proof.rate):.6g} " \
-               f"/ {proof.k})"
+        low = float(proof.entropy.lower())
+        shown = math.floor(low * 1e6) / 1e6          # rounded down: still a lower bound
+        return f"entropy >= {shown:.6f} (ln {float(proof.rate):.6g} / {proof.k})"
     return ""
 
 
