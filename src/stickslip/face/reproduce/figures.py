@@ -120,7 +120,7 @@ ORBITS = (
     # doublings: Fig. 6 doublings proven (None: every level located); chaos: keyword
     # arguments of certify_chaos at CHAOS_POINT
     OrbitStudy("proofs", "Proofs: the paper's claims in ball arithmetic",
-               dict(doublings=None, chaos=dict(max_k=12, cells=1024)),
+               dict(doublings=None, chaos=dict(max_k=13, cells=4096)),
                dict(doublings=2, chaos=dict(max_k=12, cells=1024, max_cells=6))),
 )
 #: the point where the paper reports chaos (exponent 0.051), for the proofs study
