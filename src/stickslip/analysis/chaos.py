@@ -28,15 +28,15 @@ positive vector v on a strongly connected part B of A, rho(B) >= min_i (B v)_i /
 The search.  Which k and which cells is found from floats: one batch of walks of H^K on a
 fine grid (``walk_batch``) gives every H^j, j <= K; a cell whose sub-grid shows one
 direction after j steps and no jump is a float cell, its covers are read off the images of
-its ends, and the k of largest float ln(rho) / k is proven.  Only the proof counts: the float
-search only chooses what to prove.
+its ends, and the k of largest float ln(rho) / k is proven (where that fails, the next
+ones, TRIES in all).  Only the proof counts: the float search only chooses what to prove.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
@@ -56,6 +56,7 @@ __all__ = ["certify_chaos", "ChaosProof"]
 TWO_PI = 2.0 * math.pi
 GAP = 1e-6               # relative shrink of each cell at both ends: the cells are disjoint
 SUB = 8                  # float sub-grid points per cell (laps, jumps, covers)
+TRIES = 3                # powers tried in turn (best float bound first)
 MAX_WORK = 400_000       # cells x powers of the float scan (~230 MB of arrays)
 MAX_SPLIT = 8            # bisections of a cell's piece whose enclosures are too wide
 JUMP = 4.0               # a sub-step whose |dY| exceeds JUMP x |(H^j)'| h is a jump
@@ -109,7 +110,8 @@ def certify_chaos(osc: Oscillator, max_k: int = 12, cells: int = 1024, k: int | 
     cells : int in [2, 20000]
         Cells per circle (direction), cut evenly from [0, 2 pi).
     k : int in [1, 200] or None
-        Prove this power only (default: the float search's best k <= max_k).
+        Prove this power only (default: the powers k <= max_k whose float graph grows, in
+        turn, best float bound ln(rho) / k first, at most TRIES of them).
     max_cells : int in [2, 100000]
         Most cells proven (~1-2 s each at k = 12): the float graph's strongest component,
         its cell of fewest covers dropped one at a time while the rest still grows.  Fewer
@@ -133,37 +135,54 @@ def certify_chaos(osc: Oscillator, max_k: int = 12, cells: int = 1024, k: int | 
     edges = np.linspace(0.0, TWO_PI, cells + 1)
     scan = _float_scan(osc, edges, k or max_k)
     ks = [k] if k is not None else range(1, max_k + 1)
-    best = max(((j, *_float_graph(scan, j)) for j in ks), key=lambda t: np.log(max(t[1], 1))
-               / t[0])
-    j, rho, pick, A = best
-    if rho <= 1 + 1e-9:
+    graphs = [(j, *_float_graph(scan, j)) for j in ks]
+    # the powers whose float graph grows, best float bound ln(rho) / k first
+    grow = sorted((g for g in graphs if g[1] > 1 + 1e-9), key=lambda g: -np.log(g[1]) / g[0])
+    if not grow:
         return ChaosProof(False, f"no covering relation found up to k = {max(ks)}: the float "
                                  f"covering graphs of H^k on {cells} cells per direction do "
-                                 "not grow (spectral radius <= 1)", k=j, float_rate=rho,
+                                 "not grow (spectral radius <= 1)", k=max(ks),
                           seconds=time.perf_counter() - t0, osc=osc)
-    pick, rho = _trim(pick, A, rho, max_cells)
     with ctx.workprec(PREC):
         try:
             model = _model(osc)
         except NotProven as e:
-            return ChaosProof(False, str(e), k=j, float_rate=rho, osc=osc)
-        found = [c for c in (_prove_cell(model, osc, edges, idx, j) for idx in pick) if c]
-        covers = _covers(found)
-        rate = _rate(len(found), covers)
-        seconds = time.perf_counter() - t0
-        cells_out = tuple(((c[0], c[1]), c[2]) for c in found)
-        if rate is None or rate <= 1:
-            return ChaosProof(False, f"k = {j}: of {len(pick)} cells tried {len(found)} were "
-                                     f"proven continuous, and their proven "
-                                     f"covering graph does not grow (rate "
-                                     f"{'none' if rate is None else f'{float(rate):.4g}'} "
-                                     f"<= 1; float radius {rho:.4g})", k=j,
-                              intervals=cells_out, covers=tuple(covers), rate=rate,
-                              float_rate=rho, seconds=seconds, osc=osc)
-        entropy = (arb(rate.numerator) / arb(rate.denominator)).log() / j
+            return ChaosProof(False, str(e), k=grow[0][0], osc=osc)
+        why = []
+        for j, rho, pick, A in grow[:TRIES]:
+            proof = _attempt(model, osc, edges, j, *_trim(pick, A, rho, max_cells))
+            if proof.ok:
+                break
+            why.append(proof.reason)
+    seconds = time.perf_counter() - t0
+    if not proof.ok:         # the first try's fields, every try's reason
+        proof = _attempt_failed(grow[0], why, len(grow))
+    return replace(proof, seconds=seconds, osc=osc)
+
+
+def _attempt(model, osc, edges, j, pick, rho) -> ChaosProof:
+    """Prove the cells pick for H^j and the covers between them."""
+    found = [c for c in (_prove_cell(model, osc, edges, idx, j) for idx in pick) if c]
+    covers = _covers(found)
+    rate = _rate(len(found), covers)
+    cells_out = tuple(((c[0], c[1]), c[2]) for c in found)
+    if rate is None or rate <= 1:
+        return ChaosProof(False, f"k = {j}: of {len(pick)} cells tried {len(found)} were "
+                                 f"proven continuous, and their proven covering graph does "
+                                 f"not grow (rate "
+                                 f"{'none' if rate is None else f'{float(rate):.4g}'} <= 1; "
+                                 f"float radius {rho:.4g})", k=j, intervals=cells_out,
+                          covers=tuple(covers), rate=rate, float_rate=rho)
+    entropy = (arb(rate.numerator) / arb(rate.denominator)).log() / j
     return ChaosProof(True, "", entropy=entropy, k=j, intervals=cells_out,
-                      covers=tuple(covers), rate=rate, float_rate=rho, seconds=seconds,
-                      osc=osc)
+                      covers=tuple(covers), rate=rate, float_rate=rho)
+
+
+def _attempt_failed(first, why, n_grow) -> ChaosProof:
+    """Not proven after every try: the reasons of the powers tried, best float bound first."""
+    tried = f"{len(why)} of the {n_grow} powers whose float graph grows tried: "
+    return ChaosProof(False, "no covering relation proven: " + tried + "; ".join(why),
+                      k=first[0], float_rate=first[1])
 
 
 # -- the float search ----------------------------------------------------------------------
