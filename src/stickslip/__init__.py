@@ -14,6 +14,7 @@ from .analysis import bifurcation, lyapunov, poincare_section
 from .analysis.attractors import AttractorMapper, attractors
 from .analysis.basins import basins
 from .analysis.certify import certify
+from .analysis.chaos import certify_chaos
 from .analysis.equilibria import find_equilibrium, stick_slip_cycle
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .analysis.orbits.equilibrium import cycle_grazing
@@ -28,5 +29,5 @@ __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_sec
            "bifurcation", "sweep", "map_batch", "Events", "Trajectory", "MapOrbit",
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
            "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
-           "certify", "System", "Contact", "Harmonic", "lyapunov_spectrum",
+           "certify", "certify_chaos", "System", "Contact", "Harmonic", "lyapunov_spectrum",
            "find_equilibrium", "stick_slip_cycle", "cycle_grazing"]
