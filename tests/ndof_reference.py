@@ -82,6 +82,11 @@ def _mode_after(s, t, q, v, stuck, sigma):
 
 def reference_events(s, t_end, q0, v0, rtol=1e-12, max_step=0.05):
     """[(time, kind, contact), ...] of the motion from (q0, v0) at t = 0."""
+    return reference_run(s, t_end, q0, v0, rtol, max_step)[0]
+
+
+def reference_run(s, t_end, q0, v0, rtol=1e-12, max_step=0.05):
+    """(events as reference_events, the state (q, v) reached at t_end) from (q0, v0) at 0."""
     n = s.n
     t, y = 0.0, np.concatenate([q0, v0])
     w = s.D @ v0 - s.belts
@@ -141,4 +146,6 @@ def reference_events(s, t_end, q0, v0, rtol=1e-12, max_step=0.05):
                 out.append((t, "slip-stick", c))
             elif not now and before[1][c] != sigma[c]:
                 out.append((t, "reversal", c))
-    return out
+    if sol.status == 0:                     # reached t_end (the loop ends there)
+        y = sol.y[:, -1]
+    return out, (y[:n], y[n:])

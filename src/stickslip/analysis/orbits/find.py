@@ -15,6 +15,7 @@ import numpy as np
 from ...core import _runner
 from ...core.maps import stick_slip_map
 from ...core.model import Oscillator, _real
+from ...core.system import System
 from .residual import (
     TWO_PI,
     Walk,
@@ -26,6 +27,7 @@ from .residual import (
 )
 from .result import PeriodicOrbit
 from .shooting import STALL, shoot
+from .system_orbit import find_system_orbit, system_orbits
 
 __all__ = ["find_orbit", "periodic_orbits", "orbit_of", "check_minimal_period"]
 
@@ -101,8 +103,16 @@ def _newton_step(w: Walk) -> float:
 
 
 def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
-               transient: int = 500) -> PeriodicOrbit:
+               transient: int = 500, *, q0=None, v0=None, t0=0.0, periods: int = 1,
+               max_iter: int = 60) -> PeriodicOrbit:
     """The period-p orbit of H through a guess, by Newton on R(phi) = wrap(H^p(phi) - phi).
+
+    For a :class:`~stickslip.System` (``osc`` is one): the orbit as a fixed point of the
+    stroboscopic map, P^k(u) = u, u = (q, v) at t0, k = ``periods`` forcing periods, by
+    Newton from (q0, v0) with the exact Jacobian, at most max_iter iterations; a
+    ``SystemOrbit`` with every Floquet multiplier and each contact's segments
+    (:func:`.system_orbit.find_system_orbit`).  phi, period, direction and transient are
+    the Oscillator's (refused with a System); q0, v0, t0, periods, max_iter the System's.
 
     Parameters
     ----------
@@ -124,6 +134,11 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     never sticks (no breakaway: slip with reversals only), the message points to
     ``find_strobe_orbit``, the orbit as a fixed point of the stroboscopic map.
     """
+    if isinstance(osc, System):
+        _only_for_oscillator(phi=phi, period=period, direction=direction,
+                             transient=transient)
+        return find_system_orbit(osc, q0, v0, t0, periods, max_iter)
+    _only_for_system(q0=q0, v0=v0, t0=t0, periods=periods, max_iter=max_iter)
     osc = _runner.check_oscillator(osc)
     p = check_period(period)
     transient = _runner.check_count("transient", transient, lo=0)
@@ -171,8 +186,43 @@ def _abs_residual(osc, phi, d, p) -> float:
     return abs(r) if math.isfinite(r) else math.inf
 
 
-def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048) -> list:
+#: the defaults of the arguments that belong to one kind of model only
+_OSC_DEFAULTS = dict(phi=None, period=1, direction=None, transient=500, n_grid=2048)
+_SYS_DEFAULTS = dict(q0=None, v0=None, t0=0.0, periods=1, max_iter=60, starts=None)
+
+
+def _differs(value, default) -> bool:
+    """Whether an argument was given other than its default (None, or a number)."""
+    if default is None or value is None:
+        return value is not default
+    return not (isinstance(value, (int, float, np.integer, np.floating))
+                and value == default)
+
+
+def _only_for_oscillator(**given) -> None:
+    """ValueError naming an Oscillator-only argument given (not its default) with a System."""
+    for name, value in given.items():
+        if _differs(value, _OSC_DEFAULTS[name]):
+            raise ValueError(f"{name} is for an Oscillator's breakaway map H; a System's "
+                             f"orbits take q0, v0, t0, periods (forcing periods)")
+
+
+def _only_for_system(**given) -> None:
+    """ValueError naming a System-only argument given (not its default) with an Oscillator."""
+    for name, value in given.items():
+        if _differs(value, _SYS_DEFAULTS[name]):
+            raise ValueError(f"{name} is for a System; an Oscillator's orbits of H take phi,"
+                             f" period, direction (or pass osc.system for the stroboscopic "
+                             f"orbits of the one-mass System)")
+
+
+def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048, *, starts=None,
+                    t0=0.0, periods: int = 1) -> list:
     """Every period-p orbit of H (minimal period p), stable and unstable.
+
+    For a :class:`~stickslip.System`: the distinct period-k orbits (k = ``periods``
+    forcing periods, minimal) that Newton reaches from the ``starts``, a sequence of (q0, v0)
+    pairs (:func:`.system_orbit.system_orbits`); a System has no grid of all orbits.
 
     R(phi) is evaluated at n_grid phases for each slip direction (all cores).  A sign change
     between neighbours (not a jump of the wrap by 2 pi) is a bracket; an interval where
@@ -183,6 +233,10 @@ def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048) -> lis
     sorted by that phase and direction.  Roots where R touches 0 without changing sign
     (exactly at a fold) are not found.
     """
+    if isinstance(osc, System):
+        _only_for_oscillator(period=period, n_grid=n_grid)
+        return system_orbits(osc, starts, t0, periods)
+    _only_for_system(starts=starts, t0=t0, periods=periods)
     osc = _runner.check_oscillator(osc)
     p = check_period(period)
     n_grid = _runner.check_count("n_grid", n_grid, lo=16, hi=10**6)

@@ -24,6 +24,7 @@ from ...core.physics import needed_friction, state_dimension, stick_margin
 from ...core.solution import stop_reason
 from ..parameters import oscillators_along
 from .engine import Budget, Detector, Outcome, Settings, Tracer
+from .fixed_point import newton_fixed_point
 from .kinds import End, Ending, Kind
 from .problem import bound_ending, check_bounds, check_continuable, first_step, value_of
 from .residual import EVENTS_KEPT, segments
@@ -112,30 +113,13 @@ def find_strobe_orbit(osc: Oscillator, x: float, v: float, phase: float = 0.0,
     periods = _runner.check_count("periods", periods, lo=1, hi=1000)
     u = np.array([_real("x", x), _real("v", v)])
     phase = _real("phase", phase)
-    p_u, jac, events, reason = stroboscopic_map(osc, *u, phase, periods)
-    for _ in range(MAX_NEWTON):
-        if reason is not None:
-            break
-        f = p_u - u
-        res = float(np.max(np.abs(f)))
-        if res <= TOL:
-            return _orbit(osc, phase, periods, u, jac, events, res)
-        try:
-            du = np.linalg.solve(jac - np.eye(state_dimension(osc)), -f)
-        except np.linalg.LinAlgError:
-            break
-        for _ in range(MAX_HALVINGS):
-            trial = stroboscopic_map(osc, *(u + du), phase, periods)
-            if trial[3] is None and np.max(np.abs(trial[0] - (u + du))) < res:
-                break
-            du *= 0.5
-        else:
-            break
-        u = u + du
-        p_u, jac, events, reason = trial
-    res = float(np.max(np.abs(p_u - u))) if reason is None else math.nan
+    got = newton_fixed_point(lambda w: stroboscopic_map(osc, *w, phase, periods), u, TOL,
+                             MAX_NEWTON, MAX_HALVINGS)
+    if got.converged:
+        return _orbit(osc, phase, periods, got.u, got.jacobian, got.extra, got.residual)
     raise ValueError(f"x, v: Newton on P^{periods}(u) - u from ({x!r}, {v!r}) did not "
-                     f"converge: |P(u) - u| = {res:.3g}" + (f" ({reason})" if reason else ""))
+                     f"converge: |P(u) - u| = {got.residual:.3g}"
+                     + (f" ({got.reason})" if got.reason else ""))
 
 
 def _orbit(osc, phase, periods, u, jac, events, res):
