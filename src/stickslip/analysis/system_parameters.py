@@ -1,0 +1,109 @@
+"""Parameters of a System by path (issue 22): read one, or the System with it changed.
+
+Paths, as the issue names them:
+
+    "mass[i,j]", "stiffness[i,j]", "damping[i,j]"   a matrix entry ([i] means [i,i]); the
+                                                     matrices are symmetric, so setting
+                                                     [i,j] sets [j,i] too
+    "contacts[c].belt"                               a contact's belt speed
+    "contacts[c].friction.static" (or .kinetic, any field of the contact's law)
+    "forcing[h].amplitude" (or .frequency, .phase)   a harmonic's field
+
+The System with a changed value is built anew, so every check of ``System`` runs on it
+(e.g. a stiffness made indefinite is a ValueError naming ``stiffness``).  The one place
+that reads these paths: continuation, sweeps and diagrams of a System go through it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import numpy as np
+
+from ..core.system import System
+
+__all__ = ["system_value", "system_with"]
+
+_MATRIX = re.compile(r"^(mass|stiffness|damping)\[\s*(\d+)\s*(?:,\s*(\d+)\s*)?\]$")
+_RECORD = re.compile(r"^(contacts|forcing)\[\s*(\d+)\s*\]\.(\w+)(?:\.(\w+))?$")
+_FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
+          '"contacts[c].friction.static", "forcing[h].frequency"')
+_MATRICES = {"mass": "M", "stiffness": "K", "damping": "C"}
+
+
+def _where(system: System, path):
+    """The parsed path: ("matrix", name, i, j) or (group, index, field, subfield)."""
+    if not isinstance(path, str):
+        raise ValueError(f"parameter must be a path string such as {_FORMS}; got {path!r}")
+    m = _MATRIX.match(path.strip())
+    if m:
+        name, i = m.group(1), int(m.group(2))
+        j = int(m.group(3)) if m.group(3) is not None else i
+        if max(i, j) >= system.n:
+            raise ValueError(f"parameter {path!r}: indices must be in [0, {system.n - 1}] "
+                             f"(the system has {system.n} coordinates)")
+        return ("matrix", name, i, j)
+    m = _RECORD.match(path.strip())
+    if not m:
+        raise ValueError(f"parameter {path!r} is not a System parameter; the forms are "
+                         f"{_FORMS}")
+    group, k, fld, sub = m.group(1), int(m.group(2)), m.group(3), m.group(4)
+    items = getattr(system, group)
+    if k >= len(items):
+        raise ValueError(f"parameter {path!r}: {group} index must be in [0, "
+                         f"{len(items) - 1}] (the system has {len(items)} {group})")
+    item = items[k]
+    allowed = {"contacts": ("belt", "friction"), "forcing": ("amplitude", "frequency",
+                                                              "phase")}[group]
+    if fld not in allowed or (fld == "friction") != (sub is not None):
+        raise ValueError(f"parameter {path!r}: the fields of {group}[{k}] are "
+                         f"{', '.join(allowed)}" + (" (friction.<field>)"
+                                                     if group == "contacts" else ""))
+    if sub is not None:
+        law = item.friction
+        names = [f.name for f in dataclasses.fields(law)] if dataclasses.is_dataclass(law) \
+            else []
+        if sub not in names:
+            raise ValueError(f"parameter {path!r}: the fields of contacts[{k}].friction "
+                             f"({type(law).__name__}) are {', '.join(names) or 'none'}")
+    return (group, k, fld, sub)
+
+
+def system_value(system: System, path) -> float:
+    """The value of the parameter at ``path`` (see the module's doc)."""
+    where = _where(system, path)
+    if where[0] == "matrix":
+        _, name, i, j = where
+        return float(getattr(system, _MATRICES[name])[i, j])
+    group, k, fld, sub = where
+    item = getattr(system, group)[k]
+    return float(getattr(item.friction, sub) if sub else getattr(item, fld))
+
+
+def system_with(system: System, path, value) -> System:
+    """A new System equal to ``system`` but for the parameter at ``path`` set to value
+    (validated as any System; a ValueError names what is wrong)."""
+    where = _where(system, path)
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                         np.floating)) \
+            or not math.isfinite(float(value)):
+        raise ValueError(f"the value of {path!r} must be a finite real number; got "
+                         f"{value!r}")
+    value = float(value)
+    mats = {"mass": system.M.copy(), "stiffness": system.K.copy(),
+            "damping": system.C.copy()}
+    contacts, forcing = list(system.contacts), list(system.forcing)
+    if where[0] == "matrix":
+        _, name, i, j = where
+        mats[name][i, j] = mats[name][j, i] = value
+    else:
+        group, k, fld, sub = where
+        items = contacts if group == "contacts" else forcing
+        item = items[k]
+        items[k] = (dataclasses.replace(item, friction=dataclasses.replace(item.friction,
+                                                                         **{sub: value}))
+                    if sub else dataclasses.replace(item, **{fld: value}))
+    return System(mass=mats["mass"], stiffness=mats["stiffness"], damping=mats["damping"],
+                  contacts=contacts, forcing=forcing)
