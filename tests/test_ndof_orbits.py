@@ -179,10 +179,11 @@ def test_bad_input_names_the_parameter(two, call, words):
     assert words in str(e.value)
 
 
-def test_a_stuck_orbit_start_and_a_direction_contact():
-    """A chain whose middle contact acts between two masses (a direction) and whose start
-    has a contact stuck: the orbit closes under the reference too, and a stuck contact
-    forgets its velocity (a zero multiplier)."""
+def test_an_orbit_with_a_contact_between_masses():
+    """Friction between the two masses (a direction contact, belt 0) beside a belt contact:
+    the orbit (contact 0 sticks, contact 1 reverses twice) closes under the reference, and
+    the stick forgets a velocity (a zero multiplier).  (A start stuck on its belt is the
+    one-mass stick-slip case above: its orbit starts in a stick.)"""
     s = System(mass=[1.0, 1.0], stiffness=[[1.2, -0.4], [-0.4, 1.0]], damping=[0.05, 0.05],
                contacts=[Contact(dof=0, belt=0.6, friction=Coulomb(1.0, 0.7)),
                          Contact(direction=(1.0, -1.0), belt=0.0,
@@ -192,5 +193,5 @@ def test_a_stuck_orbit_start_and_a_direction_contact():
     orb = find_orbit(s, q0=near.q, v0=near.v)
     events, (q, v) = reference_run(s, 2 * math.pi / 1.1, orb.q, orb.v)
     assert np.abs(np.concatenate([q - orb.q, v - orb.v])).max() < 1e-8
-    assert any("stick" in names for names in orb.segments)
+    assert "stick" in orb.segments[0] and orb.segments[1].count("reversal") == 2
     assert abs(orb.multipliers[-1]) < 1e-12
