@@ -467,3 +467,22 @@ def test_a_rebuilt_mode_gives_the_same_run(monkeypatch):
     np.testing.assert_array_equal(narrow.events.q, wide.events.q)
     t = np.linspace(0.0, 200.0, 301)
     np.testing.assert_array_equal(narrow(t), wide(t))
+
+
+@pytest.mark.parametrize("osc, start", [
+    (Oscillator.general(0.8, (1.0,), (1,), lam=0.0, xfk=0.6, xfs=0.6, xv=0.0),
+     dict(x0=1.0, v0=0.5)),                               # Den Hartog's case
+    (Oscillator(lam=0.1, xfk=3.0, xfs=3.0, eta=0.6, u0=2.0), {}),
+], ids=["den-hartog", "sticking"])
+def test_a_release_at_equal_static_and_kinetic_slips_tangentially(osc, start):
+    """static = kinetic: a released contact leaves its belt with w = w' = 0.  It was stuck
+    again at once and released again, forever at the same instant (max_events reached at
+    t = 1.1968 in Den Hartog's case, where the 1-DOF engine has 3 events to t = 14)."""
+    t_end = 300.0
+    one = simulate(osc, t_end, **start)
+    gen = simulate(osc.system, t_end, **({"q0": [start["x0"]], "v0": [start["v0"]]}
+                                         if start else {}), max_events=10_000)
+    assert gen.stop_reason is None
+    assert "stick-slip" in list(one.events.kind) and len(one.events) >= 5
+    assert list(gen.events.kind) == list(one.events.kind)
+    np.testing.assert_allclose(gen.events.time, one.events.time, rtol=0, atol=1e-10)

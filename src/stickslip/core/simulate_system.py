@@ -283,6 +283,16 @@ def _values(k, u):
     return g, g1
 
 
+def _tangential_starts(at_zero, labels, g1, scale, fresh) -> set:
+    """The zeros in ``at_zero`` that are the start of a slip just released, not a stick.
+    Where the kinetic level at 0+ equals the static limit, a released contact leaves its
+    belt tangentially: w = 0 and w' = 0 at the release, w ~ c u^2 after it.  Such a zero,
+    not yet moving back (g' >= -ZERO_TOL scale), would stick the contact again at once and
+    release it again, forever at the same instant; it is skipped, as a touch is."""
+    return {j for j in at_zero if labels[j][1] == 0.0 and labels[j][0] in fresh
+            and g1[j] >= -ZERO_TOL * scale[j]}
+
+
 def _start(system: System, q0, v0):
     n = system.n
     q0 = np.array(q0, dtype=float) if q0 is not None else np.zeros(n)
@@ -326,6 +336,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     stuck, sigma = run.resolve(t0, q, v, tuple(at_belt), sigma, (), ())
     run.ev = [e for e in run.ev if e[1] == "stick-slip"]     # a release at t0, as today
     t, stop, u_start, grazes = t0, None, 0.0, 0
+    fresh = set(at_belt) - set(stuck)          # contacts whose slip begins with this segment
     seg = ended = None
     while t < t_end:
         if seg is None:
@@ -352,6 +363,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
         # functions at zero and not moving away from it switch together with i
         at_zero = {j for j in range(len(g)) if g[j] <= ZERO_TOL * k["scale"][j]
                    and g1[j] <= 0.0} | {i}
+        at_zero -= _tangential_starts(at_zero, labels, g1, k["scale"], fresh)
         stick = sorted({labels[j][0] for j in at_zero if labels[j][1] == 0.0})
         release = sorted({labels[j] for j in at_zero if labels[j][1] != 0.0})
         n_before = len(run.ev)
@@ -368,6 +380,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
         grazes = 0
         ended = (len(run.segments) - 1, u, rows[i].copy(), g1[i])   # not a view: it would
         # keep the whole cached row matrix alive
+        fresh = set(stuck) - set(new_stuck)
         stuck, sigma, t, u_start, seg = new_stuck, new_sigma, t_ev, 0.0, None
         if len(run.ev) >= max_events and len(run.ev) > n_before:
             stop = "max_events reached"
