@@ -120,7 +120,9 @@ ORBITS = (
     # doublings: Fig. 6 doublings proven (None: every level located); chaos: keyword
     # arguments of certify_chaos at CHAOS_POINT
     OrbitStudy("proofs", "Proofs: the paper's claims in ball arithmetic",
-               dict(doublings=None, chaos=dict(max_k=13, cells=4096)),
+               # any positive entropy bound proves the chaos: the 6-cell proof (~12 s), not
+               # the sharper 4096-cell one (~130 s, more than the rest of reproduce)
+               dict(doublings=None, chaos=dict(max_k=12, cells=1024, max_cells=6)),
                dict(doublings=2, chaos=dict(max_k=12, cells=1024, max_cells=6))),
 )
 #: the point where the paper reports chaos (exponent 0.051), for the proofs study
