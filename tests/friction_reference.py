@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-DPS = 30
+DPS = 20
 
 
 def law_mu(law):

@@ -1,7 +1,7 @@
 """The engine on friction laws with no closed form (issue 21): the slip by the series
 method of _kernels/series.py, checked against independent methods.
 
-* each segment of a run against a 30-digit mpmath Taylor integration (mpmath.odefun) from
+* each segment of a run against a 20-digit mpmath Taylor integration (mpmath.odefun) from
   the engine's own segment start: every event time within 1e-10, and no crossing of belt
   speed sampled before it (tests/friction_reference.py);
 * the laws' special cases against the Coulomb closed form: Stribeck with static = kinetic
