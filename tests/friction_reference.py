@@ -1,4 +1,4 @@
-"""An independent 30-digit reference for the slip of a friction law (issue 21 tests).
+"""An independent 20-digit reference for the slip of a friction law (issue 21 tests).
 
 mpmath.odefun (a Taylor series method at the working precision) integrates the slip
 x'' = -lam x' - x - sig mu(sig (x' - x_v)) + F(t) from a given start, with the law written
