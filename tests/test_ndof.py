@@ -486,3 +486,13 @@ def test_a_release_at_equal_static_and_kinetic_slips_tangentially(osc, start):
     assert "stick-slip" in list(one.events.kind) and len(one.events) >= 5
     assert list(gen.events.kind) == list(one.events.kind)
     np.testing.assert_allclose(gen.events.time, one.events.time, rtol=0, atol=1e-10)
+
+
+def test_too_many_samples_are_refused_before_the_run():
+    """dt = 1 over 1e9 time units: the run went on for minutes (to max_events) before the
+    sample count was checked; now refused at once, naming dt and its bound."""
+    import time
+    t = time.perf_counter()
+    with pytest.raises(ValueError, match=r"dt gives 1000000001 samples; dt must be >= 100"):
+        simulate(System(**TWO), 1e9, q0=[0.0, 0.0], dt=1.0)
+    assert time.perf_counter() - t < 5.0

@@ -85,6 +85,20 @@ def _size(nbytes: float) -> str:
         nbytes /= 1000
 
 
+def sample_times(dt, t_keep: float, t_end: float, limit: int) -> np.ndarray:
+    """The sample times t_keep + i dt <= t_end (none when dt is None), refused beyond `limit`
+    samples before any is made.  The 1 + 1e-12 keeps an end a whole number of steps away
+    that rounding puts a hair short of it."""
+    if dt is None:
+        return np.empty(0)
+    dt = _real("dt", dt, 0.0, lo_open=True)
+    n = int(np.floor((t_end - t_keep) / dt * (1 + 1e-12))) + 1
+    if n > limit:
+        raise ValueError(f"dt gives {n} samples; dt must be >= "
+                         f"{(t_end - t_keep) / limit:g} (at most {limit:,} samples)")
+    return t_keep + dt * np.arange(max(n, 0))
+
+
 def check_size(option: str, nbytes: float = 0.0, work: float = 0.0,
                memory_hint: str = "") -> None:
     """Refuse, before any work, a call estimated to need more than MAX_WORK breakaways or

@@ -63,15 +63,7 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     start = (t0, float(state[2]), float(state[3]),
              int(_eng.start_mode(row, state[1], state[2], state[3])[0]))
     t_keep = t0 + transient
-    if dt is None:
-        smp_t = np.empty(0)
-    else:
-        dt = _real("dt", dt, 0.0, lo_open=True)
-        n_smp = int(np.floor((t_end - t_keep) / dt * (1 + 1e-12))) + 1
-        if n_smp > 50_000_000:
-            raise ValueError(f"dt gives {n_smp} samples; dt must be >= "
-                             f"{(t_end - t_keep) / 5e7:g} (at most 5e7 samples)")
-        smp_t = t_keep + dt * np.arange(n_smp)
+    smp_t = R.sample_times(dt, t_keep, t_end, 50_000_000)
     smp_k, smp_r = R.split_times(row, smp_t)
     smp_x = np.full(len(smp_t), np.nan)
     smp_v = np.full(len(smp_t), np.nan)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .._kernels.ndof import FOUND, NO_EVENT, evaluate, first_event
 from ._modes import ModeCache
-from ._runner import check_count
+from ._runner import check_count, sample_times
 from .model import _real
 from .solution import _ShortRepr
 from .system import System
@@ -35,6 +35,7 @@ __all__ = ["simulate_system", "SystemEvents", "SystemTrajectory"]
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
 REL_TOL = 1e-11         # mode resolution: forces and speeds within REL_TOL are at their limit
+MAX_SAMPLES = 10_000_000     # samples of q and v a run may return (2 n floats each)
 ZERO_TOL = 64 * 2.0 ** -52   # switching functions within this of their scale are at zero
                              # (rounding: a wider net would move a nearby event onto this one)
 
@@ -327,6 +328,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     transient = _real("transient", transient, 0.0, t_end - t0,
                       rng=f"in [0, t_end - t0] = [0, {t_end - t0:g}] (time)")
     max_events = check_count("max_events", max_events)
+    sample_times(dt, t0 + transient, t_end, MAX_SAMPLES)      # refused before the run
     q, v = _start(system, q0, v0)
     run = _Run(system)
     w = system.D @ v - system.belts
@@ -401,15 +403,7 @@ def _result(system, run, t_keep, t_fin, qf, vf, stuck, stop, dt):
                           contact=np.array([e[2] for e in ev], dtype=np.int64),
                           q=np.array([e[3] for e in ev]).reshape(-1, n),
                           v=np.array([e[4] for e in ev]).reshape(-1, n))
-    if dt is None:
-        ts = np.empty(0)
-    else:
-        dt = _real("dt", dt, 0.0, lo_open=True)
-        n_smp = int(np.floor((t_fin - t_keep) / dt * (1 + 1e-12))) + 1
-        if n_smp > 10_000_000:
-            raise ValueError(f"dt gives {n_smp} samples; dt must be >= "
-                             f"{(t_fin - t_keep) / 1e7:g} (at most 1e7 samples)")
-        ts = t_keep + dt * np.arange(max(n_smp, 0))
+    ts = sample_times(dt, t_keep, t_fin, MAX_SAMPLES)
     st = _dense(run.segments, ts) if ts.size else np.empty((2, n, 0))
     return SystemTrajectory(events=events, t=ts, q=st[0].T, v=st[1].T,
                             final=(t_fin, qf, vf, stuck), stop_reason=stop, start=t_keep,
