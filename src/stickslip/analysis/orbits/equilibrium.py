@@ -43,8 +43,7 @@ def continue_equilibrium(eq: Equilibrium, parameter: str, bounds, points: int = 
     if not isinstance(eq, Equilibrium):
         raise ValueError(f"eq must be an Equilibrium (find_equilibrium); got {type(eq).__name__}")
     osc = eq.osc
-    if not parameter.startswith("friction."):
-        parameter = check_continuable(osc, parameter)
+    parameter = check_continuable(osc, parameter)       # law paths ("friction.vs") included
     value = float(values_of([osc], parameter)[0])
     lo, hi = check_bounds(bounds, value, parameter)
     mus = np.linspace(lo, hi, points)
@@ -71,16 +70,21 @@ def continue_equilibrium(eq: Equilibrium, parameter: str, bounds, points: int = 
     return ds
 
 
+def _at(osc, parameter: str, mu: float):
+    """osc with `parameter` set to mu (checked as along a sweep)."""
+    return oscillators_along(osc, parameter, [mu])[1][0]
+
+
 def _hopf(osc, parameter, a, b, fa, fb) -> SpecialPoint:
     def growth_at(mu):
-        return _growth(find_equilibrium(oscillators_along(osc, parameter, [mu])[1][0]))
+        return _growth(find_equilibrium(_at(osc, parameter, mu)))
 
     def stop(a, b, fa, fb, last):
         return abs(b - a) <= HOPF_TOL * (1.0 + abs(a)) or last == 0.0
 
     a, b, fa, fb, failed = regula_falsi(growth_at, a, b, fa, fb, stop, MAX_ITER)
     mu = a if abs(fa) <= abs(fb) else b
-    eq = find_equilibrium(oscillators_along(osc, parameter, [mu])[1][0])
+    eq = find_equilibrium(_at(osc, parameter, mu))
     return SpecialPoint(Kind.HOPF, parameter, float(mu), eq, error=float(abs(b - a)),
                         detail=f"a complex pair crosses the imaginary axis at "
                                f"+-{abs(eq.eigenvalues.imag).max():.6g} i")
@@ -124,7 +128,7 @@ def cycle_grazing(osc, parameter: str, bounds) -> SpecialPoint:
     lo, hi = check_bounds(bounds, first, parameter)   # need not hold osc's own value
 
     def at(mu):
-        return first_slip_returns(oscillators_along(eq.osc, parameter, [mu])[1][0])
+        return first_slip_returns(_at(eq.osc, parameter, mu))
     a, b = at(lo), at(hi)
     if a == b:
         raise ValueError(f"bounds ({lo:g}, {hi:g}) do not bracket a grazing: the cycle "
@@ -134,7 +138,7 @@ def cycle_grazing(osc, parameter: str, bounds) -> SpecialPoint:
                              MAX_ITER, scale=1.0 / (1.0 + abs(good)))
     mid = 0.5 * (good + bad)
     return SpecialPoint(Kind.GRAZING_SLIP, parameter, float(mid),
-                        find_equilibrium(oscillators_along(eq.osc, parameter, [mid])[1][0]),
+                        find_equilibrium(_at(eq.osc, parameter, mid)),
                         error=float(abs(bad - good)),
                         detail=f"the stick-slip cycle sticks on the {parameter} = "
                                f"{good:.12g} side and slips past the belt on the other")
