@@ -42,7 +42,7 @@ PAUSED = 8       # a part of a run ended (run_map_part, run_section_part, run_tr
 MAX_BETWEEN = 10_000
 # status codes shared with events: PERM_SLIP=2, PERM_STICK=3, STEP_LIMIT=4, NONFINITE=5
 
-MAX_SERIES_STEPS = 1_000_000   # series steps of one dense sample (segment_state)
+MAX_SERIES_STEPS = 1_000_000   # steps of one slip carried to a given s (segment_state, slip_transition)
 REBASE = 64.0    # restart a long segment from its current state every REBASE periods
 
 
@@ -128,7 +128,7 @@ def slip_segment(prm, r, x, v, sig, s_lim, max_steps, fwd):
 def slip_transition(prm, r, x, v, sig, s):
     """(status, x, v, a11, a12, a21, a22): a slip in direction sig from (r, x, v) carried
     s ahead (no event search beyond s) and its state transition matrix Psi(s)."""
-    q = slip_segment(prm, r, x, v, sig, s, 1_000_000, NO_FWD)
+    q = slip_segment(prm, r, x, v, sig, s, MAX_SERIES_STEPS, NO_FWD)
     return q[0], q[2], q[3], q[5], q[6], q[7], q[8]
 
 

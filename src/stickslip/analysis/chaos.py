@@ -48,7 +48,7 @@ from ..core import _runner
 from ..core._engine import walk_batch
 from ..core.interval import PREC, NotProven, hull
 from ..core.model import Oscillator
-from .certify import _chain, _guides, _model, _product
+from .certify import _chain, _guides, _model
 from .orbits.residual import EVENTS_KEPT, iterate
 
 __all__ = ["certify_chaos", "ChaosProof"]

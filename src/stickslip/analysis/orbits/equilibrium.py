@@ -17,12 +17,11 @@ slip from the breakaway state just touches belt speed (grazing-sliding).
 from __future__ import annotations
 
 import numpy as np
-import xarray as xr
 
 from ...core import physics as P
 from ...core.simulate import simulate
 from ..equilibria import Equilibrium, find_equilibrium
-from ..parameters import dimension, oscillators_along, values_of
+from ..parameters import oscillators_along, values_of
 from .kinds import End, Kind
 from .problem import check_bounds, check_continuable
 from .result import Branch, SpecialPoint, special_variables
