@@ -91,6 +91,7 @@ CASES = {
     "paper M=3 N=5 eta=2.304": (ss.Oscillator(eta=2.304, M=3, N=5), 150.0),
     "damped lam=0.1": (ss.Oscillator(eta=2.304, M=3, N=5, lam=0.1), 150.0),
     "M=9 N=1": (ss.Oscillator(eta=0.8, M=9, N=1), 150.0),
+    "fast harmonic M=9 N=1 eta=2.304": (ss.Oscillator(eta=2.304, M=9, N=1), 150.0),
     "critical lam=2": (ss.Oscillator(eta=1.2, u0=3.0, lam=2.0), 120.0),
     "over-damped lam=2.5": (ss.Oscillator(eta=1.0, u0=3.0, lam=2.5), 120.0),
     "over-damped lam=3, M=2": (ss.Oscillator(eta=0.7, M=2, N=1, u0=6.0, lam=3.0), 120.0),

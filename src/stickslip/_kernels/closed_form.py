@@ -37,8 +37,8 @@ import math
 
 from numba import njit
 
-from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, KAPPA, KRES,
-                     LAM, MULT, NH, OM, OMEGA, PFREQ, PSI, SINPSI, SINTH, STRIDE, XFK, XV)
+from .layout import (AMP, BETA, BP3, BP4, CA2, CA3, COSPSI, COSTH, HEAD, HLAM, KAPPA, KFAST,
+                     KRES, LAM, MULT, NH, OM, OMEGA, PFREQ, PSI, SINPSI, SINTH, STRIDE, XFK, XV)
 
 # values at a segment start carried from the previous segment's end, in the order
 # (xp, vp, F, F', F'', F'''); nan where not known (then they are evaluated)
@@ -47,10 +47,20 @@ NO_FWD = (math.nan,) * 6
 
 @njit(cache=True, _nrt=False)
 def forced_response(prm, t):
+    """Steady response of the standard harmonics and the full forcing at t: the first six
+    values of ``forced_terms``."""
+    q = forced_terms(prm, t)
+    return q[0], q[1], q[2], q[3], q[4], q[5]
+
+
+@njit(cache=True, _nrt=False)
+def forced_terms(prm, t):
     """Steady response of the standard harmonics and the full forcing at t.
 
-    Returns (xp, vp, F, F', F'', F''') where xp, vp exclude the resonant harmonic and the
-    constant -sigma x_fk, and F ... F''' include every harmonic.  One sin/cos pair per
+    Returns (xp, vp, F, F', F'', F''', cf, sf) where xp, vp exclude the resonant harmonic and
+    the constant -sigma x_fk, F ... F''' include every harmonic, and cf + i sf =
+    e^{i(Omega_f t + psi_f)} is the phase of the fast harmonic f = KFAST (nan if none), which
+    the searches bound apart (``events.slip_split_step``, ``events.stick_split_step``).  One sin/cos pair per
     harmonic serves all six: cos(alpha - theta) = cos(alpha) cos(theta) + sin(alpha) sin(theta).
 
     The pairs come from one: e^{i alpha_k} = e^{i psi_k} z^{n_k}, z = e^{i omega t}, the
@@ -59,7 +69,9 @@ def forced_response(prm, t):
     cos(Omega_k t + psi_k)'s, whose argument Omega_k t carries the same n_k-fold error.
     """
     kres = int(prm[KRES])
+    kfast = int(prm[KFAST])
     xp = vp = f0 = f1 = f2 = f3 = 0.0
+    cf = sf = math.nan
     wt = prm[OMEGA] * t
     zc = math.cos(wt)
     zs = math.sin(wt)
@@ -86,13 +98,15 @@ def forced_response(prm, t):
         f1 -= a * om * sn
         f2 -= a * om * om * c
         f3 += a * om * om * om * sn
+        if k == kfast:
+            cf, sf = c, sn
         if k != kres:
             ab = a * prm[o + BETA]
             ct = prm[o + COSTH]
             st = prm[o + SINTH]
             xp += ab * (c * ct + sn * st)
             vp -= ab * om * (sn * ct - c * st)
-    return xp, vp, f0, f1, f2, f3
+    return xp, vp, f0, f1, f2, f3, cf, sf
 
 
 @njit(cache=True, _nrt=False)
@@ -189,18 +203,26 @@ def slip_setup(prm, t0, x0, v0, sig, fwd):
 
 @njit(cache=True, _nrt=False)
 def slip_state(prm, t0, sig, X, V, c0, s0, s):
+    """Slip state at t0 + s: the first ten values of ``slip_eval``."""
+    q = slip_eval(prm, t0, sig, X, V, c0, s0, s)
+    return q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9]
+
+
+@njit(cache=True, _nrt=False)
+def slip_eval(prm, t0, sig, X, V, c0, s0, s):
     """Slip state at t0 + s.
 
-    Returns (x, v, acc, ec, eS, nh, nr, F', F'', F''') with acc = x'' from the equation of motion,
-    (ec, eS) the free transition at s, nh = |(x_h, v_h)| and nr = |(x_r, v_r)| the sizes of
-    the free and resonant parts (they bound the higher derivatives, see ``events``).
+    Returns (x, v, acc, ec, eS, nh, nr, F', F'', F''', cf, sf) with acc = x'' from the equation
+    of motion, (ec, eS) the free transition at s, nh = |(x_h, v_h)| and nr = |(x_r, v_r)| the
+    sizes of the free and resonant parts (they bound the higher derivatives, see ``events``),
+    cf + i sf the fast harmonic's phase (``forced_terms``).
     """
     t = t0 + s
     ec, eS = free_transition(prm, s)
     hl = prm[HLAM]
     xh = ec * X + (V + hl * X) * eS
     vh = ec * V - (X + hl * V) * eS
-    xp, vp, f0, f1, f2, f3 = forced_response(prm, t)
+    xp, vp, f0, f1, f2, f3, cf, sf = forced_terms(prm, t)
     x = -sig * prm[XFK] + xh + xp
     v = vh + vp
     nr = 0.0
@@ -214,7 +236,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
         nr = math.hypot(xr, vr)
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
     # sqrt, not hypot (3x slower): nh only scales bounds, |xh|, |vh| are far from overflow
-    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1, f2, f3
+    return x, v, acc, ec, eS, math.sqrt(xh * xh + vh * vh), nr, f1, f2, f3, cf, sf
 
 
 @njit(cache=True, _nrt=False)
@@ -241,8 +263,16 @@ def slip_bounds(prm, nh, nr, h):
 
 @njit(cache=True, _nrt=False)
 def needed_friction(prm, t, x):
-    """(G, G', F, F', F'', F''', xp, vp): G = -lam x_v - x + F(t) is the friction force that
-    holds the mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck; the steady response
-    (xp, vp) for the slip that follows a breakaway."""
-    xp, vp, f0, f1, f2, f3 = forced_response(prm, t)
-    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f0, f1, f2, f3, xp, vp
+    """(G, G', F, F', F'', F''', xp, vp): the first eight values of ``stick_eval``."""
+    q = stick_eval(prm, t, x)
+    return q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]
+
+
+@njit(cache=True, _nrt=False)
+def stick_eval(prm, t, x):
+    """(G, G', F, F', F'', F''', xp, vp, cf, sf): G = -lam x_v - x + F(t) is the friction
+    force that holds the mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck; the steady
+    response (xp, vp) for the slip that follows a breakaway; cf + i sf the fast harmonic's
+    phase (``forced_terms``)."""
+    xp, vp, f0, f1, f2, f3, cf, sf = forced_terms(prm, t)
+    return -prm[LAM] * prm[XV] - x + f0, -prm[XV] + f1, f0, f1, f2, f3, xp, vp, cf, sf

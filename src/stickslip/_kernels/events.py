@@ -28,6 +28,13 @@ Fewer evaluations per event come from three proofs that need no extra evaluation
 * the certificate (``certified``): once |g'''| r^3 <= 3 eps |g'| at the root r of the
   Taylor model, the first root is within rounding of r and the state is carried there to
   second order, without a further evaluation;
+* the fast harmonic bounded apart (``slip_split_step``, ``stick_split_step``): where one
+  harmonic f of high frequency (``layout.fast_harmonic``) dominates the curvature bound, g is
+  split as g_r + g_f with |g_f| <= A for ever (A = |a| beta Omega of its steady velocity
+  during slip, |a| during stick), and g(s + u) >= g_r(s) - A + g_r'(s) u - b_r u^2/2 with b_r
+  the curvature bound without f.  Away from the threshold that step is many times the one of
+  the full curvature; the longer of the two proofs is kept (no evaluation of its own: the
+  phase of f comes with every evaluation, ``closed_form.forced_terms``);
 * carried starts: a stick starts where a slip ended, with F ... F''' carried from the slip's
   root; a slip starts at a breakaway with the steady response and F carried from the stick's
   root (``carry_forcing``, ``carry_breakaway``).  Neither segment start is evaluated again.
@@ -39,10 +46,10 @@ import math
 
 from numba import njit
 
-from .closed_form import (NO_FWD, forced_response, needed_friction, slip_bounds,
-                          slip_setup, slip_state)
-from .layout import (BP3, CA3, F2SUM, F3SUM, F4SUM, FSUM, HLAM, KAPPA, KRES, LAM,
-                     PER_HI, VP, XFK, XFS, XV)
+from .closed_form import (NO_FWD, forced_response, slip_bounds, slip_eval, slip_setup,
+                          slip_state, stick_eval)
+from .layout import (AMP, BETA, BP3, CA3, COSTH, F2SUM, F3SUM, F4SUM, FSUM, HEAD, HLAM, KAPPA,
+                     KFAST, KRES, LAM, OM, PER_HI, SINTH, STRIDE, VP, XFK, XFS, XV)
 
 # search outcomes
 FOUND = 0        # a root of the switching function
@@ -144,6 +151,60 @@ def pair_step(da, ga, ba, db, gb, bb):
     if h < math.inf and db - abs(gb) * h - 0.5 * bb * h * h > 0.0:
         return h
     return min(h, safe_step(db, gb, bb))
+
+
+@njit(cache=True, inline="always")
+def slip_split_step(prm, sig, g, gp, b3, cf, sf, tol):
+    """A safe step of the slip function g = sig (x' - x_v) with the fast harmonic f bounded
+    apart (0 where it proves nothing; cf + i sf its phase at s, ``closed_form.forced_terms``).
+
+    g = g_r + g_f with g_f = sig v_f, v_f = -a beta Omega sin(alpha - theta) its steady
+    velocity, so |g_f| <= A = |a| beta Omega for ever, and |g_r''| <= b3 - A Omega^2 (b3 of
+    ``slip_bounds`` is a sum of the parts' bounds, A Omega^2 the part of f).  Hence
+    g(s + u) >= g_r(s) - A + g_r'(s) u - b_r u^2/2 on [0, cap]: a fast harmonic of small
+    velocity no longer limits the step by its large curvature.  tol (the rounding level of
+    g) is taken off g_r - A, ROUND b3 is added to b_r.
+    """
+    kf = int(prm[KFAST])
+    if kf < 0 or math.isnan(cf):
+        return 0.0
+    o = HEAD + STRIDE * kf
+    om = prm[o + OM]
+    ab = prm[o + AMP] * prm[o + BETA]
+    ct = prm[o + COSTH]
+    st = prm[o + SINTH]
+    vf = -ab * om * (sf * ct - cf * st)
+    af = -ab * om * om * (cf * ct + sf * st)
+    A = abs(ab) * om
+    d = g - sig * vf - A * (1.0 + ROUND) - tol
+    if not d > 0.0:
+        return 0.0
+    return safe_step(d, gp - sig * af, b3 * (1.0 + ROUND) - A * om * om)
+
+
+@njit(cache=True, inline="always")
+def stick_split_step(prm, dp, dm, G1, cf, sf, tol):
+    """A safe step of both stick thresholds dp = x_fs - G, dm = x_fs + G with the fast
+    harmonic f bounded apart (0 where it proves nothing), as ``slip_split_step``.
+
+    G = G_r + F_f with F_f = a cos(alpha_f), |F_f| <= |a|, |G_r''| <= F2SUM - |a| Omega^2, so
+    dp(s + u) >= dp(s) + F_f(s) - |a| - G_r'(s) u - b_r u^2/2 and likewise for dm.
+    """
+    kf = int(prm[KFAST])
+    if kf < 0 or math.isnan(cf):
+        return 0.0
+    o = HEAD + STRIDE * kf
+    a = prm[o + AMP]
+    om = prm[o + OM]
+    ff = a * cf
+    slope = G1 + a * om * sf              # G_r' = G' - F_f'
+    A = abs(a) * (1.0 + ROUND) + tol
+    dpr = dp + ff - A
+    dmr = dm - ff - A
+    if not (dpr > 0.0 and dmr > 0.0):
+        return 0.0
+    b = prm[F2SUM] * (1.0 + ROUND) - abs(a) * om * om
+    return pair_step(dpr, -slope, b, dmr, slope, b)
 
 
 @njit(cache=True, inline="always")
@@ -276,12 +337,12 @@ def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
     (u_kept, evaluations, state): u_kept = u, or less when u overshot the root (the state
     is then re-evaluated at the proved point just before it), or -1 when nothing is proved.
     """
-    q = slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+    q = slip_eval(prm, t0, sig, X, V, c0, s0, s + u)
     gppq = slip_curvature(prm, sig, q[1], q[2], q[7])[1]
     lo = back_reach(sig * (q[1] - prm[XV]), sig * q[2], gppq, b3, b4, u - cov, tol)
     if lo > 0.0:
         u -= lo
-        return u, 2, slip_state(prm, t0, sig, X, V, c0, s0, s + u)
+        return u, 2, slip_eval(prm, t0, sig, X, V, c0, s0, s + u)
     return (u if lo == 0.0 else -1.0), 1, q
 
 
@@ -299,6 +360,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
     X, V, c0, s0, f0, f1, f2, f3, extra = slip_setup(prm, t0, x0, v0, sig, fwd)
     # the state at s = 0 is the start itself (free transition = identity, resonant part 0)
     x, v, ec, eS, nh, nr = x0, v0, 1.0, 0.0, math.sqrt(X * X + V * V), 0.0
+    cf = sf = math.nan           # the fast harmonic's phase: known from the first evaluation
     acc = -prm[LAM] * v - x - sig * prm[XFK] + f0
     acc0 = acc
     g = sig * (v - xv)
@@ -330,7 +392,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
             if u >= 0.0:
                 s = u
                 wnd = GROW * u
-                x, v, acc, ec, eS, nh, nr, f1, f2, f3 = q
+                x, v, acc, ec, eS, nh, nr, f1, f2, f3, cf, sf = q
                 g = sig * (v - xv)
                 gp = sig * acc
                 h = -1.0
@@ -368,15 +430,19 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
                 F1, F2, F3 = carry_forcing(ds, f1, f2, f3)
                 return FOUND, s + ds, x, v, acc, ec, eS, acc0, step + extra, F1, F2, F3
             # look ahead: a point p beyond the safe step, kept if g > 0 up to it is proved
-            # from both ends (the bounds at s hold on [s, s + cap])
+            # from both ends (the bounds at s hold on [s, s + cap]); the step with the fast
+            # harmonic bounded apart proves [s, s + hs): the longer proof is kept, and no
+            # look-ahead is tried where it reaches p
             u = look_ahead(g, gp, gpp, h)
+            hs = slip_split_step(prm, sig, g, gp, b3, cf, sf, tol)
+            h = max(h, min(hs, cap))
             if u > h and u <= cap and s + u < s_max:
                 u, n, q = slip_look(prm, t0, sig, X, V, c0, s0, s, u, h, b3, b4, tol)
                 if u >= 0.0:
                     extra += n - 1
                     s += u
                     wnd = GROW * u
-                    x, v, acc, ec, eS, nh, nr, f1, f2, f3 = q
+                    x, v, acc, ec, eS, nh, nr, f1, f2, f3, cf, sf = q
                     g = sig * (v - xv)
                     gp = sig * acc
                     h = -1.0
@@ -392,7 +458,8 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
             return FOUND, s, x, xv, acc, ec, eS, acc0, step + extra, f1, f2, f3
         s += h
         wnd = GROW * h
-        x, v, acc, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        x, v, acc, ec, eS, nh, nr, f1, f2, f3, cf, sf = slip_eval(prm, t0, sig, X, V, c0, s0,
+                                                                   s)
         g = sig * (v - xv)
         gp = sig * acc
         h = -1.0
@@ -416,11 +483,12 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
     b = prm[F2SUM]
     extra = 0
     if math.isnan(fwd[2]):
-        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0, x0)
+        G, G1, f0, f1, f2, f3, xp, vp, cf, sf = stick_eval(prm, t0, x0)
         extra = 1
     else:
         xp, vp, f0, f1, f2, f3 = fwd
         G, G1 = -prm[LAM] * xv - x0 + f0, -xv + f1
+        cf = sf = math.nan       # the fast harmonic's phase: known from the first evaluation
     if xv == 0.0 and abs(x0) + prm[FSUM] < xfs:
         return PERM_STICK, 0.0, x0, 0, G1, f1, extra, NO_FWD
     scale = xfs + abs(prm[LAM] * xv) + abs(x0) + prm[FSUM]
@@ -483,11 +551,13 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
                 dG = ds * (f2 + 0.5 * ds * f3)
                 return (FOUND, s + ds, x0 + xv * (s + ds), dirn, G1 + dG, f1 + dG,
                         step + extra, carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3))
-            # look ahead as in slip_search, both thresholds proved from both ends
+            # look ahead as in slip_search, both thresholds proved from both ends, and the
+            # longer proof of the step with the fast harmonic bounded apart kept
             u = min(look_ahead(dp, -G1, -f2, h), look_ahead(dm, G1, f2, h))
+            h = max(h, stick_split_step(prm, dp, dm, G1, cf, sf, tol))
             if u > h and s + u < s_max and (xv != 0.0 or u <= per):
                 xq = x0 + xv * (s + u)
-                q = needed_friction(prm, t0 + s + u, xq)
+                q = stick_eval(prm, t0 + s + u, xq)
                 Gq, G1q, f2q = q[0], q[1], q[4]
                 tq = ROUND * b
                 lp = back_reach(xfs - Gq, -G1q, -f2q - tq, b, prm[F3SUM], u - h, tol)
@@ -499,11 +569,11 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
                         extra += 1
                         u -= lo
                         xq = x0 + xv * (s + u)
-                        q = needed_friction(prm, t0 + s + u, xq)
+                        q = stick_eval(prm, t0 + s + u, xq)
                     s += u
                     wnd = GROW * u
                     x = xq
-                    G, G1, f0, f1, f2, f3, xp, vp = q
+                    G, G1, f0, f1, f2, f3, xp, vp, cf, sf = q
                     continue
                 extra += 1
         if xv == 0.0:
@@ -519,5 +589,5 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
         s += h
         wnd = GROW * h
         x = x0 + xv * s
-        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0 + s, x)
+        G, G1, f0, f1, f2, f3, xp, vp, cf, sf = stick_eval(prm, t0 + s, x)
     return STEP_LIMIT, s, x, 0, G1, f1, max_steps + extra, NO_FWD

@@ -45,6 +45,7 @@ F4SUM = 21    # sum |a| Omega^4
 KRES = 20     # index of the harmonic treated in resonant form, or -1
 LAW = 22      # friction law code: COULOMB (closed-form slip) or a law of _kernels/series.py
 LP0, LP1, LP2, LP3 = 23, 24, 25, 26
+KFAST = 27    # the standard harmonic of largest |a| Omega^2, bounded apart in the searches, or -1
 HEAD = 28
 COULOMB, STRIBECK, RATIONAL = 0, 1, 2
 
@@ -55,6 +56,8 @@ STRIDE = 10
 # (resonance-safe) form: the standard particular + homogeneous split would cancel two
 # terms of size a*beta and lose log10(beta) digits.
 BETA_RESONANT = 64.0
+# the lowest frequency of a harmonic that the searches bound apart (``fast_harmonic``)
+FAST_OMEGA = 5.0
 
 TWO_PI_HI = 6.283185307179586
 TWO_PI_LO = 2.4492935982947064e-16
@@ -76,6 +79,26 @@ def two_prod(a, b):
     bl = b - bh
     e = ((ah * bh - p) + ah * bl + al * bh) + al * bl
     return p, e
+
+
+@njit(cache=True)
+def fast_harmonic(prm, kres):
+    """The standard harmonic (not kres, a != 0) of largest |a| Omega^2 if its Omega is at
+    least FAST_OMEGA, else -1: its term dominates the curvature of both switching functions,
+    and the searches bound it apart by its amplitude (``events.slip_split_step``,
+    ``events.stick_split_step``).  Below FAST_OMEGA that proves no longer steps than the
+    searches' own and only costs time (measured: Omega = 4.15 -2%, 6.9 +4%, 20.7 +46%)."""
+    best = -1
+    top = 0.0
+    for k in range(int(prm[NH])):
+        o = HEAD + STRIDE * k
+        w = abs(prm[o + AMP]) * prm[o + OM] * prm[o + OM]
+        if k != kres and prm[o + AMP] != 0.0 and w > top:
+            best = k
+            top = w
+    if best >= 0 and prm[HEAD + STRIDE * best + OM] < FAST_OMEGA:
+        return -1
+    return best
 
 
 @njit(cache=True)
@@ -119,6 +142,7 @@ def derive(prm):
             best = beta
             kres = k
     prm[KRES] = kres
+    prm[KFAST] = fast_harmonic(prm, kres)
 
     vp = bp3 = bp4 = fs = f1 = f2 = f3 = f4 = 0.0
     for k in range(nh):
