@@ -7,8 +7,10 @@
 One run measures, on one core unless said otherwise:
   1. the limit: a tight loop of the engine's own closed-form evaluations (slip state, needed
      friction), each argument depending on the previous result as in a root search, times the
-     minimum number of evaluations per cycle (``E_START + E_ITER`` per event, see below);
-  2. the engine's cycles/s and evaluations per event at three regimes, and engine/limit;
+     minimum number of evaluations per cycle (``E_START + E_ITER`` per event, see below), and
+     issue 23's wording of it (8 evaluations of one exp + one sin/cos pair per frequency);
+  2. the engine's cycles/s and evaluations per event at three regimes, and engine/limit
+     (engine and limits alternated ROUNDS times in one process, medians);
   3. the issue-2 table (peers side by side, event-time errors vs mpmath) from bench_engine;
   4. scaling: vs iterates, vs batch size, vs cores (2), vs the highest forcing frequency;
   5. peak memory and time of a 10^4-value bifurcation-like sweep (map_batch, n = 200);
@@ -20,7 +22,9 @@ from __future__ import annotations
 
 import datetime
 import json
+import math
 import os
+import statistics
 import sys
 import time
 import tracemalloc
@@ -39,8 +43,9 @@ sys.path.insert(0, str(HERE.parent))         # verification.fuzz.write_section
 import bench_engine as BE                   # noqa: E402
 import stickslip as ss                      # noqa: E402
 from stickslip.core import _runner as R          # noqa: E402
-from stickslip._kernels.closed_form import NO_FWD, needed_friction, slip_setup, slip_state  # noqa
+from stickslip._kernels.closed_form import NO_FWD, slip_eval, slip_setup, stick_eval  # noqa
 from stickslip._kernels.engine import run_map  # noqa: E402
+from stickslip._kernels.layout import NH    # noqa: E402
 from stickslip.core import maps                  # noqa: E402
 from stickslip.core.maps import map_batch, pack_rows, start_states  # noqa: E402
 from verification.fuzz import write_section  # noqa: E402
@@ -51,6 +56,14 @@ DOCS = HERE.parent / "docs"
 # good to 1e-2 to full double precision (1e-2 -> 1e-4 -> 1e-8 -> 1e-16).  A cycle of the paper
 # case has two events (one slip, one stick segment).
 E_START, E_ITER = 1, 3
+# Issue 23's wording of the same limit: 8 evaluations of the slip state per cycle, one
+# evaluation = one exp, one sin/cos pair for the free response and one per forcing harmonic
+# (libm's, in compiled code).  The engine's own evaluations are cheaper than that (one
+# sin/cos pair serves every harmonic, no exp without damping), so the limit above, priced by
+# them, is the stricter of the two; both are reported.
+EVALS_PER_CYCLE_ISSUE = 8
+ISSUE23_GOALS = (0.6, 0.45, 0.4)    # engine / limit in the three REGIMES, in order
+ROUNDS = 3          # engine and limit alternated this many times, medians
 REGIMES = {
     "paper: M=3, N=5, eta=2.304, lam=0": dict(eta=2.304, M=3, N=5),
     "damped: lam=0.1 (else paper)": dict(eta=2.304, M=3, N=5, lam=0.1),
@@ -65,7 +78,7 @@ def _chain_slip(prm, n, t0, sig, X, V, c0, s0, span):
     s = 0.0
     h = span / n
     for _ in range(n):
-        x, v, a, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, s)
+        x, v, a, ec, eS, nh, nr, f1, f2, f3, cf, sf = slip_eval(prm, t0, sig, X, V, c0, s0, s)
         s += h + 1e-300 * (x + v + a + ec + eS + nh + nr + f1 + f2 + f3)
     return s
 
@@ -76,7 +89,7 @@ def _chain_stick(prm, n, t0, x0, span):
     s = 0.0
     h = span / n
     for _ in range(n):
-        G, G1, f0, f1, f2, f3, xp, vp = needed_friction(prm, t0 + s, x0 + s)
+        G, G1, f0, f1, f2, f3, xp, vp, cf, sf = stick_eval(prm, t0 + s, x0 + s)
         s += h + 1e-300 * (G + G1 + f0 + f1 + f2 + f3 + xp + vp)
     return s
 
@@ -87,9 +100,26 @@ def _spread_slip(prm, n, t0, sig, X, V, c0, s0, span):
     acc = 0.0
     h = span / n
     for i in range(n):
-        x, v, a, ec, eS, nh, nr, f1, f2, f3 = slip_state(prm, t0, sig, X, V, c0, s0, i * h)
+        x, v, a, ec, eS, nh, nr, f1, f2, f3, cf, sf = slip_eval(prm, t0, sig, X, V, c0, s0,
+                                                                i * h)
         acc += x + v + a + ec + eS + nh + nr + f1
     return acc
+
+
+@njit
+def _chain_elementary(n, nh, t0, span, lam):
+    """n evaluations as issue 23 counts one: an exp and a sin/cos pair (free response) and
+    one sin/cos pair per forcing harmonic, each argument depending on the last result."""
+    s = 0.0
+    h = span / n
+    for _ in range(n):
+        e = math.exp(-0.5 * lam * s)
+        acc = e * math.cos(0.98 * s) + math.sin(0.98 * s)
+        for k in range(nh):
+            w = (k + 1.3) * (t0 + s)
+            acc += math.cos(w) + math.sin(w)
+        s += h + 1e-300 * acc
+    return s
 
 
 def evaluation_cost(osc, n=2_000_000, repeats=5) -> dict:
@@ -101,7 +131,9 @@ def evaluation_cost(osc, n=2_000_000, repeats=5) -> dict:
     out = {}
     for name, fn in (("slip", lambda: _chain_slip(*args)),
                      ("stick", lambda: _chain_stick(prm, n, 0.3, 0.1, span)),
-                     ("slip (independent)", lambda: _spread_slip(*args))):
+                     ("slip (independent)", lambda: _spread_slip(*args)),
+                     ("elementary", lambda: _chain_elementary(n, int(prm[NH]), 0.3, span,
+                                                              osc.lam + 0.01))):
         wall, cpu = BE.best_times(fn, repeats)
         out[name], out[name + " cpu"] = wall / n, cpu / n
     return out
@@ -133,11 +165,27 @@ def segment_mix(osc, n_events=4000) -> tuple[float, float]:
 
 
 def regime(name, kw, quick) -> dict:
+    """Engine and limit at one regime, alternated ROUNDS times in this process: the medians
+    of the evaluation costs, of the engine's speed and of the per-round ratios."""
     osc = ss.Oscillator(**kw)
-    cost = evaluation_cost(osc, n=500_000 if quick else 2_000_000)
     slips, sticks = segment_mix(osc)
+    rounds = [round_ratio(osc, slips, sticks, quick) for _ in range(ROUNDS)]
+    med = lambda f: statistics.median(f(r) for r in rounds)      # noqa: E731
+    cost = {key: med(lambda r: r["cost"][key]) for key in rounds[0]["cost"]}
+    out = {"name": name, "cost": cost, "segments/cycle": (slips, sticks)}
+    for key, val in rounds[0].items():
+        if key != "cost":
+            out[key] = med(lambda r: r[key])
+    out["ratios"] = [r["ratio"] for r in rounds]
+    out["ratios (issue)"] = [r["ratio (issue)"] for r in rounds]
+    return out
+
+
+def round_ratio(osc, slips, sticks, quick) -> dict:
+    """One round: the evaluation costs, then the engine, and the ratios."""
+    cost = evaluation_cost(osc, n=500_000 if quick else 2_000_000)
     st = map_stats(osc, 50_000 if quick else 300_000)
-    out = {"name": name, "cost": cost, "segments/cycle": (slips, sticks), **st}
+    out = {"cost": cost, **st}
     for sfx in ("", " cpu"):
         # per slip segment: the start (a forced-response evaluation, priced like a stick
         # one) + E_ITER slip states; per stick segment: E_START + E_ITER needed frictions
@@ -146,6 +194,9 @@ def regime(name, kw, quick) -> dict:
         rate = st["cycles/s (CPU time)" if sfx else "cycles/s"]
         out["limit cycles/s" + sfx] = 1.0 / t_cycle
         out["ratio" + sfx] = rate * t_cycle
+        t_issue = EVALS_PER_CYCLE_ISSUE * cost["elementary" + sfx]
+        out["limit (issue) cycles/s" + sfx] = 1.0 / t_issue
+        out["ratio (issue)" + sfx] = rate * t_issue
     return out
 
 
@@ -371,6 +422,9 @@ def markdown(res) -> str:
          paper["cycles/s"] >= 1e6),
         ("issue 4: engine / limit >= 0.45 (paper case)", f"{paper['ratio']:.2f}",
          paper["ratio"] >= 0.45),
+        *[(f"issue 23: engine / limit >= {goal} ({r['name']})",
+           f"{r['ratio']:.2f} (issue's wording of the limit: {r['ratio (issue)']:.2f})",
+           r["ratio"] >= goal) for r, goal in zip(regs, ISSUE23_GOALS)],
         ("issue 4: parallel efficiency >= 0.9 on 2 cores",
          f"{cores['efficiency']:.2f} (a trivially parallel loop: "
          f"{cores['machine efficiency']:.2f})", cores["efficiency"] >= 0.9),
@@ -401,12 +455,20 @@ def markdown(res) -> str:
       "iterations (a quadratically convergent iteration needs 3 to take a 1e-2 first guess "
       "to full precision).  The loop is a dependent chain (each argument depends on the last "
       "result), as in a root search; the independent-argument loop (throughput) is shown for "
-      "comparison.")
+      "comparison.  Issue 23 words the same limit as "
+      f"{EVALS_PER_CYCLE_ISSUE} evaluations of the slip state per cycle, one evaluation = one "
+      "exp, one sin/cos pair for the free response and one per forcing harmonic (libm's, "
+      "timed in a compiled dependent chain: 'elementary eval'); the engine's own evaluations "
+      "are cheaper than that (one sin/cos pair serves every harmonic, no exp without "
+      "damping), so the first limit is the stricter one and the headline.  Engine and limits "
+      f"are measured alternately {ROUNDS} times in one process; the table gives medians, the "
+      "per-round ratios follow it.")
     w("")
     w("| regime | slip eval ns | stick eval ns | slip eval ns (independent) | segments/cycle "
       "(slip, stick) | limit cycles/s | engine cycles/s | engine / limit | same, CPU time "
-      "| evaluations/event | events/cycle | exponent |")
-    w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+      "| evaluations/event | events/cycle | exponent | elementary eval ns | engine / limit "
+      "in the issue's wording |")
+    w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in regs:
         c = r["cost"]
         sl, st = r["segments/cycle"]
@@ -415,7 +477,12 @@ def markdown(res) -> str:
           f"{r['limit cycles/s']:,.0f} | {r['cycles/s']:,.0f} | {r['ratio']:.2f} | "
           f"{r['ratio cpu']:.2f} ({r['cycles/s (CPU time)']:,.0f} / "
           f"{r['limit cycles/s cpu']:,.0f}) | "
-          f"{r['evals/event']:.2f} | {r['events/cycle']:.2f} | {r['exponent']:.4f} |")
+          f"{r['evals/event']:.2f} | {r['events/cycle']:.2f} | {r['exponent']:.4f} | "
+          f"{c['elementary'] * 1e9:.1f} | {r['ratio (issue)']:.2f} |")
+    w("")
+    w("Per-round ratios (engine / limit; in the issue's wording): " + "; ".join(
+        f"{r['name'].split(':')[0]} " + ", ".join(f"{x:.2f}" for x in r["ratios"]) + " ("
+        + ", ".join(f"{x:.2f}" for x in r["ratios (issue)"]) + ")" for r in regs) + ".")
     w("")
     w(f"Evaluations per event are counted by the kernels (`next_event` returns them; a "
       f"segment-start evaluation counted where one is made): about "
@@ -425,7 +492,10 @@ def markdown(res) -> str:
       "no start evaluation, so the engine can spend fewer evaluations than the limit assumes; "
       "what it spends beyond them are the safe steps and look-ahead points of the search, "
       "and the gap in time is also the step arithmetic between evaluations (square roots, "
-      "divisions, bounds).")
+      "divisions, bounds).  Where one harmonic is fast (Omega >= 5, as M = 9, N = 1: 20.7) "
+      "the searches also bound it apart by its amplitude (`events.slip_split_step`, "
+      "`events.stick_split_step`): away from a threshold its curvature no longer limits the "
+      "step (issue 23: 12.8 evaluations per event before).")
     w("")
     w("## Scaling")
     w("")
