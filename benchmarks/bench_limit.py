@@ -63,7 +63,8 @@ E_START, E_ITER = 1, 3
 # them, is the stricter of the two; both are reported.
 EVALS_PER_CYCLE_ISSUE = 8
 ISSUE23_GOALS = (0.6, 0.45, 0.4)    # engine / limit in the three REGIMES, in order
-ROUNDS = 3          # engine and limit alternated this many times, medians
+ROUNDS = 7          # engine and limit alternated this many times, medians (short rounds:
+                    # a change of the machine's load falls on both sides of a round)
 REGIMES = {
     "paper: M=3, N=5, eta=2.304, lam=0": dict(eta=2.304, M=3, N=5),
     "damped: lam=0.1 (else paper)": dict(eta=2.304, M=3, N=5, lam=0.1),
@@ -183,8 +184,8 @@ def regime(name, kw, quick) -> dict:
 
 def round_ratio(osc, slips, sticks, quick) -> dict:
     """One round: the evaluation costs, then the engine, and the ratios."""
-    cost = evaluation_cost(osc, n=500_000 if quick else 2_000_000)
-    st = map_stats(osc, 50_000 if quick else 300_000)
+    cost = evaluation_cost(osc, n=200_000 if quick else 500_000, repeats=3)
+    st = map_stats(osc, 30_000 if quick else 100_000, repeats=3)
     out = {"cost": cost, **st}
     for sfx in ("", " cpu"):
         # per slip segment: the start (a forced-response evaluation, priced like a stick
