@@ -28,7 +28,7 @@ from .residual import (
 )
 from .result import PeriodicOrbit
 from .shooting import STALL, shoot
-from .system_orbit import find_system_orbit, system_orbits
+from .system_orbit import find_section_orbit, find_system_orbit, system_orbits
 
 __all__ = ["find_orbit", "periodic_orbits", "orbit_of", "check_minimal_period"]
 
@@ -117,7 +117,7 @@ def _check_forced(osc) -> Oscillator:
 
 def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
                transient: int = 500, *, q0=None, v0=None, t0=0.0, periods: int = 1,
-               max_iter: int = 60) -> PeriodicOrbit:
+               max_iter: int = 60, section: str = "strobe", contact: int = 0) -> PeriodicOrbit:
     """The period-p orbit of H through a guess, by Newton on R(phi) = wrap(H^p(phi) - phi).
 
     For a :class:`~stickslip.System` (``osc`` is one): the orbit as a fixed point of the
@@ -126,6 +126,9 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     ``SystemOrbit`` with every Floquet multiplier and each contact's segments
     (:func:`.system_orbit.find_system_orbit`).  phi, period, direction and transient are
     the Oscillator's (refused with a System); q0, v0, t0, periods, max_iter the System's.
+    ``section="breakaway"``: the orbit as a fixed point of the map at the breakaways of
+    ``contact`` instead, periods = its breakaways per cycle
+    (:func:`.system_orbit.find_section_orbit`; with or without forcing).
 
     Parameters
     ----------
@@ -150,8 +153,12 @@ def find_orbit(osc: Oscillator, phi=None, period: int = 1, direction=None,
     if isinstance(osc, System):
         _only_for_oscillator(phi=phi, period=period, direction=direction,
                              transient=transient)
+        if check_section(section) == "breakaway":
+            return find_section_orbit(osc, q0, v0, t0, periods, contact, max_iter)
+        _only_for_section(contact=contact)
         return find_system_orbit(osc, q0, v0, t0, periods, max_iter)
-    _only_for_system(q0=q0, v0=v0, t0=t0, periods=periods, max_iter=max_iter)
+    _only_for_system(q0=q0, v0=v0, t0=t0, periods=periods, max_iter=max_iter,
+                     section=section, contact=contact)
     osc = _check_forced(osc)
     p = check_period(period)
     transient = _runner.check_count("transient", transient, lo=0)
@@ -201,13 +208,33 @@ def _abs_residual(osc, phi, d, p) -> float:
 
 #: the defaults of the arguments that belong to one kind of model only
 _OSC_DEFAULTS = dict(phi=None, period=1, direction=None, transient=500, n_grid=2048)
-_SYS_DEFAULTS = dict(q0=None, v0=None, t0=0.0, periods=1, max_iter=60, starts=None)
+_SYS_DEFAULTS = dict(q0=None, v0=None, t0=0.0, periods=1, max_iter=60, starts=None,
+                     section="strobe", contact=0)
+SECTIONS = ("strobe", "breakaway")
+
+
+def check_section(section) -> str:
+    """A System's Poincare section: "strobe" (a forcing phase) or "breakaway" (the
+    breakaways of one contact); else ValueError naming it."""
+    if section not in SECTIONS:
+        raise ValueError(f"section must be one of {', '.join(SECTIONS)}; got {section!r}")
+    return section
+
+
+def _only_for_section(**given) -> None:
+    """ValueError naming a breakaway-section argument given with section="strobe"."""
+    for name, value in given.items():
+        if _differs(value, _SYS_DEFAULTS[name]):
+            raise ValueError(f"{name} is for section='breakaway' (the breakaways of one "
+                             f"contact); the stroboscopic section has no contact")
 
 
 def _differs(value, default) -> bool:
-    """Whether an argument was given other than its default (None, or a number)."""
+    """Whether an argument was given other than its default (None, a number or a name)."""
     if default is None or value is None:
         return value is not default
+    if isinstance(default, str):
+        return value != default
     return not (isinstance(value, (int, float, np.integer, np.floating))
                 and value == default)
 
@@ -230,12 +257,14 @@ def _only_for_system(**given) -> None:
 
 
 def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048, *, starts=None,
-                    t0=0.0, periods: int = 1) -> list:
+                    t0=0.0, periods: int = 1, section: str = "strobe",
+                    contact: int = 0) -> list:
     """Every period-p orbit of H (minimal period p), stable and unstable.
 
     For a :class:`~stickslip.System`: the distinct period-k orbits (k = ``periods``
     forcing periods, minimal) that Newton reaches from the ``starts``, a sequence of (q0, v0)
     pairs (:func:`.system_orbit.system_orbits`); a System has no grid of all orbits.
+    ``section="breakaway"``: orbits with ``periods`` breakaways of ``contact`` per cycle.
 
     R(phi) is evaluated at n_grid phases for each slip direction (all cores).  A sign change
     between neighbours (not a jump of the wrap by 2 pi) is a bracket; an interval where
@@ -248,8 +277,11 @@ def periodic_orbits(osc: Oscillator, period: int = 1, n_grid: int = 2048, *, sta
     """
     if isinstance(osc, System):
         _only_for_oscillator(period=period, n_grid=n_grid)
-        return system_orbits(osc, starts, t0, periods)
-    _only_for_system(starts=starts, t0=t0, periods=periods)
+        if check_section(section) == "strobe":
+            _only_for_section(contact=contact)
+        return system_orbits(osc, starts, t0, periods, section, contact)
+    _only_for_system(starts=starts, t0=t0, periods=periods, section=section,
+                     contact=contact)
     osc = _check_forced(osc)
     p = check_period(period)
     n_grid = _runner.check_count("n_grid", n_grid, lo=16, hi=10**6)

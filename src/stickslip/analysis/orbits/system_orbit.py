@@ -22,9 +22,11 @@ from ...core.model import _real
 from ...core.simulate_system import _start, simulate_system
 from ...core.system import System
 from ..spectrum import _period
+from ..system_map import breakaway_map, section_events
 from .fixed_point import newton_fixed_point
 
-__all__ = ["SystemOrbit", "NoOrbit", "find_system_orbit", "system_orbits"]
+__all__ = ["SystemOrbit", "NoOrbit", "find_system_orbit", "find_section_orbit",
+           "system_orbits"]
 
 TOL = 1e-12        # |P^k(u) - u| (max norm) at a solution
 MAX_NEWTON = 60    # Newton iterations from a start
@@ -61,6 +63,10 @@ class SystemOrbit:
     stable: bool
     segments: tuple
     residual: float
+    section: str = "strobe"
+    contact: int | None = None
+    period_time: float = math.nan
+    times: np.ndarray | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         ms = ", ".join(f"{m:.6g}" for m in self.multipliers)
@@ -141,13 +147,20 @@ def _orbit(system, t0, periods, T, got) -> SystemOrbit:
     qs = tr(t0 + T * np.arange(periods))                 # (2, n, k)
     states = np.concatenate([qs[0], qs[1]]).T
     states[0] = u                                        # the start itself, not re-evaluated
-    mult = np.linalg.eigvals(got.jacobian)
-    mult = mult[np.argsort(-np.abs(mult), kind="stable")]
+    mult = _sorted_eigenvalues(got.jacobian)
     return SystemOrbit(system=system, t0=t0, periods=periods, q=u[:n].copy(),
                        v=u[n:].copy(), states=states, jacobian=got.jacobian,
-                       multipliers=mult, stable=bool(np.all(np.abs(mult) < 1)),
+                       multipliers=mult,
+                       stable=bool(np.all(np.abs(mult) < 1)),
                        segments=contact_segments(tr, len(system.contacts)),
-                       residual=got.residual)
+                       residual=got.residual, period_time=periods * T,
+                       times=t0 + T * np.arange(periods))
+
+
+def _sorted_eigenvalues(jac) -> np.ndarray:
+    """The multipliers: the eigenvalues of DP, largest modulus first."""
+    mult = np.linalg.eigvals(jac)
+    return mult[np.argsort(-np.abs(mult), kind="stable")]
 
 
 def minimal_period(states) -> int:
@@ -160,10 +173,13 @@ def minimal_period(states) -> int:
     return k
 
 
-def contact_segments(tr, n_contacts: int) -> tuple:
+def contact_segments(tr, n_contacts: int, until: float = math.inf) -> tuple:
     """Per contact, the names of its motion over the run's segments in time order: "stick",
-    "slip+", "slip-", repeats merged, "reversal" between slips of opposite signs."""
+    "slip+", "slip-", repeats merged, "reversal" between slips of opposite signs; only the
+    segments of positive length that start before ``until``."""
     recs = tr._segments.rec                      # (t0, stuck set, q0, v0, sigma) per segment
+    ends = [*[r[0] for r in recs[1:]], float(tr.final[0])]
+    recs = [r for r, e in zip(recs, ends) if e > r[0] and r[0] < until]
     out = []
     for c in range(n_contacts):
         names = []
@@ -178,7 +194,8 @@ def contact_segments(tr, n_contacts: int) -> tuple:
     return tuple(out)
 
 
-def system_orbits(system: System, starts, t0=0.0, periods: int = 1) -> list:
+def system_orbits(system: System, starts, t0=0.0, periods: int = 1, section="strobe",
+                  contact: int = 0) -> list:
     """The distinct period-k orbits (minimal period k) reached by Newton from each start
     (q0, v0) in ``starts``; starts that do not converge, or reach an orbit of smaller period,
     give none.  Two results are one orbit where one's start is a state of the other (a
@@ -196,7 +213,9 @@ def system_orbits(system: System, starts, t0=0.0, periods: int = 1) -> list:
     found = []
     for st in starts:
         try:
-            orb = find_system_orbit(system, st[0], st[1], t0, periods)
+            orb = (find_section_orbit(system, st[0], st[1], t0, periods, contact)
+                   if section == "breakaway" else
+                   find_system_orbit(system, st[0], st[1], t0, periods))
         except NoOrbit:
             continue                              # no orbit of this period from this start
         if not any(_same(orb, o) for o in found):
@@ -205,6 +224,105 @@ def system_orbits(system: System, starts, t0=0.0, periods: int = 1) -> list:
 
 
 def _same(a: SystemOrbit, b: SystemOrbit) -> bool:
-    u = np.concatenate([a.q, a.v])
-    scale = 1.0 + np.abs(u).max()
-    return bool(np.any(np.abs(b.states - u).max(axis=1) < SAME_STATE * scale))
+    """One orbit: a's start is one of b's states (at the same forcing phase)."""
+    forced = any(h.frequency > 0 for h in a.system.forcing)
+    T = _period(a.system)
+    sa, sb = _phase_states(a, forced, T), _phase_states(b, forced, T)
+    scale = 1.0 + np.abs(sa[0]).max()
+    return bool(np.any(np.abs(sb - sa[0]).max(axis=1) < SAME_STATE * scale))
+
+
+# -- orbits on the breakaway section ------------------------------------------------------
+def _section_mapping(system, contact, periods, forced, T):
+    """mapping(u) for newton_fixed_point on the breakaway section of ``contact``.
+
+    u = (t, q, v) with forcing (the phase is part of the state), (q, v) without.  The
+    start's velocity is first put on the contact's belt (w_c = 0, the linear half of the
+    section; Euclidean projection along d_c), so that a Newton step never starts a slip
+    that sticks again at once (that breakaway would return the start itself); the needed
+    force's half needs no projection: a start inside the static limit sticks and breaks
+    away, one outside is released at once, both counted as the start's own breakaway.
+    The image's time is shifted by the whole periods nearest to the start's time."""
+    n = system.n
+    d = system.D[contact]
+    proj = np.eye(2 * n)
+    proj[n:, n:] -= np.outer(d, d) / (d @ d)
+    off = 1 if forced else 0
+
+    def mapping(u):
+        t0 = float(u[0]) if forced else 0.0
+        x = proj @ u[off:]
+        x[n:] += d * system.belts[contact] / (d @ d)
+        try:
+            st = breakaway_map(system, x[:n], x[n:], t0, contact, periods, on_section=True)
+        except ValueError as e:
+            return u, None, None, str(e)
+        image = np.concatenate([[st.t - T * round((st.t - t0) / T)] if forced else [],
+                                st.q, st.v])
+        jac = st.jacobian if forced else st.jacobian[1:, 1:]
+        dproj = np.eye(len(u))
+        dproj[off:, off:] = proj
+        return image, jac @ dproj, st, st.run.stop_reason
+    return mapping
+
+
+def find_section_orbit(system: System, q0=None, v0=None, t0=0.0, periods: int = 1,
+                       contact: int = 0, max_iter: int = MAX_NEWTON) -> SystemOrbit:
+    """The orbit with ``periods`` breakaways of ``contact`` per cycle, as a fixed point of
+    the breakaway map P (``system_map.breakaway_map``): the start (q0, v0) at t0 is run to
+    its first breakaway of the contact, then Newton on P^k(u) - u (the time taken modulo
+    the forcing period; without forcing, u = (q, v) and the cycle's length is free).
+
+    Its multipliers are those of the section map: with forcing 2n + 1, two of them zero
+    (the section's constraints), the other 2n - 1 the nonzero Floquet multipliers of the
+    flow; without forcing 2n, two zero.  ValueError as for find_orbit."""
+    periods = check_count("periods", periods, lo=1, hi=1000)
+    max_iter = check_count("max_iter", max_iter, lo=1, hi=10_000)
+    contact = check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
+    t0 = _real("t0", t0)
+    forced = any(h.frequency > 0 for h in system.forcing)
+    T = check_forcing(system) if forced else math.inf
+    q, v = _start(system, q0, v0)
+    first = breakaway_map(system, q, v, t0, contact)
+    u = np.concatenate([[first.t] if forced else [], first.q, first.v])
+    got = newton_fixed_point(_section_mapping(system, contact, periods, forced, T), u,
+                             TOL, max_iter, MAX_HALVINGS)
+    if not got.converged:
+        raise NoOrbit(f"q0, v0: Newton on the breakaway map of contact {contact}, "
+                      f"P^{periods}(u) - u, from its first breakaway at t={first.t:.12g} did "
+                      f"not converge in {max_iter} iteration(s): |P(u) - u| = "
+                      f"{got.residual:.3g}" + (f" ({got.reason})" if got.reason else ""))
+    orb = _section_orbit(system, contact, periods, forced, T, got)
+    j = minimal_period(_phase_states(orb, forced, T))
+    if j < periods:
+        raise NoOrbit(f"periods: the orbit found at q={_fmt(orb.q)}, v={_fmt(orb.v)} has "
+                      f"{j} breakaway(s) of contact {contact} per cycle, not {periods}: ask "
+                      f"for periods={j}")
+    return orb
+
+
+def _section_orbit(system, contact, periods, forced, T, got) -> SystemOrbit:
+    n, st = system.n, got.extra
+    tr, off = st.run, 1 if forced else 0
+    x = got.u[off:]
+    t_start = float(got.u[0]) if forced else 0.0
+    idx = section_events(tr, contact, t_start, on_section=True)[:periods]
+    states = np.concatenate([tr.events.q[idx], tr.events.v[idx]], axis=1)
+    states = np.concatenate([x[None], states[:-1]])      # the start itself, then the others
+    times = np.concatenate([[t_start], tr.events.time[idx][:-1]])
+    mult = _sorted_eigenvalues(got.jacobian)
+    return SystemOrbit(system=system, t0=t_start, periods=periods, q=x[:n].copy(),
+                       v=x[n:].copy(), states=states, jacobian=got.jacobian,
+                       multipliers=mult, stable=bool(np.all(np.abs(mult) < 1)),
+                       segments=contact_segments(tr, len(system.contacts), until=st.t),
+                       residual=got.residual, section="breakaway", contact=contact,
+                       period_time=float(st.t - t_start), times=times)
+
+
+def _phase_states(orb, forced, T) -> np.ndarray:
+    """The orbit's states with the forcing phase (as cos, sin) beside them: two breakaways
+    are one only at the same phase."""
+    if not forced:
+        return orb.states
+    ph = 2.0 * math.pi * orb.times / T
+    return np.column_stack([orb.states, np.cos(ph), np.sin(ph)])
