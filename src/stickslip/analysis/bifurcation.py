@@ -34,7 +34,11 @@ from ..core.backend import check_backend
 from ..core.maps import map_batch, pack_rows, start_states
 from ..core.model import Oscillator
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
+from ..core.model import _real
+from ..core.system import System
+from .orbits.find import check_section
 from .parameters import oscillators_along, values_of
+from .system_bifurcation import system_bifurcation
 
 __all__ = ["bifurcation"]
 
@@ -44,8 +48,17 @@ _CHUNK = 64          # values per parallel batch (progress and Ctrl-C granularit
 
 def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient: int = 500,
                 follow=False, lyapunov=True, x0=0.0, v0=None, t0=0.0,
-                progress: bool | None = None, backend: str = "cpu"):
+                progress: bool | None = None, backend: str = "cpu", *, q0=None,
+                section: str = "strobe", contact: int = 0):
     """Bifurcation diagram of the breakaway position x against one parameter.
+
+    For a :class:`~stickslip.System` (``osc`` is one): the states on a Poincare section,
+    ``section="strobe"`` (every forcing period from t0) or ``"breakaway"`` (at each
+    breakaway of ``contact``), against a parameter given by path ("forcing[0].frequency",
+    "contacts[1].belt", ...), from the start (q0, v0) at t0; n, transient, follow and
+    lyapunov count section points (:mod:`.system_bifurcation`: dims (parameter, iterate,
+    dof), variables q, v, t, lyapunov (per unit time), spectrum, period, motion).  x0,
+    progress and backend are the Oscillator's.
 
     Parameters
     ----------
@@ -83,6 +96,10 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
     Attributes hold every fixed parameter and the settings; ``interrupted`` is 1 when
     Ctrl-C stopped the sweep (the values finished so far are kept).
     """
+    if isinstance(osc, System):
+        return _system_diagram(osc, parameter, values, n, transient, follow, lyapunov,
+                               x0, v0, t0, progress, backend, q0, section, contact)
+    _only_oscillator(q0=q0, section=section, contact=contact)
     osc = R.check_oscillator(osc)
     n = R.check_count("n", n)
     transient = R.check_count("transient", transient, lo=0)
@@ -108,6 +125,34 @@ def bifurcation(osc: Oscillator, parameter: str, values, n: int = 200, transient
         bar.close()
     return _dataset(osc, parameter, dim, values_of(oscs, parameter), res, sweeps, n,
                     transient, n_lyap, follow, (x0, v0, t0), rows[:, PER_HI])
+
+
+def _system_diagram(system, parameter, values, n, transient, follow, lyapunov, x0, v0, t0,
+                    progress, backend, q0, section, contact):
+    """bifurcation for a System: the arguments checked, then :mod:`.system_bifurcation`."""
+    for name, value, default in (("x0", x0, 0.0), ("progress", progress, None),
+                                 ("backend", backend, "cpu")):
+        if value is not default and value != default:
+            raise ValueError(f"{name} is for an Oscillator; a System's diagram starts from "
+                             f"q0, v0, t0 and runs on the CPU")
+    n = R.check_count("n", n)
+    transient = R.check_count("transient", transient, lo=0)
+    n_lyap = _lyapunov_count(lyapunov, n)
+    sweeps = _sweeps(follow)
+    section = check_section(section)
+    contact = R.check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
+    t0 = _real("t0", t0)
+    return system_bifurcation(system, parameter, values, n, transient, sweeps, n_lyap,
+                              q0, v0, t0, section, contact)
+
+
+def _only_oscillator(**given):
+    """ValueError naming a System-only argument given with an Oscillator."""
+    defaults = dict(q0=None, section="strobe", contact=0)
+    for name, value in given.items():
+        if value is not defaults[name] and value != defaults[name]:
+            raise ValueError(f"{name} is for a System; an Oscillator's diagram is on its "
+                             f"breakaways, from x0, v0, t0")
 
 
 # held per kept point: x, t, phi (float64) and the direction (int8)

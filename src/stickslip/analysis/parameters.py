@@ -9,18 +9,33 @@ parameter of the friction law, written ``friction.vs``, ``friction.static``, ...
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterator
 
 import numpy as np
 
 from ..core.model import LAW_PARAMETERS, Oscillator
+from .paths import dimension, parse_path
 
 __all__ = ["PARAMETERS", "iter_oscillators_along", "oscillators_along", "values_of"]
 
 PARAMETERS = ("eta", "u0", "lam", "xfk", "xfs", "xv", "M", "N")
-_HARMONIC = re.compile(r"^(amplitudes|phases)\[(\d+)\]$")
-_LAW = re.compile(r"^friction\.(\w+)$")
+
+
+def _harmonic(parameter):
+    """(field, k) of a path "amplitudes[k]" / "phases[k]" (``paths`` grammar), else None."""
+    steps = parse_path(parameter)
+    if steps and len(steps) == 1 and steps[0].name in ("amplitudes", "phases") \
+            and len(steps[0].index) == 1:
+        return steps[0].name, steps[0].index[0]
+    return None
+
+
+def _law(parameter):
+    """The law's parameter name of a path "friction.<name>", else None."""
+    steps = parse_path(parameter)
+    if steps and len(steps) == 2 and steps[0] == ("friction", ()) and not steps[1].index:
+        return steps[1].name
+    return None
 
 
 def oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, list[Oscillator]]:
@@ -45,12 +60,13 @@ def iter_oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, Ite
                          f"got shape {arr.shape}")
     if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
         raise ValueError(f"values of {parameter} must be finite real numbers")
-    h = _HARMONIC.match(parameter)
+    h = _harmonic(parameter)
     if h:
-        return _harmonic_oscillators(osc, h.group(1), int(h.group(2)), arr)
-    if _LAW.match(parameter):
+        return _harmonic_oscillators(osc, h[0], h[1], arr)
+    if _law(parameter):
         law = osc.law
-        if _LAW.match(parameter).group(1) not in LAW_PARAMETERS[law.name]:
+        parameter = f"friction.{_law(parameter)}"          # the written form, unblanked
+        if _law(parameter) not in LAW_PARAMETERS[law.name]:
             raise ValueError(f"parameter {parameter!r}: the {law.name} law has "
                              + ", ".join(f"friction.{n}" for n in LAW_PARAMETERS[law.name]))
         return dimension(parameter), (osc.replace(**{parameter: v.item()}) for v in arr)
@@ -76,22 +92,17 @@ def _harmonic_oscillators(osc, field, k, arr):
         new = list(base)
         new[k] = float(v)
         return osc.replace(**{field: tuple(new)})
-    return f"{field}_{k}", (with_harmonic(v) for v in arr)
-
-
-def dimension(parameter: str) -> str:
-    """The coordinate name of a parameter: ``friction.vs`` -> ``friction_vs``."""
-    return parameter.replace(".", "_")
+    return dimension(f"{field}[{k}]"), (with_harmonic(v) for v in arr)
 
 
 def values_of(oscs, parameter) -> np.ndarray:
     """The value of `parameter` in each oscillator (the coordinate of a sweep); `oscs` may
     be an iterator, consumed one oscillator at a time."""
-    h = _HARMONIC.match(parameter)
+    h = _harmonic(parameter)
     if h:
-        field, k = h.group(1), int(h.group(2))
+        field, k = h
         return np.array([getattr(o, field)[k] for o in oscs])
-    law = _LAW.match(parameter)
+    law = _law(parameter)
     if law:
-        return np.array([getattr(o.law, law.group(1)) for o in oscs])
+        return np.array([getattr(o.law, law) for o in oscs])
     return np.array([getattr(o, parameter) for o in oscs])

@@ -66,17 +66,33 @@ def lyapunov_spectrum(system, n: int = 1000, transient: int = 100, q0=None, v0=N
     t_keep = t0 + transient * T
     tr = simulate_system(system, t_keep + n * T, q0, v0, t0, transient=transient * T)
     cuts = t_keep + T * np.arange(1, n + 1)
-    dim = 2 * system.n
+    exps, err, running = spectrum_along(tr, t_keep, cuts)
+    order = np.argsort(-exps, kind="stable")
+    return SpectrumResult(exponents=exps[order], error=err[order], running=running[:, order],
+                          period=T, n=len(running), stop_reason=tr.stop_reason)
+
+
+def spectrum_along(tr, t_from: float, cuts) -> tuple:
+    """(exponents, errors, running estimates) of the run ``tr`` over [t_from, cuts[-1]]
+    (or its end, if it stopped earlier), unsorted: Benettin's QR after every factor of
+    the exact tangent flow (``tr.tangent_pieces``), a running estimate at each cut.  The
+    errors are half the spread of the running estimates over the last half of the cuts."""
+    cuts = np.asarray(cuts, float)
+    dim = 2 * tr._segments.system.n
     Q, logs, running, k = np.eye(dim), np.zeros(dim), [], 0
-    for _, b, factor in tr.tangent_pieces(cuts[:-1]):
+    for a, b, factor in tr.tangent_pieces([t_from, *cuts[:-1]]):
+        if b < t_from or (a < b == t_from):          # before the window
+            continue
+        if a >= cuts[-1]:                              # after it
+            break
         Q, R = np.linalg.qr(factor @ Q)
         d = np.abs(np.diag(R))
         with np.errstate(divide="ignore"):
             logs += np.where(d > COLLAPSED, np.log(np.maximum(d, 1e-300)), -np.inf)
         while k < len(cuts) and b >= cuts[k] * (1 - 1e-15):
-            running.append(logs / (cuts[k] - t_keep))
+            running.append(logs / (cuts[k] - t_from))
             k += 1
-    span = float(tr.final[0]) - t_keep
+    span = min(float(tr.final[0]), float(cuts[-1])) - t_from
     exps = logs / span if span > 0 else np.full(dim, np.nan)
     running = np.array(running).reshape(-1, dim)
     tail = running[len(running) // 2:]
@@ -84,6 +100,4 @@ def lyapunov_spectrum(system, n: int = 1000, transient: int = 100, q0=None, v0=N
         err = (0.5 * (tail.max(axis=0) - tail.min(axis=0)) if len(tail) > 1
                else np.full(dim, np.nan))
     err = np.where(np.isneginf(exps), 0.0, err)
-    order = np.argsort(-exps, kind="stable")
-    return SpectrumResult(exponents=exps[order], error=err[order], running=running[:, order],
-                          period=T, n=len(running), stop_reason=tr.stop_reason)
+    return exps, err, running

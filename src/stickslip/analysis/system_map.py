@@ -49,7 +49,7 @@ def stroboscopic_map(system, q0, v0=None, t0: float = 0.0, periods: int = 1) -> 
 
 
 # -- the section at the breakaways of one contact -------------------------------------------
-MAX_SPAN_DOUBLINGS = 40     # the run to the next breakaway is doubled at most this often
+MAX_SPAN_DOUBLINGS = 60     # the run to the next breakaway is stretched at most this often
 
 
 @dataclass(frozen=True, repr=False)
@@ -99,17 +99,21 @@ def breakaway_map(system, q0, v0=None, t0: float = 0.0, contact: int = 0,
     contact = check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
     returns = check_count("returns", returns)
     t0 = _real("t0", t0)
-    T = _period(system)
-    t_max = 1000.0 * T if t_max is None else _real("t_max", t_max, 0.0, lo_open=True,
+    t_max = 1000.0 * _period(system) if t_max is None else _real("t_max", t_max, 0.0, lo_open=True,
                                                     rng="> 0 (time)")
-    tr, k = _run_to_breakaway(system, q0, v0, t0, contact, returns, T, t_max,
-                              bool(on_section))
+    tr, k = _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, bool(on_section))
     t1 = float(tr.events.time[k])
     jac = _section_jacobian(tr, t0, t1)
-    seg = tr._segments[int(np.searchsorted(tr._segments.starts(), t1))]
     return SectionStep(t=t1, q=tr.events.q[k].copy(), v=tr.events.v[k].copy(),
-                       direction=int(seg.sigma[contact]), jacobian=jac,
+                       direction=slip_direction(tr, t1, contact), jacobian=jac,
                        events=int(np.sum(tr.events.time <= t1)), run=tr)
+
+
+def slip_direction(tr, t: float, contact: int) -> int:
+    """The slip direction of ``contact`` on the segment of the run that starts at t (an
+    event's time): +1, -1, or 0 where it is stuck."""
+    rec = tr._segments.rec[int(np.searchsorted(tr._segments.starts(), t))]
+    return int(rec[4][contact])
 
 
 def section_events(tr, contact: int, t0: float, on_section: bool = False) -> np.ndarray:
@@ -123,18 +127,28 @@ def section_events(tr, contact: int, t0: float, on_section: bool = False) -> np.
     return idx[1:] if own else idx
 
 
-def _run_to_breakaway(system, q0, v0, t0, contact, returns, T, t_max, on_section):
-    """The run from t0 that holds the ``returns``-th return; its span is doubled from one
-    period until it does (the whole run is redone, so the motion is one exact run)."""
-    span = min(T, t_max)
+def breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section=False):
+    """(the run, the indices of its returns to the section, its span): the span, first
+    ``returns`` periods, is stretched (by the rate of the returns found, at least 1.25
+    times; doubled while there is none; the whole run redone, so the motion is one exact
+    run) until the run holds ``returns`` returns, stops early, or reaches t_max.
+    Arguments as checked by :func:`breakaway_map`; fewer returns is not an error here."""
+    span = min(_period(system) * returns, t_max)
     for _ in range(MAX_SPAN_DOUBLINGS):
         tr = simulate_system(system, t0 + span, q0, v0, t0)
         idx = section_events(tr, contact, t0, on_section)
-        if idx.size >= returns:
-            return tr, int(idx[returns - 1])
-        if tr.stop_reason is not None or span >= t_max:
+        if idx.size >= returns or tr.stop_reason is not None or span >= t_max:
             break
-        span = min(2.0 * span, t_max)
+        grow = 2.0 if idx.size == 0 else max(1.25, 1.1 * returns / idx.size)
+        span = min(grow * span, t_max)
+    return tr, idx, span
+
+
+def _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, on_section):
+    """The run that holds the ``returns``-th return and its index; ValueError if none."""
+    tr, idx, span = breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section)
+    if idx.size >= returns:
+        return tr, int(idx[returns - 1])
     raise ValueError(f"contact: contact {contact} has {idx.size} breakaway(s) after t0={t0!r}"
                      f" in a run of {span:g} time units (returns={returns} asked"
                      + (f"; the run stopped: {tr.stop_reason}" if tr.stop_reason else

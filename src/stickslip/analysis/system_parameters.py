@@ -18,45 +18,46 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 
 import numpy as np
 
 from ..core.system import System
+from .paths import parse_path
 
-__all__ = ["system_value", "system_with"]
+__all__ = ["system_value", "system_with", "systems_along"]
 
-_MATRIX = re.compile(r"^(mass|stiffness|damping)\[\s*(\d+)\s*(?:,\s*(\d+)\s*)?\]$")
-_RECORD = re.compile(r"^(contacts|forcing)\[\s*(\d+)\s*\]\.(\w+)(?:\.(\w+))?$")
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
 _MATRICES = {"mass": "M", "stiffness": "K", "damping": "C"}
+_FIELDS = {"contacts": ("belt", "friction"), "forcing": ("amplitude", "frequency", "phase")}
 
 
 def _where(system: System, path):
-    """The parsed path: ("matrix", name, i, j) or (group, index, field, subfield)."""
+    """The parsed path (``paths.parse_path``, the one grammar): ("matrix", name, i, j) or
+    (group, index, field, subfield)."""
     if not isinstance(path, str):
         raise ValueError(f"parameter must be a path string such as {_FORMS}; got {path!r}")
-    m = _MATRIX.match(path.strip())
-    if m:
-        name, i = m.group(1), int(m.group(2))
-        j = int(m.group(3)) if m.group(3) is not None else i
+    steps = parse_path(path)
+    if steps and len(steps) == 1 and steps[0].name in _MATRICES \
+            and len(steps[0].index) in (1, 2):
+        name, idx = steps[0]
+        i, j = idx[0], idx[-1]
         if max(i, j) >= system.n:
             raise ValueError(f"parameter {path!r}: indices must be in [0, {system.n - 1}] "
                              f"(the system has {system.n} coordinates)")
         return ("matrix", name, i, j)
-    m = _RECORD.match(path.strip())
-    if not m:
+    if not (steps and 2 <= len(steps) <= 3 and steps[0].name in _FIELDS
+            and len(steps[0].index) == 1 and not any(st.index for st in steps[1:])):
         raise ValueError(f"parameter {path!r} is not a System parameter; the forms are "
                          f"{_FORMS}")
-    group, k, fld, sub = m.group(1), int(m.group(2)), m.group(3), m.group(4)
+    group, k = steps[0].name, steps[0].index[0]
+    fld, sub = steps[1].name, (steps[2].name if len(steps) == 3 else None)
     items = getattr(system, group)
     if k >= len(items):
         raise ValueError(f"parameter {path!r}: {group} index must be in [0, "
                          f"{len(items) - 1}] (the system has {len(items)} {group})")
     item = items[k]
-    allowed = {"contacts": ("belt", "friction"), "forcing": ("amplitude", "frequency",
-                                                              "phase")}[group]
+    allowed = _FIELDS[group]
     if fld not in allowed or (fld == "friction") != (sub is not None):
         raise ValueError(f"parameter {path!r}: the fields of {group}[{k}] are "
                          f"{', '.join(allowed)}" + (" (friction.<field>)"
@@ -107,3 +108,23 @@ def system_with(system: System, path, value) -> System:
                     if sub else dataclasses.replace(item, **{fld: value}))
     return System(mass=mats["mass"], stiffness=mats["stiffness"], damping=mats["damping"],
                   contacts=contacts, forcing=forcing)
+
+
+def systems_along(system: System, path, values) -> list:
+    """One validated System per value of the parameter at ``path`` (a grid axis of a
+    diagram or a sweep); the path is checked first, then each value as ``system_with``
+    checks it (a ValueError names the value's position)."""
+    _where(system, path)
+    arr = np.asarray(values)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"values must be a non-empty 1-D sequence of {path} values; got "
+                         f"shape {arr.shape}")
+    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
+        raise ValueError(f"values of {path} must be finite real numbers")
+    out = []
+    for i, v in enumerate(arr):
+        try:
+            out.append(system_with(system, path, v.item()))
+        except ValueError as e:
+            raise ValueError(f"values[{i}] = {v.item()!r}: {e}") from None
+    return out
