@@ -63,6 +63,8 @@ from .special import (
     locate_switch,
 )
 from .strobe import StroboscopicOrbit, continue_strobe
+from .system_continuation import continue_system
+from .system_orbit import SystemOrbit
 from .tangent import locate_tangent_breakaway
 from .tangent_curve import continue_tangent_curve
 
@@ -113,6 +115,11 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
     continued at 201 parameter values with its "hopf" points located to 1e-12
     (``equilibrium.continue_equilibrium``).
 
+    A System's orbit (a SystemOrbit from find_orbit(system, ...)) is continued along a
+    parameter path ("forcing[0].frequency", "contacts[1].belt", ...) by pseudo-arclength
+    in (q, v, mu), with its folds, period doublings, Neimark-Sacker points and per-contact
+    grazings located to 1e-10 (``system_continuation.continue_system``).
+
     An orbit that never sticks (a StroboscopicOrbit, fixed point of the stroboscopic map)
     is continued by natural continuation instead (``strobe.continue_strobe``; ds is then
     the parameter step).
@@ -138,6 +145,9 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
                               max_points=max_points)
     if isinstance(orb, StroboscopicOrbit):
         return continue_strobe(orb, parameter, bounds, step=ds, max_points=max_points)
+    if isinstance(orb, SystemOrbit):
+        return continue_system(orb, parameter, bounds, ds=ds, ds_max=ds_max,
+                               max_points=max_points, max_steps=max_steps)
     if not isinstance(orb, PeriodicOrbit):
         raise ValueError(f"orb must be a PeriodicOrbit (from find_orbit or periodic_orbits) "
                          f"or a StroboscopicOrbit (find_strobe_orbit); got "

@@ -26,7 +26,7 @@ from ..system_map import breakaway_map, section_events
 from .fixed_point import newton_fixed_point
 
 __all__ = ["SystemOrbit", "NoOrbit", "find_system_orbit", "find_section_orbit",
-           "system_orbits"]
+           "system_orbits", "cycle"]
 
 TOL = 1e-12        # |P^k(u) - u| (max norm) at a solution
 MAX_NEWTON = 60    # Newton iterations from a start
@@ -191,6 +191,21 @@ def contact_segments(tr, n_contacts: int, until: float = math.inf) -> tuple:
                 names.append("reversal")
             names.append(name)
         out.append(tuple(names))
+    return tuple(out)
+
+
+def cycle(orb: SystemOrbit) -> tuple:
+    """Per contact, its segments over one cycle as a cyclic sequence, independent of
+    where the cycle was cut: the last segment joined to the first where they are the same
+    motion (the cut fell inside it), then the rotation that is least in order.  Two orbits
+    of one branch whose section time moved across a segment's end compare equal."""
+    out = []
+    for names in orb.segments:
+        names = list(names)
+        if len(names) > 1 and names[0] == names[-1]:
+            names = names[:-1]
+        rots = [tuple(names[i:] + names[:i]) for i in range(len(names))] or [()]
+        out.append(min(rots))
     return tuple(out)
 
 

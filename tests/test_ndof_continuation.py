@@ -1,0 +1,106 @@
+"""Continuation of a System's periodic orbit along a parameter path (issue 22), on the
+engine's Tracer: special points against independent methods (the seed's continuation of
+the Oscillator's map H, and the grazing function evaluated by the solve_ivp reference's
+own force formula on orbits found by Newton)."""
+
+import math
+
+import numpy as np
+import pytest
+from ndof_reference import forces
+from test_ndof import TWO
+
+from stickslip import Oscillator, System, continuation, find_orbit, simulate
+from stickslip.analysis.system_map import stroboscopic_map
+from stickslip.analysis.system_parameters import system_with
+
+HYST = Oscillator(eta=2.45, M=1, N=3)      # the seed's Fig. 3(b) loop: two folds in xv
+
+
+def test_one_mass_branch_has_the_seeds_folds():
+    """The one-mass System's stroboscopic orbit continued along contacts[0].belt (the
+    Oscillator's xv) turns at the seed's two folds of H (continued along xv), to 1e-9;
+    there a multiplier is +1 to 1e-8, and every point closes to 1e-12."""
+    seed = continuation(find_orbit(HYST, period=1), "xv", (0.94, 1.04))
+    want = sorted(sp.value for sp in seed.special if sp.kind == "fold")
+    near = stroboscopic_map(HYST.system, [0.0], [0.5], periods=40)
+    orb = find_orbit(HYST.system, q0=near.q, v0=near.v)
+    br = continuation(orb, "contacts[0].belt", (0.94, 1.04), ds_max=0.1, max_points=150)
+    folds = sorted((sp for sp in br.special if sp.kind == "fold"), key=lambda sp: sp.value)
+    assert len(want) == 2 and len(folds) == 2
+    np.testing.assert_allclose([sp.value for sp in folds], want, rtol=0, atol=1e-9)
+    for sp in folds:
+        assert np.min(np.abs(sp.orbit.multipliers - 1.0)) < 1e-8 and sp.error <= 1e-10
+    assert np.all(br.residual.values <= 1e-12)
+    assert [sp.code for sp in (br.special[0], br.special[-1])] == ["bound", "bound"]
+
+
+def _reversal_margin(s, orb):
+    """static - |phi| (< 0: the contact cannot stick, it reverses) at contact 0's reversal of the orbit, phi from the reference's own
+    force formula (contact 0 stuck at the reversal state, the others as they are)."""
+    tr = simulate(s, orb.t0 + orb.period_time, q0=orb.q, v0=orb.v, t0=orb.t0)
+    ev = tr.events
+    k = [i for i in range(len(ev)) if ev.kind[i] == "reversal" and ev.contact[i] == 0]
+    assert len(k) == 1
+    i = k[0]
+    w1 = s.D[1] @ ev.v[i] - s.belts[1]
+    _, lam = forces(s, ev.time[i], ev.q[i], ev.v[i], [0], [0.0, np.sign(w1)])
+    return s.static[0] - abs(lam[0])
+
+
+def test_a_reversal_that_becomes_a_stick_ends_the_branch():
+    """TWO's period-1 orbit continued up in forcing[0].frequency ends where the needed
+    force at contact 0's reversal reaches the static limit (the reversal would stick and
+    the orbit jumps): that margin, computed with the reference's formula on orbits found
+    by Newton just below, extrapolates to zero at the reported value to 1e-9."""
+    s = System(**TWO)
+    near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
+    orb = find_orbit(s, q0=near.q, v0=near.v)
+    br = continuation(orb, "forcing[0].frequency", (1.3, 1.4), ds_max=0.05, max_points=80)
+    sp = next(sp for sp in br.special if sp.kind == "stick-reversal")
+    assert br.special[-1].code == "discontinuity" and "contact 0" in sp.detail
+    assert sp.error <= 1e-10
+    zs, mus = [], [sp.value - 2e-5, sp.value - 1e-5]
+    o = sp.orbit
+    for mu in mus:
+        sm = system_with(s, "forcing[0].frequency", mu)
+        o = find_orbit(sm, q0=o.q, v0=o.v, t0=o.t0)
+        zs.append(_reversal_margin(sm, o))
+    zero = mus[1] - zs[1] * (mus[1] - mus[0]) / (zs[1] - zs[0])
+    assert zs[0] < zs[1] < 0 and abs(zero - sp.value) < 1e-9     # |phi| > static: reversals
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(parameter="stiff[0]", bounds=(0, 1)), "is not a System parameter"),
+    (dict(parameter="forcing[0].frequency", bounds=(1.4, 1.5)), "bounds (1.4, 1.5) exclude"),
+    (dict(parameter="forcing[0].frequency", bounds=(-1.0, 1.5)), "frequency must be >= 0"),
+    (dict(parameter="forcing[0].frequency", bounds=(1.2, 1.4), ds=1.0), "ds must be in"),
+])
+def test_bad_input_names_the_parameter(kw, words):
+    s = System(**TWO)
+    orb = find_orbit(s, q0=[0.466, 1.534], v0=[1.119, -0.492])
+    with pytest.raises(ValueError) as e:
+        continuation(orb, **kw)
+    assert words in str(e.value)
+
+
+def test_one_mass_branch_has_the_seeds_period_doubling():
+    """The period-5 orbit of Fig. 6 (M = N = 1: one harmonic, so forcing[0].frequency is
+    the Oscillator's eta) as the one-mass System's orbit of P^11 doubles where the seed's
+    branch of H^5 does, to 1e-9, with a multiplier -1 there to 1e-8."""
+    osc = Oscillator(eta=1.956, M=1, N=1)
+    h = find_orbit(osc, period=5, transient=3000)
+    seed = continuation(h, "eta", (1.955, 1.96), ds_max=0.05)
+    want = [sp.value for sp in seed.special if sp.kind == "period-doubling"]
+    # from a breakaway of the seed's orbit, whole periods later: a state on the orbit
+    t_b = float(h.phi[0]) / osc.omega
+    near = simulate(osc.system, t_b + h.forcing_periods * 2 * math.pi / osc.omega,
+                    q0=[float(h.x[0])], v0=[1.0], t0=t_b)
+    orb = find_orbit(osc.system, q0=near.final[1], v0=near.final[2],
+                     t0=float(near.final[0]), periods=h.forcing_periods)
+    br = continuation(orb, "forcing[0].frequency", (1.955, 1.96), ds_max=0.05,
+                      max_points=40)
+    got = [sp for sp in br.special if sp.kind == "period-doubling"]
+    assert len(want) == 1 and len(got) == 1
+    assert abs(got[0].value - want[0]) < 1e-9 and got[0].error <= 1e-10
+    assert np.min(np.abs(got[0].orbit.multipliers + 1.0)) < 1e-8
