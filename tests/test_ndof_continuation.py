@@ -104,3 +104,24 @@ def test_one_mass_branch_has_the_seeds_period_doubling():
     assert len(want) == 1 and len(got) == 1
     assert abs(got[0].value - want[0]) < 1e-9 and got[0].error <= 1e-10
     assert np.min(np.abs(got[0].orbit.multipliers + 1.0)) < 1e-8
+
+
+def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
+    """Below xv = 0.76 the seed's branch of H turns at two folds and ends where the needed
+    force touches the static limit inside the stick (a grazing-stick: H jumps).  The
+    one-mass System's branch has the same folds (1e-9) and ends at the same grazing,
+    located from its grazing function (static - the interior maximum of |phi| over the
+    stick), to 1e-8 and within its own error estimate."""
+    osc = HYST.replace(xv=0.75)
+    seed = continuation(find_orbit(osc, period=1), "xv", (0.65, 0.8))
+    graze = next(sp for sp in seed.special if sp.kind == "grazing-stick")
+    near = stroboscopic_map(osc.system, [0.0], [0.5], periods=40)
+    br = continuation(find_orbit(osc.system, q0=near.q, v0=near.v), "contacts[0].belt",
+                      (0.65, 0.8), ds_max=0.1, max_points=150)
+    got = next(sp for sp in br.special if sp.kind == "grazing-stick")
+    assert br.special[-1].code == "discontinuity" and "inside stick" in got.detail
+    assert abs(got.value - graze.value) < 1e-8 and got.error < 1e-8
+    assert abs(got.value - graze.value) <= 2 * got.error + 1e-12
+    np.testing.assert_allclose(sorted(sp.value for sp in br.special if sp.kind == "fold"),
+                               sorted(sp.value for sp in seed.special if sp.kind == "fold"),
+                               rtol=0, atol=1e-9)

@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from ..._version import __version__
 from ...core import _runner
@@ -286,8 +287,10 @@ def grazings(system, orb: SystemOrbit) -> dict:
     change: {(kind, contact, what): value}.
     * at a reversal of contact c: static_c - |phi_c|, the margin of the force that would
       keep it stuck there (zero: the reversal becomes a stick, "stick-reversal");
-    * every segment's length, per contact (zero: the segment vanishes, "grazing-slip" for
-      a stick, "grazing-stick" for a slip)."""
+    * inside a stick of contact c: static_c - max |phi_c| (zero: the needed force touches
+      the limit inside the stick, which splits, "grazing-stick");
+    * inside a slip: the least sigma_c w_c at an interior minimum (zero: the slip's speed
+      touches the belt, a stick is born, "grazing-slip": sticking onset)."""
     from ...core._modes import ModeCache
     tr = simulate_system(system, orb.t0 + orb.period_time, orb.q, orb.v, orb.t0)
     modes, n, out = ModeCache(system), system.n, {}
@@ -303,17 +306,41 @@ def grazings(system, orb: SystemOrbit) -> dict:
             phi = seg.outputs(0.0)[3 * n + full.index(c), 0]
             out[(Kind.STICK_REVERSAL, c, f"the stick margin at reversal {i}")] = \
                 float(system.static[c] - abs(phi))
-    starts = [r[0] for r in recs] + [float(tr.final[0])]
+    ends = [r[0] for r in recs[1:]] + [float(tr.final[0])]
     for c in range(len(system.contacts)):
-        k, t_prev, name_prev = 0, starts[0], None
-        for j, r in enumerate(recs):
-            name = "stick" if c in r[1] else ("slip+" if r[4][c] > 0 else "slip-")
-            if name != name_prev and name_prev is not None:
-                kind = Kind.GRAZING_SLIP if name_prev == "stick" else Kind.GRAZING_STICK
-                out[(kind, c, f"the length of its {name_prev} {k}")] = r[0] - t_prev
-                k, t_prev = k + 1, r[0]
-            name_prev = name
+        k = 0
+        for j, (r, end) in enumerate(zip(recs, ends)):
+            if end <= r[0]:
+                continue
+            seg = tr._segments[j]
+            if c in r[1]:                 # a stick: its force's largest |phi| inside
+                row = 3 * n + r[1].index(c)
+                out[(Kind.GRAZING_STICK, c, f"the stick margin inside stick {k}")] = \
+                    float(system.static[c]) - _interior_max(
+                        lambda u: np.abs(seg.outputs(u)[row]), end - r[0])
+            else:                         # a slip: its relative speed's least value inside
+                d, sig, b = system.D[c], r[4][c], system.belts[c]
+                out[(Kind.GRAZING_SLIP, c, f"the slip speed inside segment {k}")] = \
+                    -_interior_max(lambda u: -sig * (d @ seg.outputs(u)[n:2 * n] - b),
+                                   end - r[0])
+            k += 1
     return out
+
+
+def _interior_max(f, length: float, samples: int = 64) -> float:
+    """The largest interior local maximum of f on [0, length] (at an end the function is
+    at its switching value, not a grazing): each local maximum of ``samples`` points
+    refined by a bounded search between its neighbours; -inf where there is none."""
+    u = np.linspace(0.0, length, samples)
+    vals = f(u)
+    best = -math.inf
+    for k in range(1, samples - 1):
+        if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]:
+            got = minimize_scalar(lambda x: -float(f(np.array([x]))[0]),
+                                  bounds=(u[k - 1], u[k + 1]), method="bounded",
+                                  options={"xatol": 1e-12 * max(1.0, length)})
+            best = max(best, float(-got.fun), float(vals[k]))
+    return best
 
 
 # -- detectors --------------------------------------------------------------------------
