@@ -26,7 +26,9 @@ from ..core.metadata import STUCK
 from ..core.progress import PROGRESS, create_done, done_array, done_marks, spec_differences
 from ..core.model import Oscillator, _real
 from ..core.periods import MAX_PERIOD
+from ..core.system import System
 from .attractors import AttractorMapper, Labels, check_run, check_size, described
+from .attractors.system import system_basins
 from .fractality import DAZA_BOX, fractality
 
 __all__ = ["basins", "catalogue_of"]
@@ -92,8 +94,14 @@ def _grid_starts(osc, axes, values, fixed):
 
 def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 300,
            max_period: int = MAX_PERIOD, box: int = DAZA_BOX, store=None,
-           progress: bool | None = None):
+           progress: bool | None = None, *, coordinates=None, base=None):
     """Basins of attraction of the map over a plane of starts.
+
+    For a :class:`~stickslip.System`: the basins of its stroboscopic map over the plane
+    of two start coordinates ``coordinates``, e.g. ("q0[0]", "v0[1]"), whose values are
+    x0 and v0 (both axes), the other coordinates from base = (q0, v0) (default: q0 = 0, stuck
+    on the belts), at t0; n, transient in forcing periods (:func:`.attractors.system.
+    system_basins`, in memory: store and progress are the Oscillator's).
 
     Parameters
     ----------
@@ -130,6 +138,19 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     start coordinate, the settings and every oscillator parameter.  Besides the labels,
     memory holds the orbits of two kernel batches (attractors.tails.BATCH_BYTES, 64 MiB).
     """
+    if isinstance(osc, System):
+        if store is not None or progress is not None:
+            raise ValueError("store and progress are for an Oscillator's basins; a "
+                             "System's are computed in memory")
+        if coordinates is None or v0 is None:
+            raise ValueError("coordinates: a System's basins need coordinates=(two start "
+                             "coordinates, e.g. ('q0[0]', 'v0[1]')) with x0 and v0 their "
+                             "values")
+        return system_basins(osc, coordinates, x0, v0, base, n, transient, max_period, t0,
+                             box)
+    if coordinates is not None or base is not None:
+        raise ValueError("coordinates and base are for a System; an Oscillator's plane is "
+                         "(x0, v0) or (x0, t0)")
     osc = R.check_oscillator(osc)
     axes, values, fixed = plane(x0, v0, t0)
     n, transient, max_period = check_run(n, transient, max_period)

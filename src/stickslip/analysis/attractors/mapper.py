@@ -14,7 +14,9 @@ from ...core import _runner as R
 from ...core.model import Oscillator
 from ...core.periods import MAX_PERIOD
 from .catalogue import _Collector, _Entry
+from ...core.system import System
 from .result import Attractor, Catalogue, settings
+from .system import system_attractors
 from .starts import canonical_order, check_starts, engine_states, start_count
 from .tails import _Runner, _Tails, check_run, check_size, tails_of
 
@@ -204,7 +206,13 @@ def attractors(osc: Oscillator, starts=64, n: int = 2000, transient: int = 2000,
     Catalogue: the attractors sorted canonically (package docstring), each with kind,
     period, signature, orbit, share, exponent; the label and convergence time per start.
     The starts are mapped (:class:`AttractorMapper`) in their canonical order.
+
+    For a :class:`~stickslip.System`: the attractors of its stroboscopic map (n and
+    transient in forcing periods), from k random starts or an (m, 2n) array of (q0, v0)
+    rows, as a ``SystemCatalogue`` (:mod:`.system`).
     """
+    if isinstance(osc, System):
+        return system_attractors(osc, starts, n, transient, max_period, seed=seed)
     osc = R.check_oscillator(osc)
     n, transient, max_period = check_run(n, transient, max_period)
     check_size(start_count(starts), n, transient)

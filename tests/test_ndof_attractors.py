@@ -1,0 +1,67 @@
+"""Attractors and basins of an n-DOF System over a plane of start states (issue 22),
+against the seed's (the Oscillator's AttractorMapper on the 1-DOF engine) for a one-mass
+System, and against independent orbits (find_orbit) for two masses."""
+
+import json
+
+import numpy as np
+import pytest
+from test_ndof import TWO
+
+from stickslip import Oscillator, System, attractors, basins, find_orbit
+
+OSC = Oscillator(eta=2.46, M=1, N=3)     # two coexisting period-1 attractors (Fig. 3(b))
+
+
+def test_one_mass_basins_are_the_seeds():
+    """Over the (x0, v0) plane at t0 = 0, the one-mass System's basins on the plane
+    ("q0[0]", "v0[0]") partition the starts exactly as the seed's basins do (the labels
+    may be numbered otherwise), with two attractors of period 1 both ways."""
+    a, b = np.linspace(-2, 2, 6), np.linspace(-1, 2, 6)
+    seed = basins(OSC, x0=a, v0=b, t0=0.0, n=50, transient=100, progress=False)
+    ds = basins(OSC.system, a, b, coordinates=("q0[0]", "v0[0]"), n=50, transient=100)
+    s, d = seed.attractor.values.ravel(), ds.attractor.values.ravel()
+    assert set(s) == {0, 1} and set(d) == {0, 1}
+    pairs = set(zip(s, d))
+    assert len(pairs) == 2 and len({p[0] for p in pairs}) == len({p[1] for p in pairs}) == 2
+    assert ds.attractor.dims == ("q0_0", "v0_0")
+    assert all(e["period"] == 1 for e in json.loads(ds.attrs["catalogue"]))
+
+
+def test_two_mass_attractors_are_its_orbits():
+    """TWO at frequency 1.3 has a stable period-1 and a stable period-2 orbit (find_orbit);
+    attractors from starts on both plus random ones find exactly these two, each with
+    its cycle states those of the orbit (1e-6), and a basin over ("q0[0]", "v0[1]")
+    labels the orbit's own start with its attractor."""
+    s = System(**TWO)
+    one = find_orbit(s, q0=[0.466, 1.534], v0=[1.119, -0.492])
+    cat = attractors(s, starts=[(one.q, one.v), (np.zeros(2), np.array([0.3, -0.2]))],
+                     n=20, transient=40)
+    periods = sorted(e.period for e in cat.attractors)
+    assert periods == [1, 2]
+    e1 = next(e for e in cat.attractors if e.period == 1)
+    np.testing.assert_allclose(e1.states[0], np.concatenate([one.q, one.v]), atol=1e-6)
+    e2 = next(e for e in cat.attractors if e.period == 2)
+    orb2 = find_orbit(s, q0=e2.states[0][:2], v0=e2.states[0][2:], periods=2)
+    gap = np.abs(orb2.states[:, None, :] - e2.states[None]).max(axis=2).min(axis=1)
+    assert np.all(gap < 1e-6) and orb2.stable
+    assert cat.labels[0] == e1.label and cat.labels[1] == e2.label
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "w0[1]")),
+     "'w0[1]' must be 'q0[i]' or 'v0[i]'"),
+    (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "q0[0]")), "must differ"),
+    (lambda s: basins(s, [0, 1], [1, 0], coordinates=("q0[0]", "v0[1]")),
+     "strictly increasing"),
+    (lambda s: basins(s, [0, 1], None, coordinates=("q0[0]", "v0[1]")), "coordinates:"),
+    (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "v0[5]")), "i in [0, 1]"),
+    (lambda s: basins(Oscillator(), [0, 1], [0, 1], coordinates=("q0[0]", "v0[0]")),
+     "coordinates and base are for a System"),
+    (lambda s: attractors(s, starts=[([0.0], [0.0, 0.0])]), "starts[0]: q0 must be"),
+    (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: find_orbit"),
+], ids=lambda x: x if isinstance(x, str) else "")
+def test_bad_input_names_the_parameter(call, words):
+    with pytest.raises(ValueError) as e:
+        call(System(**TWO))
+    assert words in str(e.value)
