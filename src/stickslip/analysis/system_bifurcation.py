@@ -33,7 +33,7 @@ from .spectrum import _period, spectrum_along
 from .system_map import breakaway_run, slip_direction
 from .system_parameters import system_value, systems_along
 
-__all__ = ["system_bifurcation", "state_period"]
+__all__ = ["system_bifurcation", "state_period", "point", "summary"]
 
 MAX_PERIOD = 64        # longest period looked for (as the Oscillator's diagrams)
 
@@ -135,6 +135,28 @@ def _spectrum(tr, t_from, cuts, dim):
     return exps[order], err[order]
 
 
+def point(system, start, transient, n, n_lyap, section="strobe", contact=0) -> tuple:
+    """One parameter point's summary (``summary``) of the run from start = (q0, v0, t0):
+    what a sweep stores per point, the numbers of one value of a diagram."""
+    r = _one(system, start, transient, max(n, n_lyap), n, n_lyap, section, contact)
+    return summary(r, n, n_lyap, system.n) + (r["reason"],)
+
+
+def summary(r, n, n_lyap, nd) -> tuple:
+    """(spectrum, errors, period, motion) of one run's kept points (``_one``): the
+    spectrum per unit time (nan where not computed), the kept states' period
+    (``state_period``), the label of ``classify_motion`` on the largest exponent per
+    iterate."""
+    spec, err = r["lyap"] if r["lyap"] is not None else (np.full(2 * nd, math.nan),) * 2
+    kept = np.concatenate([np.asarray(r["q"]).reshape(-1, nd),
+                           np.asarray(r["v"]).reshape(-1, nd)], axis=1)
+    period = state_period(kept[np.all(np.isfinite(kept), axis=1)])
+    per_iterate = r["span"] / max(r["count"] - 1, 1)              # time per map iterate
+    motion = classify_motion([period], [spec[0] * per_iterate], [err[0] * per_iterate],
+                             [r["reason"] or None], tail=min(n_lyap or n, r["count"]))[0]
+    return spec, err, period, str(motion)
+
+
 def _stack(runs, key, n, shape, fill, dtype=float):
     """(sweeps, values, n) + shape array of one field, the missing iterates ``fill``."""
     out = np.full((len(runs), len(runs[0]), n) + shape, fill, dtype=dtype)
@@ -160,15 +182,7 @@ def _dataset(system, parameter, dim, coord, runs, sweeps, n, transient, n_lyap, 
     reason = np.full(period.shape, "", dtype=object)
     for s, got in enumerate(runs):
         for i, r in enumerate(got):
-            if r["lyap"] is not None:
-                spec[s, i], err[s, i] = r["lyap"]
-            kept = np.concatenate([q[s, i], v[s, i]], axis=1)
-            kept = kept[np.all(np.isfinite(kept), axis=1)]
-            period[s, i] = state_period(kept)
-            per_iterate = r["span"] / max(r["count"] - 1, 1)     # time per map iterate
-            motion[s, i] = classify_motion(
-                [period[s, i]], [spec[s, i, 0] * per_iterate], [err[s, i, 0] * per_iterate],
-                [r["reason"] or None], tail=min(n_lyap or n, r["count"]))[0]
+            spec[s, i], err[s, i], period[s, i], motion[s, i] = summary(r, n, n_lyap, nd)
             reason[s, i] = r["reason"]
     both = len(sweeps) > 1
     lead = ("sweep", dim) if both else (dim,)

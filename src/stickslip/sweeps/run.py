@@ -35,18 +35,35 @@ import numpy as np
 
 from ..core.backend import check_backend
 from ..core.model import Oscillator
+from ..core.system import System
 from .execute import _Progress, _run_dask, _run_local
 from .plan import MAX_PERIOD, _make_plan
 from .store import _prepare_store, done_marks, open_sweep
+from .system import system_sweep
 
 __all__ = ["sweep"]
+
+
+def _system(system, grid, n, transient, store, chunks, client, x0, v0, t0, max_period,
+            progress, storage_options, backend, starts, seed, q0, section, contact):
+    """sweep for a System: the Oscillator-only arguments refused, then ``system_sweep``."""
+    for name, value, default in (("x0", x0, 0.0), ("max_period", max_period, MAX_PERIOD),
+                                 ("progress", progress, None),
+                                 ("storage_options", storage_options, None),
+                                 ("backend", backend, "cpu"), ("starts", starts, None),
+                                 ("seed", seed, 0)):
+        if value is not default and value != default:
+            raise ValueError(f"{name} is for an Oscillator's sweep; a System's starts "
+                             f"from q0, v0, t0 on the CPU, to a local store")
+    return system_sweep(system, grid, n, transient, store, chunks, client, q0=q0, v0=v0,
+                        t0=t0, section=section, contact=contact)
 
 
 def sweep(osc: Oscillator, grid: dict, n: int = 2000, transient: int = 500,
           store="map.zarr", chunks=None, client=None, *, x0=0.0, v0=None, t0=0.0,
           max_period: int = MAX_PERIOD, progress: bool | None = None,
           storage_options: dict | None = None, backend: str = "cpu", starts=None,
-          seed: int = 0):
+          seed: int = 0, q0=None, section: str = "strobe", contact: int = 0):
     """The map over a parameter grid, streamed to a Zarr store; returns its Dataset.
 
     Parameters
@@ -97,7 +114,17 @@ def sweep(osc: Oscillator, grid: dict, n: int = 2000, transient: int = 500,
 
     Re-running the same call resumes: chunks marked done are kept, the others computed.
     Ctrl-C (or a kill) loses only the chunks in progress.
+
+    For a :class:`~stickslip.System`: the grid's axes are parameter paths
+    ("forcing[0].frequency", "contacts[1].belt", ...), the start (q0, v0, t0), the map
+    that of ``section`` ("strobe" or "breakaway" of ``contact``), n and transient its
+    iterates; the store holds lyapunov (largest, per unit time), lyapunov_error, period
+    and motion (:mod:`.system`; local store path, CPU).
     """
+    if isinstance(osc, System):
+        return _system(osc, grid, n, transient, store, chunks, client, x0, v0, t0,
+                       max_period, progress, storage_options, backend, starts, seed, q0,
+                       section, contact)
     if client is None:
         check_backend(backend)
     plan = _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
