@@ -125,3 +125,25 @@ def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
     np.testing.assert_allclose(sorted(sp.value for sp in br.special if sp.kind == "fold"),
                                sorted(sp.value for sp in seed.special if sp.kind == "fold"),
                                rtol=0, atol=1e-9)
+
+
+def test_a_stick_that_becomes_a_reversal_inside_the_branch():
+    """Along forcing[0].amplitude TWO's period-1 orbit goes on through the point where
+    contact 0's stick shrinks to a reversal (the stick between slips of opposite signs
+    vanishes): the branch reports it ("stick-reversal", located by bisection) and reaches
+    both bounds; Newton at fixed amplitude 1e-9 either side of the reported value finds
+    the orbit with the stick below and with the reversal above."""
+    from stickslip.analysis.orbits.system_orbit import cycle
+    s = System(**TWO)
+    orb = find_orbit(s, q0=[0.466, 1.534], v0=[1.119, -0.492])
+    br = continuation(orb, "forcing[0].amplitude", (0.6, 1.0), ds_max=0.1, max_points=120)
+    sp = next(sp for sp in br.special if sp.kind == "stick-reversal")
+    assert [e.code for e in (br.special[0], br.special[-1])] == ["bound", "bound"]
+    assert sp.error <= 1e-10 and "contact 0" in sp.detail
+    sides = []
+    for d in (-1e-9, 1e-9):
+        o = find_orbit(system_with(s, "forcing[0].amplitude", sp.value + d), q0=sp.orbit.q,
+                       v0=sp.orbit.v, t0=sp.orbit.t0)
+        sides.append(cycle(o)[0])
+    assert sides[0].count("stick") == 1 and sides[1].count("stick") == 0
+    assert sides[1].count("reversal") == 2

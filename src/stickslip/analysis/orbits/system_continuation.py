@@ -153,9 +153,15 @@ class SystemBranch:
     # -- the engine's step -------------------------------------------------------------
     def step(self, a: Point, ds: float, points: list) -> Outcome | None:
         b = self.correct(a, ds)
-        if b is None:
-            return None
         lo, hi = self.bounds
+        if b is None:
+            # a corrector that failed on a step past a bound (e.g. the edge of the
+            # parameter's range, where the System is refused): the point on the bound
+            pred = Point(a.y + ds * a.tangent, a.orbit)
+            if lo <= pred.mu <= hi:
+                return None
+            got = self._on_bound(a, pred, hi if pred.mu > hi else lo)
+            return got if got.point is not None else None
         if lo <= b.mu <= hi:
             return Outcome(point=b)
         return self._on_bound(a, b, hi if b.mu > hi else lo)
