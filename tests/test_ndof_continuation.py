@@ -147,3 +147,40 @@ def test_a_stick_that_becomes_a_reversal_inside_the_branch():
         sides.append(cycle(o)[0])
     assert sides[0].count("stick") == 1 and sides[1].count("stick") == 0
     assert sides[1].count("reversal") == 2
+
+
+def test_one_mass_breakaway_branch_has_the_seeds_folds():
+    """On the breakaway section (unknowns: the breakaway time, q and v) the one-mass
+    System's branch turns at the seed's folds of H to 1e-12."""
+    seed = continuation(find_orbit(HYST, period=1), "xv", (0.94, 1.04))
+    want = sorted(sp.value for sp in seed.special if sp.kind == "fold")
+    orb = find_orbit(HYST.system, q0=[0.5], v0=[0.3], section="breakaway")
+    br = continuation(orb, "contacts[0].belt", (0.94, 1.04), ds_max=0.1, max_points=80)
+    got = sorted(sp.value for sp in br.special if sp.kind == "fold")
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert br.attrs["map"] == "breakaways of contact 0" and br.q.shape[1] == 1
+
+
+def test_an_unforced_cycle_turns_at_a_fold():
+    """Without forcing (only the breakaway section exists) the self-excited cycle of two
+    masses, continued in the coupling stiffness, turns at a fold: there a multiplier is
+    +1, and at one value past the fold's side the branch holds two distinct cycles, each
+    closing under the solve_ivp reference to 1e-8."""
+    from ndof_reference import reference_run
+    s = System(**{**TWO, "forcing": [], "damping": None})
+    orb = find_orbit(s, q0=[0.5, 0.3], section="breakaway", contact=0)
+    br = continuation(orb, "stiffness[0,1]", (-0.56, -0.45), ds_max=0.05, max_points=120)
+    fold = next(sp for sp in br.special if sp.kind == "fold")
+    assert np.min(np.abs(fold.orbit.multipliers - 1)) < 1e-8
+    mu = fold.value + 1e-3
+    k = br["stiffness_0_1"].values
+    near = [i for i in range(len(k) - 1) if (k[i] - mu) * (k[i + 1] - mu) <= 0]
+    assert len(near) >= 2
+    cycles = []
+    for i in near[:2]:
+        o = find_orbit(system_with(s, "stiffness[0,1]", mu), q0=br.q.values[i],
+                       v0=br.v.values[i], section="breakaway", contact=0)
+        _, (q, v) = reference_run(o.system, o.period_time, o.q, o.v)
+        assert np.abs(np.concatenate([q - o.q, v - o.v])).max() < 1e-8
+        cycles.append(np.concatenate([o.q, o.v]))
+    assert np.abs(cycles[0] - cycles[1]).max() > 1e-3

@@ -73,7 +73,7 @@ class SectionStep(_ShortRepr):
 
 def breakaway_map(system, q0, v0=None, t0: float = 0.0, contact: int = 0,
                   returns: int = 1, t_max: float | None = None,
-                  on_section: bool = False) -> SectionStep:
+                  on_section: bool = False, span: float | None = None) -> SectionStep:
     """The Poincare map at the breakaways of ``contact`` (its stick-slip events), with its
     exact Jacobian.
 
@@ -94,6 +94,10 @@ def breakaway_map(system, q0, v0=None, t0: float = 0.0, contact: int = 0,
     a fixed point two multipliers are zero and the other 2n - 1 are those of the section.
     t_max : the longest run searched (default 1000 forcing periods, or time units);
     ValueError where no such breakaway comes within it (the contact does not stick again).
+    span : the length of the first run tried (default ``returns`` forcing periods, or
+    time units; a good guess, e.g. the last return's time, saves reruns; the result is
+    the same to rounding: the run is one exact motion whatever its length, only the
+    search steps near its end differ).
     """
     system = as_system(system)
     contact = check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
@@ -101,7 +105,9 @@ def breakaway_map(system, q0, v0=None, t0: float = 0.0, contact: int = 0,
     t0 = _real("t0", t0)
     t_max = 1000.0 * _period(system) if t_max is None else _real("t_max", t_max, 0.0, lo_open=True,
                                                     rng="> 0 (time)")
-    tr, k = _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, bool(on_section))
+    span = None if span is None else _real("span", span, 0.0, lo_open=True, rng="> 0 (time)")
+    tr, k = _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, bool(on_section),
+                              span)
     t1 = float(tr.events.time[k])
     jac = _section_jacobian(tr, t0, t1)
     return SectionStep(t=t1, q=tr.events.q[k].copy(), v=tr.events.v[k].copy(),
@@ -127,13 +133,15 @@ def section_events(tr, contact: int, t0: float, on_section: bool = False) -> np.
     return idx[1:] if own else idx
 
 
-def breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section=False):
+def breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section=False,
+                  span=None):
     """(the run, the indices of its returns to the section, its span): the span, first
-    ``returns`` periods, is stretched (by the rate of the returns found, at least 1.25
+    ``span`` (default ``returns`` periods), is stretched (by the rate of the returns found, at least 1.25
     times; doubled while there is none; the whole run redone, so the motion is one exact
     run) until the run holds ``returns`` returns, stops early, or reaches t_max.
-    Arguments as checked by :func:`breakaway_map`; fewer returns is not an error here."""
-    span = min(_period(system) * returns, t_max)
+    Arguments as checked by :func:`breakaway_map` (span: the first length, or None);
+    fewer returns is not an error here."""
+    span = min(_period(system) * returns if span is None else span, t_max)
     for _ in range(MAX_SPAN_DOUBLINGS):
         tr = simulate_system(system, t0 + span, q0, v0, t0)
         idx = section_events(tr, contact, t0, on_section)
@@ -144,9 +152,10 @@ def breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section=False)
     return tr, idx, span
 
 
-def _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, on_section):
+def _run_to_breakaway(system, q0, v0, t0, contact, returns, t_max, on_section, span):
     """The run that holds the ``returns``-th return and its index; ValueError if none."""
-    tr, idx, span = breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section)
+    tr, idx, span = breakaway_run(system, q0, v0, t0, contact, returns, t_max, on_section,
+                                  span)
     if idx.size >= returns:
         return tr, int(idx[returns - 1])
     raise ValueError(f"contact: contact {contact} has {idx.size} breakaway(s) after t0={t0!r}"

@@ -1,8 +1,10 @@
 """Continuation of a System's periodic orbit in one parameter (issue 22), on the engine.
 
-The orbit is a fixed point of the stroboscopic map P^k (``system_orbit``); along a
-parameter mu given by path ("forcing[0].frequency", "contacts[1].belt", ...) the branch is
-the curve F(u, mu) = P^k(u; mu) - u = 0 in (u, mu), u = (q, v), traced by pseudo-arclength
+The orbit is a fixed point of the stroboscopic map P^k, or of the breakaway map of one
+contact (``system_orbit``: then u holds the breakaway time first where there is forcing);
+along a parameter mu given by path ("forcing[0].frequency", "contacts[1].belt", ...) the
+branch is the curve F(u, mu) = P^k(u; mu) - u = 0 in (u, mu), u = (q, v), traced by
+pseudo-arclength
 (so it turns at folds): from a converged point a with unit tangent t_a (the null vector
 of [DP - I, F_mu]), the predictor a + ds t_a and Newton on (F = 0, t_a . (y - a) = ds),
 with DP exact (flow Jacobians and saltation matrices) and F_mu by central differences at a
@@ -42,7 +44,8 @@ from .kinds import End, Ending, Kind
 from .problem import bound_ending, check_bounds, first_step
 from .result import SpecialPoint, end_point, make_branch
 from .search import bisect, regula_falsi
-from .system_orbit import (TOL, SystemOrbit, _orbit, _strobe, check_forcing, cycle,
+from .system_orbit import (TOL, SystemOrbit, _orbit, _section_mapping, _section_orbit,
+                           _strobe, check_forcing, cycle, find_section_orbit,
                            find_system_orbit)
 
 __all__ = ["continue_system"]
@@ -77,19 +80,53 @@ class SystemBranch:
     def __init__(self, orb: SystemOrbit, parameter: str, bounds):
         self.base, self.parameter, self.bounds = orb.system, parameter, bounds
         self.t0, self.periods, self.sense = orb.t0, orb.periods, 1.0
+        self.section, self.contact = orb.section, orb.contact
+        # on the breakaway section of a forced system the time is an unknown too
+        self.forced = any(h.frequency > 0 for h in orb.system.forcing)
+        self.off = 1 if self.section == "breakaway" and self.forced else 0
 
     # -- the maths ---------------------------------------------------------------------
     def system(self, mu):
         return system_with(self.base, self.parameter, float(mu))
 
+    def unknowns(self, orb: SystemOrbit) -> np.ndarray:
+        """u of an orbit: (q, v), with its breakaway time first on a forced breakaway
+        section."""
+        return np.concatenate([[orb.t0]] * self.off + [orb.q, orb.v])
+
+    def _period(self, s) -> float:
+        return check_forcing(s) if self.forced else math.inf
+
     def evaluate(self, y):
-        """(P^k(u) - u, DP^k, the run) at y = (u, mu), or None where the map fails."""
+        """(P^k(u) - u, DP^k, the map's run) at y = (u, mu), or None where it fails."""
         try:
             s = self.system(y[-1])             # its period: the frequency may be mu
-            p, jac, tr, reason = _strobe(s, check_forcing(s), self.t0, self.periods)(y[:-1])
+            mapping = (_strobe(s, check_forcing(s), self.t0, self.periods)
+                       if self.section == "strobe" else
+                       _section_mapping(s, self.contact, self.periods, self.forced,
+                                        self._period(s)))
+            p, jac, extra, reason = mapping(y[:-1])
         except ValueError:
             return None
-        return None if reason is not None else (p - y[:-1], jac, tr)
+        return None if reason is not None else (p - y[:-1], jac, extra)
+
+    def orbit(self, y, jac, extra, res) -> SystemOrbit:
+        """The SystemOrbit at a converged y."""
+        s = self.system(y[-1])
+        got = FixedPoint(y[:-1].copy(), jac, extra, res, None, True)
+        if self.section == "strobe":
+            return _orbit(s, self.t0, self.periods, check_forcing(s), got)
+        return _section_orbit(s, self.contact, self.periods, self.forced, self._period(s),
+                              got)
+
+    def solve_at(self, mu, u) -> SystemOrbit:
+        """The orbit at mu by Newton from the unknowns u (ValueError where none)."""
+        n, o = self.base.n, self.off
+        q, v = u[o:o + n], u[o + n:o + 2 * n]
+        if self.section == "strobe":
+            return find_system_orbit(self.system(mu), q, v, self.t0, self.periods)
+        return find_section_orbit(self.system(mu), q, v, float(u[0]) if o else 0.0,
+                                  self.periods, self.contact)
 
     def residual(self, y):
         got = self.evaluate(y)
@@ -138,10 +175,7 @@ class SystemBranch:
             f, jac, tr = got
             res = float(np.abs(f).max())
             if res <= TOL:
-                s = self.system(y[-1])
-                orb = _orbit(s, self.t0, self.periods, check_forcing(s),
-                             FixedPoint(y[:-1].copy(), jac, tr, res, None, True))
-                p = Point(y.copy(), orb)
+                p = Point(y.copy(), self.orbit(y, jac, tr, res))
                 return p if not with_tangent or self.tangent(p, t, jac) else None
             A = np.vstack([np.column_stack([jac - np.eye(len(f)), f_mu]), t])
             try:
@@ -169,15 +203,12 @@ class SystemBranch:
     def _on_bound(self, a: Point, b: Point, bound: float) -> Outcome:
         """The last point, on the bound: Newton at mu = bound from the state interpolated
         between a and b (the step passed it)."""
-        n = self.base.n
         w = (bound - a.mu) / (b.mu - a.mu)
-        guess = a.y[:-1] + w * (b.y[:-1] - a.y[:-1])
         try:
-            orb = find_system_orbit(self.system(bound), guess[:n], guess[n:], self.t0,
-                                    self.periods)
+            orb = self.solve_at(bound, a.y[:-1] + w * (b.y[:-1] - a.y[:-1]))
         except ValueError:
             return Outcome(ending=bound_ending(self.parameter, bound, a.mu))
-        c = Point(np.concatenate([orb.q, orb.v, [bound]]), orb)
+        c = Point(np.append(self.unknowns(orb), bound), orb)
         if not self.tangent(c, a.tangent):
             return Outcome(ending=bound_ending(self.parameter, bound, a.mu))
         return Outcome(point=c, ending=bound_ending(self.parameter, bound, bound))
@@ -198,8 +229,8 @@ class SystemBranch:
         one has an event at it or a contact stuck (the map is not smooth there: a stuck
         start slips at once under a perturbation of its velocity or its belt); None where
         it is fine already (unless force) or the orbit cannot be cut again."""
-        tr = self._run(a)
-        if tr is None:
+        tr = self._run(a) if self.section == "strobe" else None
+        if tr is None:                  # (a breakaway section sits at an event: smooth)
             return None
         t_new, bad = anchor_time(a.orbit, tr)
         if not (bad or force) or t_new == a.orbit.t0:
@@ -219,13 +250,11 @@ class SystemBranch:
 
     def correct_at(self, p: Point) -> Point | None:
         """p's orbit at the (new) section time: Newton at p's mu from its state."""
-        n = self.base.n
         try:
-            orb = find_system_orbit(self.system(p.mu), p.y[:n], p.y[n:2 * n], self.t0,
-                                    self.periods)
+            orb = self.solve_at(p.mu, p.y[:-1])
         except ValueError:
             return None
-        return Point(np.concatenate([orb.q, orb.v, [p.mu]]), orb)
+        return Point(np.append(self.unknowns(orb), p.mu), orb)
 
     def may_grow(self, a, b) -> bool:
         return True
@@ -452,16 +481,12 @@ DETECTORS = (Segments(), Multipliers())
 # -- the public entry -------------------------------------------------------------------
 def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=None,
                     max_points: int = 2000, max_steps=None):
-    """The branch of the System orbit ``orb`` (stroboscopic section) along ``parameter``
+    """The branch of the System orbit ``orb`` (either section) along ``parameter``
     (a path) within bounds, both ways, by pseudo-arclength in (q, v, mu); see the
     module's doc.  ds : first arclength step (default (hi - lo) / 100), at most ds_max
     (default (hi - lo) / 10).  Returns a Branch along ``point`` (ordered along the
     branch) with the parameter, q and v (point, dof), the multipliers, stable, segments,
     residual and s; ``branch.special`` the special points and the two ends."""
-    if orb.section != "strobe":
-        raise ValueError("orb: continuation of a System's orbit is on the stroboscopic "
-                         "section (find_orbit with section='strobe'); the breakaway "
-                         "section's branch is not done yet")
     mu0 = system_value(orb.system, parameter)
     lo, hi = check_bounds(bounds, mu0, parameter)
     for b in (lo, hi):
@@ -473,7 +498,7 @@ def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=No
     max_steps = (4 * max_points if max_steps is None
                  else _runner.check_count("max_steps", max_steps, lo=1, hi=10**8))
     branch = SystemBranch(orb, parameter, (lo, hi))
-    start = Point(np.concatenate([orb.q, orb.v, [mu0]]), orb)
+    start = Point(np.append(branch.unknowns(orb), mu0), orb)
     tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=DS_MIN, grow=GROW),
                     Budget(max_points - 1, max_steps), DETECTORS)
     halves, special = [], []
@@ -501,11 +526,13 @@ def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=No
 def _branch(orb, parameter, bounds, pts, start, special):
     n = orb.system.n
     ys = np.array([p.y for p in pts])
+    o = 1 if ys.shape[1] == 2 * n + 2 else 0           # a breakaway time first
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ys, axis=0), axis=1))])
     s -= s[start]                                  # 0 at the start, negative below it
     mult = np.array([p.orbit.multipliers for p in pts])
     data = {dimension(parameter): ("point", ys[:, -1]),
-            "q": (("point", "dof"), ys[:, :n]), "v": (("point", "dof"), ys[:, n:2 * n]),
+            "q": (("point", "dof"), ys[:, o:o + n]),
+            "v": (("point", "dof"), ys[:, o + n:o + 2 * n]),
             "s": ("point", s),
             "multiplier_abs": ("point", np.abs(mult).max(axis=1)),
             "multiplier_re": (("point", "floquet"), mult.real),
@@ -515,7 +542,9 @@ def _branch(orb, parameter, bounds, pts, start, special):
                                             for p in pts], dtype=str)),
             "residual": ("point", np.array([p.orbit.residual for p in pts])),
             "t0": ("point", np.array([p.orbit.t0 for p in pts]))}
-    attrs = {"parameter": parameter, "bounds": list(bounds), "map": "stroboscopic",
+    attrs = {"parameter": parameter, "bounds": list(bounds),
+             "map": "stroboscopic" if orb.section == "strobe" else
+                    f"breakaways of contact {orb.contact}",
              "periods": orb.periods, "t0": orb.t0, "n": n,
              "stickslip_version": __version__}
     return make_branch(data, {}, attrs, special)

@@ -264,14 +264,18 @@ def _section_mapping(system, contact, periods, forced, T):
     proj[n:, n:] -= np.outer(d, d) / (d @ d)
     off = 1 if forced else 0
 
+    last = []                          # the last return's time: the next run's length
+
     def mapping(u):
         t0 = float(u[0]) if forced else 0.0
         x = proj @ u[off:]
         x[n:] += d * system.belts[contact] / (d @ d)
         try:
-            st = breakaway_map(system, x[:n], x[n:], t0, contact, periods, on_section=True)
+            st = breakaway_map(system, x[:n], x[n:], t0, contact, periods, on_section=True,
+                               span=1.1 * last[-1] if last else None)
         except ValueError as e:
             return u, None, None, str(e)
+        last[:] = [st.t - t0]
         image = np.concatenate([[st.t - T * round((st.t - t0) / T)] if forced else [],
                                 st.q, st.v])
         jac = st.jacobian if forced else st.jacobian[1:, 1:]
