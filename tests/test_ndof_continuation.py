@@ -184,3 +184,26 @@ def test_an_unforced_cycle_turns_at_a_fold():
         assert np.abs(np.concatenate([q - o.q, v - o.v])).max() < 1e-8
         cycles.append(np.concatenate([o.q, o.v]))
     assert np.abs(cycles[0] - cycles[1]).max() > 1e-3
+
+
+def test_the_multiplier_detectors_locate_a_known_crossing():
+    """The detectors on a branch whose multipliers are known in closed form (a stand-in
+    for the corrector: mu = s along the step, multipliers r e^{+-i theta} with r = mu,
+    a real one -mu / 1.1 and a zero one): the Neimark-Sacker point at mu = 1 (the pair on
+    the unit circle) and no fold; then the real multiplier -mu / 1.1 crossing -1 at
+    mu = 1.1 is a period doubling.  Each located to 1e-10 of the exact value."""
+    from types import SimpleNamespace as NS
+
+    from stickslip.analysis.orbits.system_continuation import Multipliers, Point
+
+    def at(mu):
+        m = np.array([mu * np.exp(0.7j), mu * np.exp(-0.7j), -mu / 1.1, 0.0])
+        return Point(np.array([mu]), NS(multipliers=m), tangent=np.array([1.0]))
+
+    branch = NS(parameter="mu", correct=lambda a, x, with_tangent=True: at(a.mu + x))
+    found = Multipliers().between(branch, at(0.9), at(1.05))
+    assert [sp.kind for _, sp in found] == ["neimark-sacker"]
+    assert abs(found[0][1].value - 1.0) < 1e-10
+    found = Multipliers().between(branch, at(1.05), at(1.2))
+    assert [sp.kind for _, sp in found] == ["period-doubling"]
+    assert abs(found[0][1].value - 1.1) < 1e-10

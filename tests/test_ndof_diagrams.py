@@ -119,3 +119,16 @@ def test_both_models_read_the_same_grammar():
     dim, oscs = oscillators_along(osc, "amplitudes[ 1 ]", [0.4])
     assert dim == "amplitudes_1" and oscs[0].amplitudes == (1.0, 0.4)
     assert system_with(System(**TWO), "stiffness[ 0 , 1 ]", -0.4).K[1, 0] == -0.4
+
+
+def test_system_only_arrays_with_an_oscillator_are_one_clear_error(tmp_path):
+    """An array given for a System-only argument with an Oscillator (or the reverse) is
+    the one ValueError naming it, not numpy's ambiguous truth value."""
+    from stickslip import sweep
+    with pytest.raises(ValueError, match="q0 is for a System"):
+        bifurcation(OSC, "lam", [0.1], q0=np.array([0.0, 1.0]))
+    with pytest.raises(ValueError, match="x0 is for an Oscillator"):
+        bifurcation(System(**TWO), "contacts[0].belt", [1.0], x0=np.array([0.5, 1.0]))
+    with pytest.raises(ValueError, match="starts is for an Oscillator's sweep"):
+        sweep(System(**TWO), {"contacts[0].belt": [1.0]}, store=str(tmp_path / "s"),
+              starts=np.zeros((2, 3)))

@@ -36,7 +36,7 @@ from ..core.model import Oscillator
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
 from ..core.model import _real
 from ..core.system import System
-from .orbits.find import check_section
+from .orbits.find import _differs, check_section
 from .parameters import oscillators_along, values_of
 from .system_bifurcation import system_bifurcation
 
@@ -132,7 +132,7 @@ def _system_diagram(system, parameter, values, n, transient, follow, lyapunov, x
     """bifurcation for a System: the arguments checked, then :mod:`.system_bifurcation`."""
     for name, value, default in (("x0", x0, 0.0), ("progress", progress, None),
                                  ("backend", backend, "cpu")):
-        if value is not default and value != default:
+        if _differs(value, default):
             raise ValueError(f"{name} is for an Oscillator; a System's diagram starts from "
                              f"q0, v0, t0 and runs on the CPU")
     n = R.check_count("n", n)
@@ -150,7 +150,7 @@ def _only_oscillator(**given):
     """ValueError naming a System-only argument given with an Oscillator."""
     defaults = dict(q0=None, section="strobe", contact=0)
     for name, value in given.items():
-        if value is not defaults[name] and value != defaults[name]:
+        if _differs(value, defaults[name]):
             raise ValueError(f"{name} is for a System; an Oscillator's diagram is on its "
                              f"breakaways, from x0, v0, t0")
 

@@ -33,6 +33,7 @@ import sys
 
 import numpy as np
 
+from ..analysis.orbits.find import _differs
 from ..core.backend import check_backend
 from ..core.model import Oscillator
 from ..core.system import System
@@ -52,7 +53,7 @@ def _system(system, grid, n, transient, store, chunks, client, x0, v0, t0, max_p
                                  ("storage_options", storage_options, None),
                                  ("backend", backend, "cpu"), ("starts", starts, None),
                                  ("seed", seed, 0)):
-        if value is not default and value != default:
+        if _differs(value, default):
             raise ValueError(f"{name} is for an Oscillator's sweep; a System's starts "
                              f"from q0, v0, t0 on the CPU, to a local store")
     return system_sweep(system, grid, n, transient, store, chunks, client, q0=q0, v0=v0,

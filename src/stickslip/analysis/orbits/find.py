@@ -230,11 +230,12 @@ def _only_for_section(**given) -> None:
 
 
 def _differs(value, default) -> bool:
-    """Whether an argument was given other than its default (None, a number or a name)."""
+    """Whether an argument was given other than its default (None, a number or a name;
+    any other value, e.g. an array, differs)."""
     if default is None or value is None:
         return value is not default
     if isinstance(default, str):
-        return value != default
+        return not (isinstance(value, str) and value == default)
     return not (isinstance(value, (int, float, np.integer, np.floating))
                 and value == default)
 
