@@ -127,20 +127,6 @@ class Mode:
             out = out + Zb @ dz
         return out
 
-    def switching_rows(self, system, rows) -> dict:
-        """The parts of the kernel's arrays for the functions rows . y that depend on the
-        mode alone (the safe path's maps and bounds, the eigenvalues, the frequencies)."""
-        nf = rows.shape[0]
-        L = rows @ self.Lz
-        LA = L @ self.A if self.m else np.zeros((nf, 0))
-        return dict(rows=rows, lam=self.lam.astype(complex),
-                    w=np.array([h.frequency for h in system.forcing], float),
-                    modal=bool(self.modal), A=np.ascontiguousarray(self.A, float),
-                    L=np.ascontiguousarray(L, float), LA=np.ascontiguousarray(LA, float),
-                    LA2n=np.linalg.norm(LA @ self.A, axis=1) if self.m else np.zeros(nf),
-                    mu=float(getattr(self, "mu", 0.0)),
-                    window=float(getattr(self, "window", np.inf)))
-
     # -- one segment -------------------------------------------------------------------
     def segment(self, system, t0, q0, v0, sigma):
         """The closed form of the segment starting at (t0, q0, v0): a ``Segment``."""
@@ -203,21 +189,6 @@ class Segment:
         if self.w.size:
             out += (self.H @ np.exp(1j * np.outer(self.w, u))).real
         return out
-
-    def switching(self, fixed, consts):
-        """The kernel's arrays for switching functions g = rows . y + consts, ``fixed``
-        being ``Mode.switching_rows(rows)`` (what does not change from segment to segment)."""
-        mode, rows = self.mode, fixed["rows"]
-        acoef = rows @ self.acoef
-        p = rows @ self.poly0 + consts
-        P = rows @ self.H if self.w.size else np.zeros((rows.shape[0], 0), complex)
-        scale = np.abs(acoef).sum(axis=1) + np.abs(p) + np.abs(P).sum(axis=1)
-        if mode.m:
-            scale += np.abs(fixed["L"]) @ np.abs(self.c0)
-        return dict(fixed, acoef=np.ascontiguousarray(acoef, complex), p=p,
-                    l=rows @ self.poly1, P=np.ascontiguousarray(P, complex),
-                    c0=np.ascontiguousarray(self.c0, float), scale=scale)
-
 
 class ModeCache:
     """Each stuck set's ``Mode``, built on first use; the ``size`` most recently used are

@@ -1,10 +1,10 @@
 """simulate for a System: the n-DOF motion, exact between events, every event located.
 
-The event loop is Python for now (one kernel call per segment, the search itself compiled
-in ``_kernels/ndof.py``): a mode's decomposition is built with NumPy/SciPy once per stuck
-set, and the bookkeeping of several contacts switching at once (re-checking every stuck
-contact, trying sticks, releasing the worst excess first) is data-dependent set logic
-that is kept readable here; the hot loop (evaluations, bounds, root location) is compiled.
+The event loop is compiled (``_kernels/ndof_loop.py``, around the event search of
+``_kernels/ndof.py``): whole event sequences run without Python.  A mode's decomposition
+is built with NumPy/SciPy (``core/_modes.py``) once per stuck set, when the kernel first
+meets it (it returns, the mode is written into its table, ``core/_mode_table.py``, and the
+loop goes on from the same state, bit for bit); Python then only keeps the records.
 
 At an event (time t, state q, v), the new mode is resolved as Coulomb's law demands:
 * a slipping contact that reached belt speed is tried stuck; a stuck contact whose needed
@@ -24,7 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._kernels.ndof import FOUND, NO_EVENT, evaluate, first_event
+from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
+                                   REL_TOL, STOP_EVENTS, STOP_NONE, STOP_STEPS, run_loop)
+from ._mode_table import ModeTable, contact_rows
 from ._modes import ModeCache
 from ._runner import check_count, sample_times
 from .model import _real
@@ -34,10 +36,9 @@ from .system import System
 __all__ = ["simulate_system", "SystemEvents", "SystemTrajectory"]
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
-REL_TOL = 1e-11         # mode resolution: forces and speeds within REL_TOL are at their limit
 MAX_SAMPLES = 10_000_000     # samples of q and v a run may return (2 n floats each)
-ZERO_TOL = 64 * 2.0 ** -52   # switching functions within this of their scale are at zero
-                             # (rounding: a wider net would move a nearby event onto this one)
+KINDS = np.array(["slip-stick", "stick-slip", "reversal"], dtype="<U10")  # kernel's codes
+STOPS = {STOP_NONE: None, STOP_STEPS: "step limit", STOP_EVENTS: "max_events reached"}
 
 
 @dataclass(frozen=True, repr=False)
@@ -135,29 +136,57 @@ def saltation(old, u, row, g1, new) -> np.ndarray:
 
 
 class _Segments:
-    """The segments of a run, kept as their start states (t0, stuck set, q0, v0, sigma):
-    a segment's closed form is rebuilt from its start when asked for (the same arithmetic,
-    so the same values), so a long run holds O(n) numbers per segment, not its output maps."""
+    """The segments of a run, kept as the kernel's records of their starts (t0, stuck set,
+    q0, v0, sigma): a segment's closed form is rebuilt from its start when asked for (the
+    same arithmetic, so the same values), so a long run holds O(n) numbers per segment, not
+    its output maps."""
 
-    def __init__(self, system, modes):
-        self.system, self.modes, self.rec, self._recent = system, modes, [], {}
+    def __init__(self, system, modes, t0, stuck, q0, v0, sigma):
+        self.system, self.modes, self._recent = system, modes, {}
+        self.t0, self.stuck, self.q0, self.v0, self.sigma = t0, stuck, q0, v0, sigma
 
-    def append(self, seg):
-        self.rec.append((seg.t0, seg.mode.stuck, seg.q0, seg.v0, seg.sigma))
+    @property
+    def rec(self) -> list:
+        """(t0, stuck set, q0, v0, sigma) per segment."""
+        return [self._start(k) for k in range(len(self))]
+
+    def _start(self, k):
+        return (float(self.t0[k]), tuple(int(c) for c in np.flatnonzero(self.stuck[k])),
+                self.q0[k], self.v0[k], self.sigma[k])
 
     def __len__(self) -> int:
-        return len(self.rec)
+        return len(self.t0)
 
     def __getitem__(self, k):
         if k not in self._recent:
             if len(self._recent) >= 4:
                 self._recent.pop(next(iter(self._recent)))
-            t0, stuck, q0, v0, sigma = self.rec[k]
+            t0, stuck, q0, v0, sigma = self._start(k)
             self._recent[k] = self.modes(stuck).segment(self.system, t0, q0, v0, sigma)
         return self._recent[k]
 
     def starts(self) -> np.ndarray:
-        return np.array([r[0] for r in self.rec])
+        return self.t0
+
+
+class _Saltations:
+    """Per segment, the event that began it as (k_old, u, row, g1) for ``saltation`` (None
+    for the first): k_old the segment it ended, at u after that one's start, row the
+    triggering switching function's output row, g1 its rate."""
+
+    def __init__(self, segments, k_old, u, index, g1):
+        self.segments, self.k_old, self.u, self.index, self.g1 = segments, k_old, u, index, g1
+
+    def __len__(self) -> int:
+        return len(self.k_old)
+
+    def __getitem__(self, k):
+        k_old = int(self.k_old[k])
+        if k_old < 0:
+            return None
+        _t, stuck, _q, _v, sigma = self.segments._start(k_old)
+        rows = switching_rows(self.segments.system, stuck, sigma)[0]
+        return k_old, float(self.u[k]), rows[int(self.index[k])].copy(), float(self.g1[k])
 
 
 def _dense(segments, tq) -> np.ndarray:
@@ -173,125 +202,76 @@ def _dense(segments, tq) -> np.ndarray:
     return out.reshape((2, n) + tq.shape)
 
 
-class _Run:
-    """The event loop's state: the current mode and what was recorded."""
-
-    def __init__(self, system: System):
-        self.s = system
-        self.modes = ModeCache(system)
-        self.ev = []                       # (time, kind, contact, q, v)
-        self.segments = _Segments(system, self.modes)
-        self.saltations = []               # per segment: its event's (k_old, u, row, g1) or None
-        self.last = None                   # the segment resolve() ended on
-        self._functions = {}
-
-    # -- one segment's switching functions ----------------------------------------------
-    def functions(self, stuck, sigma):
-        """The switching functions of the mode (stuck, sigma), cached: (the mode's fixed
-        kernel arrays with their rows, consts, labels)."""
-        key = (stuck, tuple(sigma))
-        if key not in self._functions:
-            if len(self._functions) >= self.modes.size:         # bounded, as the modes
-                self._functions.pop(next(iter(self._functions)))
-            rows, consts, labels = self._functions_of(stuck, sigma)
-            self._functions[key] = (self.modes(stuck).switching_rows(self.s, rows), consts,
-                                    labels)
-        return self._functions[key]
-
-    def _functions_of(self, stuck, sigma):
-        """rows, consts, labels of g >= 0: sigma_c w_c (slipping), mu_c -+ phi_c (stuck)."""
-        s, n = self.s, self.s.n
-        k = len(stuck)
-        rows, consts, labels = [], [], []
-        for c in range(len(s.contacts)):
-            if c in stuck:
-                j = stuck.index(c)
-                for sgn in (-1.0, 1.0):
-                    r = np.zeros(3 * n + k)
-                    r[3 * n + j] = sgn
-                    rows.append(r)
-                    consts.append(s.static[c])
-                    labels.append((c, sgn))      # zero: phi = -sgn mu, slip to sgn
-            else:
-                r = np.zeros(3 * n + k)
-                r[n:2 * n] = sigma[c] * s.D[c]
-                rows.append(r)
-                consts.append(-sigma[c] * s.belts[c])
-                labels.append((c, 0.0))
-        return np.array(rows), np.array(consts), labels
-
-    def resolve(self, t, q, v, stuck, sigma, stick, release):
-        """The consistent mode at (t, q, v) after the contacts ``stick`` reached belt speed
-        and ``release`` (pairs contact, slip direction) reached their static limits;
-        records the events."""
-        s = self.s
-        before = (tuple(stuck), tuple(sigma))
-        stuck = sorted((set(stuck) | set(stick)) - {c for c, _ in release})
-        sigma = np.array(sigma, float)
-        for c in stick:
-            sigma[c] = 0.0
-        for c, d in release:                   # released: slip along the net force
-            sigma[c] = d
-        seen = set()
-        while True:
-            seg = self.modes(tuple(stuck)).segment(s, t, q, v, sigma)
-            y = seg.outputs(0.0)[:, 0]
-            phi, acc = y[3 * s.n:], y[2 * s.n:3 * s.n]
-            key = (tuple(stuck), tuple(sigma))
-            if key in seen:
-                break
-            seen.add(key)
-            excess = np.abs(phi) - s.static[stuck] if stuck else np.zeros(0)
-            tol = REL_TOL * (1.0 + s.static[stuck]) if stuck else np.zeros(0)
-            if excess.size and np.max(excess - tol) > 0:
-                j = int(np.argmax(excess - tol))
-                c = stuck.pop(j)
-                sigma[c] = -np.sign(phi[j])
-                continue
-            w = s.D @ v - s.belts
-            back = [c for c in range(len(s.contacts)) if c not in stuck
-                    and abs(w[c]) <= REL_TOL * (1.0 + abs(s.belts[c]) + np.abs(v).max())
-                    and sigma[c] * (s.D[c] @ acc) < 0]
-            if not back:
-                break
-            stuck = sorted(set(stuck) | set(back))
-            for c in back:
-                sigma[c] = 0.0
-        self._record(t, q, v, before, (tuple(stuck), tuple(sigma)))
-        self.last = seg
-        return tuple(stuck), sigma
-
-    def _record(self, t, q, v, before, after):
-        for c in range(len(self.s.contacts)):
-            was, now = c in before[0], c in after[0]
-            if was and not now:
-                kind = "stick-slip"
-            elif now and not was:
-                kind = "slip-stick"
-            elif not now and before[1][c] != after[1][c]:
-                kind = "reversal"
-            else:
-                continue
-            self.ev.append((t, kind, c, q.copy(), v.copy()))
+def switching_rows(system, stuck: tuple, sigma) -> tuple:
+    """rows, consts, labels of the switching functions g = rows . y + consts >= 0 of the
+    mode (stuck, sigma), in the kernel's order (``_kernels/ndof_loop.functions``): per
+    contact, stuck: mu_c -+ phi_c (labels (c, -1), (c, +1): zero means slip to that side);
+    slipping: sigma_c w_c (label (c, 0))."""
+    unsigned = contact_rows(system, stuck)
+    rows, consts, labels = [], [], []
+    for c in range(len(system.contacts)):
+        for sgn in ((-1.0, 1.0) if c in stuck else (0.0,)):
+            sign = sgn if sgn else sigma[c]
+            rows.append(sign * unsigned[c])
+            consts.append(system.static[c] if sgn else -sigma[c] * system.belts[c])
+            labels.append((c, sgn))
+    return np.array(rows), np.array(consts), labels
 
 
-def _values(k, u):
-    """Every switching function and its derivative at u (the kernel's own evaluation)."""
-    nf = k["p"].size
-    g, g1, z = np.empty(nf), np.empty(nf), np.empty(k["c0"].size)
-    evaluate(u, k["lam"], k["acoef"], k["p"], k["l"], k["P"], k["w"], k["modal"], k["A"],
-             k["L"], k["LA"], k["c0"], z, g, g1)
-    return g, g1
+class _Records:
+    """The kernel's record arrays (events and segments), grown on demand."""
+
+    def __init__(self, n: int, nc: int, size: int = 64):
+        self.ev = [np.empty(size), np.empty(size, np.int8), np.empty(size, np.int64),
+                   np.empty((size, n)), np.empty((size, n))]
+        self.seg = [np.empty(size), np.empty((size, nc), np.int8), np.empty((size, n)),
+                    np.empty((size, n)), np.empty((size, nc)), np.empty(size, np.int64),
+                    np.empty(size), np.empty(size, np.int64), np.empty(size)]
+
+    def grow(self, limit: int) -> None:
+        """Four times the records, at most ``limit`` (which the kernel never exceeds)."""
+        size = min(4 * len(self.ev[0]), limit)
+        assert size > len(self.ev[0]), "the kernel asked for records beyond its bound"
+        for lst in (self.ev, self.seg):
+            for j, a in enumerate(lst):
+                new = np.empty((size,) + a.shape[1:], a.dtype)
+                new[:len(a)] = a
+                lst[j] = new
 
 
-def _tangential_starts(at_zero, labels, g1, scale, fresh) -> set:
-    """The zeros in ``at_zero`` that are the start of a slip just released, not a stick.
-    Where the kinetic level at 0+ equals the static limit, a released contact leaves its
-    belt tangentially: w = 0 and w' = 0 at the release, w ~ c u^2 after it.  Such a zero,
-    not yet moving back (g' >= -ZERO_TOL scale), would stick the contact again at once and
-    release it again, forever at the same instant; it is skipped, as a touch is."""
-    return {j for j in at_zero if labels[j][1] == 0.0 and labels[j][0] in fresh
-            and g1[j] >= -ZERO_TOL * scale[j]}
+def _run(system, t0, t_end, q, v, max_events):
+    """The compiled event loop from (t0, q, v) to t_end (or a stop), building the modes it
+    meets: (records, counts, final stuck set, stop code, t reached, modes)."""
+    n, nc = system.n, len(system.contacts)
+    modes = ModeCache(system)
+    table = ModeTable(system, modes)
+    w = system.D @ v - system.belts
+    at_belt = np.array([abs(w[c]) <= REL_TOL * (1.0 + abs(system.belts[c]) + np.abs(v).max())
+                        for c in range(nc)], np.int8)
+    sigma = np.where(at_belt == 1, 0.0, np.sign(w))
+    fst = np.array([t0, 0.0])
+    ist = np.zeros(7, np.int64)
+    qs, vs, stuck, fresh = q.copy(), v.copy(), at_belt.copy(), np.zeros(nc, np.int8)
+    need = np.zeros(nc, np.int8)
+    sysa = (np.ascontiguousarray(system.D), system.belts, system.static, system.kinetic,
+            np.array([h.amplitude for h in system.forcing], float),
+            np.array([h.frequency for h in system.forcing], float),
+            np.array([h.phase for h in system.forcing], float),
+            np.array([h.dof for h in system.forcing], np.int64))
+    rec = _Records(n, nc)
+    limit = max_events + nc + 2      # events (and segments) a run can record at most
+    while True:
+        status = run_loop(fst, ist, qs, vs, sigma, stuck, fresh, t_end, max_events,
+                          MAX_STEPS, sysa, table.arrays(int(ist[I_CLOCK])), need,
+                          tuple(rec.ev), tuple(rec.seg))
+        if status == NEED_MODE:
+            table.add(need)
+        elif status == GROW:
+            rec.grow(limit)
+        else:
+            break
+    return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, int(ist[I_STOP]), float(fst[F_T]), \
+        modes
 
 
 def _start(system: System, q0, v0):
@@ -330,84 +310,26 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     max_events = check_count("max_events", max_events)
     sample_times(dt, t0 + transient, t_end, MAX_SAMPLES)      # refused before the run
     q, v = _start(system, q0, v0)
-    run = _Run(system)
-    w = system.D @ v - system.belts
-    at_belt = [c for c in range(len(system.contacts))
-               if abs(w[c]) <= REL_TOL * (1.0 + abs(system.belts[c]) + np.abs(v).max())]
-    sigma = np.where(np.isin(np.arange(len(w)), at_belt), 0.0, np.sign(w))
-    stuck, sigma = run.resolve(t0, q, v, tuple(at_belt), sigma, (), ())
-    run.ev = [e for e in run.ev if e[1] == "stick-slip"]     # a release at t0, as today
-    t, stop, u_start, grazes = t0, None, 0.0, 0
-    fresh = set(at_belt) - set(stuck)          # contacts whose slip begins with this segment
-    seg = ended = None
-    while t < t_end:
-        if seg is None:
-            seg = run.last
-            run.segments.append(seg)
-            run.saltations.append(ended)
-        fixed, consts, labels = run.functions(stuck, sigma)
-        rows = fixed["rows"]
-        k = seg.switching(fixed, consts)
-        status, u, i, _ = first_event(t, u_start, t_end - t, k["lam"], k["acoef"], k["p"],
-                                      k["l"], k["P"], k["w"], k["modal"], k["A"], k["L"],
-                                      k["LA"], k["LA2n"], k["mu"], k["window"], k["c0"],
-                                      MAX_STEPS)
-        if status == NO_EVENT:
-            t = t_end
-            break
-        if status != FOUND:
-            stop, t = "step limit", seg.t0 + u
-            break
-        t_ev = seg.t0 + u
-        y = seg.outputs(u)[:, 0]
-        q, v = y[:system.n], y[system.n:2 * system.n]
-        g, g1 = _values(k, u)
-        # functions at zero and not moving away from it switch together with i
-        at_zero = {j for j in range(len(g)) if g[j] <= ZERO_TOL * k["scale"][j]
-                   and g1[j] <= 0.0} | {i}
-        at_zero -= _tangential_starts(at_zero, labels, g1, k["scale"], fresh)
-        stick = sorted({labels[j][0] for j in at_zero if labels[j][1] == 0.0})
-        release = sorted({labels[j] for j in at_zero if labels[j][1] != 0.0})
-        n_before = len(run.ev)
-        new_stuck, new_sigma = run.resolve(t_ev, q, v, stuck, sigma, stick, release)
-        if (new_stuck, tuple(new_sigma)) == (stuck, tuple(sigma)):
-            # a touch without a switch (grazing): the same closed form goes on, searched
-            # again from just past the touch
-            grazes += 1
-            if grazes > 60:
-                stop, t = "step limit", t_ev
-                break
-            u_start = u + 2.0 ** grazes * 4e-16 * (1.0 + abs(t_ev))
-            continue
-        grazes = 0
-        ended = (len(run.segments) - 1, u, rows[i].copy(), g1[i])   # not a view: it would
-        # keep the whole cached row matrix alive
-        fresh = set(stuck) - set(new_stuck)
-        stuck, sigma, t, u_start, seg = new_stuck, new_sigma, t_ev, 0.0, None
-        if len(run.ev) >= max_events and len(run.ev) > n_before:
-            stop = "max_events reached"
-            break
-    if seg is None:
-        run.segments.append(run.last)
-        run.saltations.append(ended)
-    t_fin = t if stop else t_end
-    qf, vf = _dense(run.segments, np.array(t_fin))
-    return _result(system, run, t0 + transient, t_fin, qf, vf, stuck, stop, dt)
+    rec, n_ev, n_seg, stuck, stop, t_fin, modes = _run(system, t0, t_end, q, v, max_events)
+    segments = _Segments(system, modes, *(a[:n_seg] for a in rec.seg[:5]))
+    salt = _Saltations(segments, *(a[:n_seg] for a in rec.seg[5:]))
+    t_fin = t_fin if stop != STOP_NONE else t_end
+    qf, vf = _dense(segments, np.array(t_fin))
+    ev = [a[:n_ev] for a in rec.ev]
+    return _result(system, segments, salt, ev, t0 + transient, t_fin, qf, vf,
+                   tuple(int(c) for c in np.flatnonzero(stuck)), STOPS[stop], dt)
 
 
-def _result(system, run, t_keep, t_fin, qf, vf, stuck, stop, dt):
-    ev = [e for e in run.ev if e[0] >= t_keep]
-    n = system.n
-    events = SystemEvents(time=np.array([e[0] for e in ev]),
-                          kind=np.array([e[1] for e in ev], dtype="<U10"),
-                          contact=np.array([e[2] for e in ev], dtype=np.int64),
-                          q=np.array([e[3] for e in ev]).reshape(-1, n),
-                          v=np.array([e[4] for e in ev]).reshape(-1, n))
+def _result(system, segments, salt, ev, t_keep, t_fin, qf, vf, stuck, stop, dt):
+    t, kind, contact, q, v = ev
+    keep = t >= t_keep
+    events = SystemEvents(time=t[keep], kind=KINDS[kind[keep]], contact=contact[keep],
+                          q=q[keep], v=v[keep])
     ts = sample_times(dt, t_keep, t_fin, MAX_SAMPLES)
-    st = _dense(run.segments, ts) if ts.size else np.empty((2, n, 0))
+    st = _dense(segments, ts) if ts.size else np.empty((2, system.n, 0))
     return SystemTrajectory(events=events, t=ts, q=st[0].T, v=st[1].T,
                             final=(t_fin, qf, vf, stuck), stop_reason=stop, start=t_keep,
-                            _segments=run.segments, _saltations=run.saltations)
+                            _segments=segments, _saltations=salt)
 
 
 def as_system(model) -> System:

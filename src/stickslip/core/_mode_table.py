@@ -1,0 +1,112 @@
+"""The modes of an n-DOF system as arrays, for the compiled event loop.
+
+Each stuck set met is built once with ``core/_modes.py`` (``Mode``, through the run's
+``ModeCache``) and its constant arrays are written into one row of the kernel's table
+(``_kernels/ndof_loop.mode_views`` lays the row out: the same code reads it in the kernel).
+The table holds at most ``capacity`` modes (all 2^k where that is small); when it is full,
+the least recently used slot is overwritten (a mode met again is rebuilt with the same
+arithmetic, so a run's results do not depend on the capacity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._kernels.ndof_loop import mode_sizes, mode_views
+
+MIN_CAPACITY = 256      # slots kept at most (more when one event may visit more modes)
+
+
+def contact_rows(system, stuck: tuple) -> np.ndarray:
+    """Per contact, its unsigned switching row over the mode's outputs (q, q', q'', phi_S):
+    phi_j for a stuck contact (j its place in ``stuck``), d_c . q' for a slipping one."""
+    n, k = system.n, len(stuck)
+    rows = np.zeros((len(system.contacts), 3 * n + k))
+    for c in range(len(system.contacts)):
+        if c in stuck:
+            rows[c, 3 * n + stuck.index(c)] = 1.0
+        else:
+            rows[c, n:2 * n] = system.D[c]
+    return rows
+
+
+class ModeTable:
+    """The kernel's mode table of one run (arrays grown on demand up to ``capacity``)."""
+
+    def __init__(self, system, modes):
+        self.system, self.modes = system, modes
+        n, nc, nh = system.n, len(system.contacts), len(system.forcing)
+        self.fsize, self.csize = mode_sizes(n, nc, nh)
+        self.capacity = int(min(2 ** min(nc, 30), max(MIN_CAPACITY, modes.size, 4 * nc + 4)))
+        size = min(self.capacity, 8)
+        self.ftab = np.zeros((size, self.fsize))
+        self.ctab = np.zeros((size, self.csize), complex)
+        self.stuck = np.full((size, nc), -1, np.int8)       # -1: an empty slot
+        self.k = np.zeros(size, np.int64)
+        self.modal = np.zeros(size, np.int64)
+        self.mu = np.zeros(size)
+        self.window = np.zeros(size)
+        self.used = np.zeros(size, np.int64)
+        self.nslots = 0
+
+    def arrays(self, clock: int) -> tuple:
+        return (self.ftab, self.ctab, self.stuck, self.k, self.modal, self.mu, self.window,
+                self.used, self.nslots, clock)
+
+    def add(self, need: np.ndarray) -> None:
+        """Builds the stuck set ``need`` (0/1 per contact) into a free or the least recently
+        used slot."""
+        stuck = tuple(int(c) for c in np.flatnonzero(need))
+        if self.nslots < len(self.k):
+            slot = self.nslots
+            self.nslots += 1
+        elif self.nslots < self.capacity:
+            self._grow()
+            slot = self.nslots
+            self.nslots += 1
+        else:
+            slot = int(np.argmin(self.used))
+        self._pack(slot, stuck)
+        self.stuck[slot] = need
+
+    def _grow(self):
+        size = min(2 * len(self.k), self.capacity)
+        for name in ("ftab", "ctab", "stuck", "k", "modal", "mu", "window", "used"):
+            old = getattr(self, name)
+            new = np.full((size,) + old.shape[1:], -1 if name == "stuck" else 0, old.dtype)
+            new[:len(old)] = old
+            setattr(self, name, new)
+
+    def _pack(self, slot: int, stuck: tuple) -> None:
+        """Writes the mode ``stuck``'s arrays (``mode_views``' list) into ``slot``."""
+        s, mode = self.system, self.modes(stuck)
+        n, nc, nh, k = s.n, len(s.contacts), len(s.forcing), len(stuck)
+        (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
+         lam, V, Vinv, Rc, fLV, fH, _, _) = mode_views(self.ftab, self.ctab, slot, n, nc,
+                                                       nh, k)
+        yb = mode.Y @ mode.bS
+        Z[:], Y[:], LZ[:], Yb[:], Ds[:] = mode.Z, mode.Y, mode.LZ, yb, mode.Ds
+        Fl[:] = -s.K @ yb
+        CYb[:] = s.C @ yb
+        KY[:] = s.K @ mode.Y
+        A[:], Ainv[:], B[:] = mode.A, mode.Ainv, mode.B
+        p1[:] = -mode.Ainv @ (mode.B @ Fl)
+        Lt[:], Jt[:] = mode.Lz[2 * n:], mode.J[2 * n:]
+        rows = contact_rows(s, stuck)
+        fL[:] = rows @ mode.Lz
+        fLA[:] = fL @ mode.A if mode.m else 0.0
+        fLA2n[:] = np.linalg.norm(fLA @ mode.A, axis=1) if mode.m else 0.0
+        fJ[:] = rows @ mode.J
+        extra1 = np.concatenate([yb, np.zeros(2 * n + k)])
+        fp1[:] = rows @ (mode.Lz @ p1 + mode.J @ Fl + extra1)
+        fext[:] = rows[:, n:2 * n] @ yb
+        if mode.modal and mode.m:
+            lam[:], V[:], Vinv[:] = mode.lam, mode.V, mode.Vinv
+            fLV[:] = fL @ mode.V
+        for h, hm in enumerate(s.forcing):
+            Rc[h] = mode.R[h][:, hm.dof]
+            fH[:, h] = rows @ (mode.Lz @ Rc[h] + mode.J[:, hm.dof])
+        self.k[slot] = k
+        self.modal[slot] = int(mode.modal)
+        self.mu[slot] = float(getattr(mode, "mu", 0.0))
+        self.window[slot] = float(getattr(mode, "window", np.inf))
