@@ -39,9 +39,22 @@ STEP_LIMIT = 2  # max_steps safe steps without reaching u_max or an event
 _EPS = 2.220446049250313e-16
 
 
-@njit(cache=True)
-def expm_times(A, u, c0, out):
-    """out = e^{A u} c0 (Taylor series of e^{A u / 2^k} to rounding, squared k times)."""
+@njit(cache=True, _nrt=False)
+def _matmul(X, Y, out):
+    """out = X Y (square m x m; out distinct from X and Y)."""
+    m = X.shape[0]
+    for i in range(m):
+        for j in range(m):
+            s = 0.0
+            for r in range(m):
+                s += X[i, r] * Y[r, j]
+            out[i, j] = s
+
+
+@njit(cache=True, _nrt=False)
+def expm_times(A, u, c0, out, wk):
+    """out = e^{A u} c0 (Taylor series of e^{A u / 2^k} to rounding, squared k times);
+    wk: scratch of at least 3 m^2 floats (nothing is allocated)."""
     m = A.shape[0]
     nrm = 0.0
     for i in range(m):
@@ -55,24 +68,46 @@ def expm_times(A, u, c0, out):
         x *= 0.5
         k += 1
     h = u / 2.0 ** k
-    E = np.eye(m)
-    T = np.eye(m)
+    E = wk[:m * m].reshape((m, m))
+    T = wk[m * m:2 * m * m].reshape((m, m))
+    W = wk[2 * m * m:3 * m * m].reshape((m, m))
+    for i in range(m):
+        for j in range(m):
+            E[i, j] = 1.0 if i == j else 0.0
+            T[i, j] = E[i, j]
     for term in range(1, 30):
-        T = (T @ A) * (h / term)
-        E += T
-        if np.abs(T).max() <= 1e-18 * np.abs(E).max():
+        _matmul(T, A, W)
+        tmax = 0.0
+        emax = 0.0
+        for i in range(m):
+            for j in range(m):
+                T[i, j] = W[i, j] * (h / term)
+                E[i, j] += T[i, j]
+                tmax = max(tmax, abs(T[i, j]))
+                emax = max(emax, abs(E[i, j]))
+        if tmax <= 1e-18 * emax:
             break
     for _ in range(k):
-        E = E @ E
-    out[:] = E @ c0
+        _matmul(E, E, W)
+        for i in range(m):
+            for j in range(m):
+                E[i, j] = W[i, j]
+    for i in range(m):
+        s = 0.0
+        for j in range(m):
+            s += E[i, j] * c0[j]
+        out[i] = s
 
 
-@njit(cache=True)
-def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
-    """g_i(u) and g_i'(u) for every function; z = e^{A u} c0 on the safe path."""
+@njit(cache=True, _nrt=False, inline="always")
+def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk):
+    """g_i(u) and g_i'(u) for every function; z = e^{A u} c0 on the safe path.  e, eh:
+    scratch for e^{lam_j u} and e^{i w_h u} (sizes lam, w), wk for ``expm_times``: nothing
+    is allocated."""
     nf = g.size
     if modal:
-        e = np.exp(lam * u)
+        for j in range(lam.size):
+            e[j] = np.exp(lam[j] * u)
         for i in range(nf):
             s0 = 0.0
             s1 = 0.0
@@ -83,11 +118,12 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
             g[i] = s0
             g1[i] = s1
     else:
-        expm_times(A, u, c0, z)
+        expm_times(A, u, c0, z, wk)
         for i in range(nf):
             g[i] = np.dot(L[i], z)
             g1[i] = np.dot(LA[i], z)
-    eh = np.exp(1j * w * u)
+    for h in range(w.size):
+        eh[h] = np.exp(1j * w[h] * u)
     for i in range(nf):
         s0 = p[i] + l[i] * u
         s1 = l[i]
@@ -99,7 +135,7 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
         g1[i] += s1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
     """b_i >= |g_i''| on [u, u + window] (see the module text)."""
     nf = b.size
@@ -120,7 +156,7 @@ def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
             b[i] += LA2n[i] * zn
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _safe(g, g1, b):
     """The positive root of g + g1 h - b h^2 / 2 (g >= 0): no zero of g before it."""
     if g <= 0.0:
@@ -133,7 +169,7 @@ def _safe(g, g1, b):
     return (g1 + root) / b if b > 0.0 else np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _bracket(g, g1, b):
     """The smaller positive root of g + g1 h + b h^2 / 2 (inf if none): g <= 0 there."""
     if g1 >= 0.0:
@@ -145,24 +181,35 @@ def _bracket(g, g1, b):
 
 
 @njit(cache=True)
-def first_event(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu,
-                window, c0, max_steps):
+def search_work(nf, nz, nl, nh):
+    """The scratch arrays of ``search`` for nf functions (z: nz, e^{lam u}: nl, harmonics
+    nh): allocated once by a caller that searches many segments."""
+    return (np.empty(nz), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf),
+            np.empty(nf), np.empty(nf), np.empty(nl, np.complex128),
+            np.empty(nh, np.complex128), np.empty(3 * nz * nz))
+
+
+@njit(cache=True, _nrt=False)
+def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu, window,
+           c0, max_steps, work):
     """The first zero in (u_start, u_max] of the non-negative switching functions.
 
     Returns (status, u, index, steps).  At u_start a function with g <= 0 counts only if it
     is not moving away from zero (g' <= 0): a contact that has just switched starts at 0.
+    ``work``: ``search_work``'s arrays (at least as long as asked; the first p.size used).
     """
     nf = p.size
-    z = np.empty(c0.size)
-    g = np.empty(nf)
-    g1 = np.empty(nf)
-    b = np.empty(nf)
-    hs = np.empty(nf)
-    gl = np.empty(nf)
-    gl1 = np.empty(nf)
+    zw, gw, g1w, bw, hsw, glw, gl1w, e, eh, wk = work
+    z = zw[:c0.size]
+    g = gw[:nf]
+    g1 = g1w[:nf]
+    b = bw[:nf]
+    hs = hsw[:nf]
+    gl = glw[:nf]
+    gl1 = gl1w[:nf]
     u = u_start
     for step in range(max_steps):
-        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
         curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b)
         tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
         h = min(u_max - u, window)
@@ -188,19 +235,19 @@ def first_event(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2
                 lo_u = u + hs[i]
                 hi_u = u + up
                 return FOUND, _locate(i, lo_u, hi_u, t0, lam, acoef, p, l, P, w, modal, A,
-                                      L, LA, c0, z, gl, gl1), i, step
+                                      L, LA, c0, z, gl, gl1, e, eh, wk), i, step
         if first < 0 and h >= u_max - u:
             return NO_EVENT, u_max, -1, step
         u += h
     return STEP_LIMIT, u, -1, max_steps
 
 
-@njit(cache=True)
-def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1):
+@njit(cache=True, _nrt=False)
+def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk):
     """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi)) to rounding."""
-    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
     glo = g[i]
-    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
     ghi = g[i]
     if glo <= 0.0:
         return lo
@@ -213,7 +260,7 @@ def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1
         x = (lo * ghi - hi * glo) / (ghi - glo)          # secant (Illinois-weighted)
         if not (lo < x < hi):
             x = 0.5 * (lo + hi)
-        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1)
+        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
         gx = g[i]
         if gx > 0.0:
             lo, glo = x, gx

@@ -4,7 +4,7 @@ The loop is the one of ``core/simulate_system.py`` (its module text states the r
 the mode resolution); this is its compiled form.  Everything is arrays:
 
 * the mode table: one row of ``ftab`` (float) and ``ctab`` (complex) per built stuck set
-  (its ``slot``), the mode's constant arrays laid out by ``mode_views`` (the one layout,
+  (its ``slot``), the mode's constant arrays laid out by ``mode_offsets`` (the one layout,
   used by the Python side to fill a row and by the kernel to read it);  ``slot_stuck``
   (slots, contacts) marks its stuck contacts, ``slot_used`` the step it was last used at
   (so that the Python side may drop the least recently used one when the table is full);
@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .ndof import FOUND, NO_EVENT, evaluate, expm_times, first_event
+from .ndof import FOUND, NO_EVENT, evaluate, expm_times, search, search_work
 
 DONE = 0          # the run ended (its stop code is in ist[I_STOP])
 NEED_MODE = 1     # the stuck set ``need`` has no slot in the table
@@ -42,7 +42,7 @@ KIND_RELEASE = 1  # "stick-slip"
 KIND_REVERSAL = 2  # "reversal"
 
 # the integer state ist
-I_PHASE, I_GRAZES, I_NEV, I_NSEG, I_STOP, I_CLOCK, I_KEEP0 = range(7)
+I_PHASE, I_GRAZES, I_NEV, I_NSEG, I_STOP, I_CLOCK = range(6)
 # the float state fst
 F_T, F_USTART = range(2)
 
@@ -51,15 +51,18 @@ REL_TOL = 1e-11          # as core/simulate_system.py: forces/speeds within it a
 ZERO_TOL = 64 * 2.0 ** -52
 
 
-@njit(cache=True)
-def _take(row, at, size):
-    return row[at:at + size], at + size
+# a mode's float arrays, in the order of its table row (``mode_offsets``)
+(O_Z, O_Y, O_LZ, O_YB, O_FL, O_CYB, O_KY, O_DS, O_A, O_AINV, O_B, O_P1, O_LT, O_JT, O_FL_L,
+ O_FL_A, O_FL_A2N, O_FJ, O_FP1, O_FEXT) = range(20)
+# and its complex ones
+C_LAM, C_V, C_VINV, C_RC, C_FLV, C_FH = range(6)
 
 
-@njit(cache=True)
-def mode_views(ftab, ctab, slot, n, nc, nh, k):
-    """The arrays of the mode in ``slot`` (k stuck contacts, m = n - k free coordinates),
-    views into its table rows:
+@njit(cache=True, _nrt=False, inline="always")
+def mode_offsets(n, nc, nh, k, fo, co):
+    """Where each of the arrays of a mode with k stuck contacts (m = n - k free coordinates)
+    starts in its float (fo, 21 entries, fo[20] the length) and complex (co, 7) table rows;
+    each array is stored row-major:
 
     float: Z (n, m), Y (n, k), LZ (m, n), Yb = Y b_S (n), Fl = -K Y b_S (n), CYb = C Y b_S
     (n), KY (n, k), Ds (k, n), A, Ainv (2m, 2m), B (2m, n), p1 (2m), Lt, Jt (n + k, 2m / n:
@@ -71,61 +74,58 @@ def mode_views(ftab, ctab, slot, n, nc, nh, k):
     """
     m = n - k
     m2 = 2 * m
-    fr = ftab[slot]
-    cr = ctab[slot]
-    a = 0
-    Z, a = _take(fr, a, n * m)
-    Y, a = _take(fr, a, n * k)
-    LZ, a = _take(fr, a, m * n)
-    Yb, a = _take(fr, a, n)
-    Fl, a = _take(fr, a, n)
-    CYb, a = _take(fr, a, n)
-    KY, a = _take(fr, a, n * k)
-    Ds, a = _take(fr, a, k * n)
-    A, a = _take(fr, a, m2 * m2)
-    Ainv, a = _take(fr, a, m2 * m2)
-    B, a = _take(fr, a, m2 * n)
-    p1, a = _take(fr, a, m2)
-    Lt, a = _take(fr, a, (n + k) * m2)
-    Jt, a = _take(fr, a, (n + k) * n)
-    fL, a = _take(fr, a, nc * m2)
-    fLA, a = _take(fr, a, nc * m2)
-    fLA2n, a = _take(fr, a, nc)
-    fJ, a = _take(fr, a, nc * n)
-    fp1, a = _take(fr, a, nc)
-    fext, a = _take(fr, a, nc)
-    b = 0
-    lam, b = _take(cr, b, m2)
-    V, b = _take(cr, b, m2 * m2)
-    Vinv, b = _take(cr, b, m2 * m2)
-    Rc, b = _take(cr, b, nh * m2)
-    fLV, b = _take(cr, b, nc * m2)
-    fH, b = _take(cr, b, nc * nh)
-    return (Z.reshape((n, m)), Y.reshape((n, k)), LZ.reshape((m, n)), Yb, Fl, CYb,
-            KY.reshape((n, k)), Ds.reshape((k, n)), A.reshape((m2, m2)),
-            Ainv.reshape((m2, m2)), B.reshape((m2, n)), p1, Lt.reshape((n + k, m2)),
-            Jt.reshape((n + k, n)), fL.reshape((nc, m2)), fLA.reshape((nc, m2)), fLA2n,
-            fJ.reshape((nc, n)), fp1, fext, lam, V.reshape((m2, m2)),
-            Vinv.reshape((m2, m2)), Rc.reshape((nh, m2)), fLV.reshape((nc, m2)),
-            fH.reshape((nc, nh)), a, b)
+    fo[0] = 0
+    fo[1] = fo[0] + n * m
+    fo[2] = fo[1] + n * k
+    fo[3] = fo[2] + m * n
+    fo[4] = fo[3] + n
+    fo[5] = fo[4] + n
+    fo[6] = fo[5] + n
+    fo[7] = fo[6] + n * k
+    fo[8] = fo[7] + k * n
+    fo[9] = fo[8] + m2 * m2
+    fo[10] = fo[9] + m2 * m2
+    fo[11] = fo[10] + m2 * n
+    fo[12] = fo[11] + m2
+    fo[13] = fo[12] + (n + k) * m2
+    fo[14] = fo[13] + (n + k) * n
+    fo[15] = fo[14] + nc * m2
+    fo[16] = fo[15] + nc * m2
+    fo[17] = fo[16] + nc
+    fo[18] = fo[17] + nc * n
+    fo[19] = fo[18] + nc
+    fo[20] = fo[19] + nc
+    co[0] = 0
+    co[1] = co[0] + m2
+    co[2] = co[1] + m2 * m2
+    co[3] = co[2] + m2 * m2
+    co[4] = co[3] + nh * m2
+    co[5] = co[4] + nc * m2
+    co[6] = co[5] + nc * nh
 
 
 @njit(cache=True)
 def mode_sizes(n, nc, nh):
     """The float and complex row lengths the largest mode needs (over k = 0 .. nc)."""
+    fo = np.empty(21, np.int64)
+    co = np.empty(7, np.int64)
     fmax = 0
     cmax = 0
     for k in range(nc + 1):
-        m, m2 = n - k, 2 * (n - k)
-        f = (n * m + n * k + m * n + 3 * n + n * k + k * n + 2 * m2 * m2 + m2 * n + m2
-             + (n + k) * m2 + (n + k) * n + 2 * nc * m2 + nc + nc * n + 2 * nc)
-        c = m2 + 2 * m2 * m2 + nh * m2 + nc * m2 + nc * nh
-        fmax = max(fmax, f)
-        cmax = max(cmax, c)
+        mode_offsets(n, nc, nh, k, fo, co)
+        fmax = max(fmax, fo[20])
+        cmax = max(cmax, co[6])
     return fmax, cmax
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
+def _copy(dst, src):
+    """dst[:] = src, element by element (a slice assignment may allocate a temporary)."""
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def find_slot(stuck, slot_stuck, nslots):
     """The slot of the stuck set ``stuck`` (0/1 per contact), or -1."""
     nc = stuck.size
@@ -140,67 +140,63 @@ def find_slot(stuck, slot_stuck, nslots):
     return -1
 
 
-@njit(cache=True)
-def segment_core(mv, n, nc, nh, k, stk, modal, t0, q0, v0, sigma, D, kinetic, amp, freq,
-                 phase, hdof, c0, av, p0, Fc, Fhs, s0):
-    """The segment starting at (t0, q0, v0) with slip directions sigma in the mode ``mv``:
-    s0 = D_S q0, the constant force Fc, the harmonics' complex amplitudes Fhs at t0, the
-    particular solution's p0, c0 = z0 - z_p(0) and (modal path) av = V^-1 c0.
-    (The closed form of ``core/_modes.py``'s ``Segment``.)"""
-    (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-     lam, V, Vinv, Rc, fLV, fH, _, _) = mv
+@njit(cache=True, _nrt=False, inline="always")
+def segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t0, q0, v0, sigma, D, kinetic, amp,
+                 freq, phase, c0, av, p0, Fc, Fhs, s0):
+    """The segment starting at (t0, q0, v0) with slip directions sigma in the mode (fr, cr)
+    (its table rows, laid out by fo, co): s0 = D_S q0, the constant force Fc, the
+    harmonics' complex amplitudes Fhs at t0, the particular solution's p0, c0 = z0 - z_p(0)
+    and (modal path) av = V^-1 c0.  (The closed form of ``core/_modes.py``'s ``Segment``.)"""
     m = n - k
     m2 = 2 * m
     for j in range(k):
         s = 0.0
         for i in range(n):
-            s += Ds[j, i] * q0[i]
+            s += fr[fo[O_DS] + j * n + i] * q0[i]
         s0[j] = s
     for i in range(n):
-        f = -CYb[i]
+        f = -fr[fo[O_CYB] + i]
         for c in range(nc):
             f -= D[c, i] * (kinetic[c] * sigma[c])
         for j in range(k):
-            f -= KY[i, j] * s0[j]
+            f -= fr[fo[O_KY] + i * k + j] * s0[j]
         Fc[i] = f
     for h in range(nh):
         Fhs[h] = amp[h] * np.exp(1j * (phase[h] + freq[h] * t0))
     for r in range(m2):
-        s = p1[r]
+        s = fr[fo[O_P1] + r]
         for j in range(n):
-            s -= B[r, j] * Fc[j]
+            s -= fr[fo[O_B] + r * n + j] * Fc[j]
         c0[r] = s                           # p1 - B Fc, then p0 = Ainv (p1 - B Fc)
     for r in range(m2):
         s = 0.0
         for j in range(m2):
-            s += Ainv[r, j] * c0[j]
+            s += fr[fo[O_AINV] + r * m2 + j] * c0[j]
         p0[r] = s
     for r in range(m):
         s = 0.0
         sv = 0.0
         for i in range(n):
-            s += LZ[r, i] * q0[i]
-            sv += LZ[r, i] * v0[i]
+            s += fr[fo[O_LZ] + r * n + i] * q0[i]
+            sv += fr[fo[O_LZ] + r * n + i] * v0[i]
         c0[r] = s
         c0[m + r] = sv
     for r in range(m2):
         zp = p0[r]
         for h in range(nh):
-            zp += (Rc[h, r] * Fhs[h]).real
+            zp += (cr[co[C_RC] + h * m2 + r] * Fhs[h]).real
         c0[r] -= zp
     if modal:
         for r in range(m2):
             s = 0j
             for j in range(m2):
-                s += Vinv[r, j] * c0[j]
+                s += cr[co[C_VINV] + r * m2 + j] * c0[j]
             av[r] = s
 
 
-@njit(cache=True)
-def _z_at(mv, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z):
+@njit(cache=True, _nrt=False, inline="always")
+def _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk):
     """z(u) = e^{A u} c0 + p0 + p1 u + Re sum_h Rc_h Fhs_h e^{i w_h u} (2m)."""
-    (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-     lam, V, Vinv, Rc, fLV, fH, _, _) = mv
     m2 = 2 * (n - k)
     if m2 == 0:
         return
@@ -208,79 +204,72 @@ def _z_at(mv, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z):
         for r in range(m2):
             s = 0.0
             for j in range(m2):
-                s += (V[r, j] * (av[j] * np.exp(lam[j] * u))).real
+                s += (cr[co[C_V] + r * m2 + j] * (av[j] * np.exp(cr[co[C_LAM] + j] * u))).real
             z[r] = s
     else:
-        expm_times(A, u, c0, z)
+        A = fr[fo[O_A]:fo[O_A] + m2 * m2].reshape((m2, m2))
+        expm_times(A, u, c0[:m2], z[:m2], wk)
     for r in range(m2):
-        s = p0[r] + p1[r] * u
+        s = p0[r] + fr[fo[O_P1] + r] * u
         for h in range(nh):
-            s += (Rc[h, r] * (Fhs[h] * np.exp(1j * freq[h] * u))).real
+            s += (cr[co[C_RC] + h * m2 + r] * (Fhs[h] * np.exp(1j * freq[h] * u))).real
         z[r] += s
 
 
-@njit(cache=True)
-def state_at(mv, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v):
+@njit(cache=True, _nrt=False, inline="always")
+def state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v, wk):
     """q, v at u after the segment's start: q = Z r + Y (s0 + b_S u), v = Z r' + Y b_S."""
-    (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-     lam, V, Vinv, Rc, fLV, fH, _, _) = mv
     m = n - k
-    _z_at(mv, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z)
+    _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk)
     for i in range(n):
-        sq = Yb[i] * u
+        sq = fr[fo[O_YB] + i] * u
         for j in range(k):
-            sq += Y[i, j] * s0[j]
-        sv = Yb[i]
+            sq += fr[fo[O_Y] + i * k + j] * s0[j]
+        sv = fr[fo[O_YB] + i]
         for r in range(m):
-            sq += Z[i, r] * z[r]
-            sv += Z[i, r] * z[m + r]
+            sq += fr[fo[O_Z] + i * m + r] * z[r]
+            sv += fr[fo[O_Z] + i * m + r] * z[m + r]
         q[i] = sq
         v[i] = sv
 
 
-@njit(cache=True)
-def accel_forces_at0(mv, n, k, modal, freq, amp_re, hdof, nh, c0, av, p0, Fc, Fhs, z, out):
+@njit(cache=True, _nrt=False, inline="always")
+def accel_forces_at0(fr, cr, fo, co, n, k, modal, freq, F0, hdof, nh, c0, av, p0, Fc, Fhs,
+                     z, out, wk):
     """The outputs q'' (n) and phi_S (k) at the segment's start: Lt z(0) + Jt F(0), with
-    F(0) = Fc + Re Fhs_h at each harmonic's coordinate (amp_re: scratch, n)."""
-    (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-     lam, V, Vinv, Rc, fLV, fH, _, _) = mv
+    F(0) = Fc + Re Fhs_h at each harmonic's coordinate (F0: scratch, n)."""
     m2 = 2 * (n - k)
-    _z_at(mv, n, k, modal, 0.0, freq, nh, c0, av, p0, Fhs, z)
+    _z_at(fr, cr, fo, co, n, k, modal, 0.0, freq, nh, c0, av, p0, Fhs, z, wk)
     for j in range(n):
-        amp_re[j] = Fc[j]
+        F0[j] = Fc[j]
     for h in range(nh):
-        amp_re[hdof[h]] += Fhs[h].real
+        F0[hdof[h]] += Fhs[h].real
     for r in range(n + k):
         s = 0.0
         for j in range(m2):
-            s += Lt[r, j] * z[j]
+            s += fr[fo[O_LT] + r * m2 + j] * z[j]
         for j in range(n):
-            s += Jt[r, j] * amp_re[j]
+            s += fr[fo[O_JT] + r * n + j] * F0[j]
         out[r] = s
 
 
-@njit(cache=True)
-def functions(mv, n, nc, nh, k, stk_of, sigma, static, belts, modal, c0, av, p0, Fc, Fhs,
-              acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s):
-    """The segment's switching functions g >= 0, in the order of ``_Run._functions_of``:
-    per contact, stuck (position j in the stuck list): g = mu_s -+ phi_j (two functions,
-    sign -1 then +1); slipping: g = sigma_c (d_c . q' - b_c).  Fills the kernel arrays
-    of ``first_event`` (rows of the functions) and each one's scale; returns their number."""
-    (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-     lam, V, Vinv, Rc, fLV, fH, _, _) = mv
+@njit(cache=True, _nrt=False, inline="always")
+def functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sigma, static, belts, modal, c0, av,
+              p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s):
+    """The segment's switching functions g >= 0, in the order of ``switching_rows`` of
+    ``core/simulate_system.py``: per contact, stuck (place j in the stuck list): g = mu_s
+    -+ phi_j (two functions, sign -1 then +1); slipping: g = sigma_c (d_c . q' - b_c).
+    Fills the arrays of ``search`` (rows of the functions) and each one's scale."""
     m2 = 2 * (n - k)
     nl = m2 if modal else 0
     i = 0
     for c in range(nc):
-        base = fext[c]
+        base = fr[fo[O_FEXT] + c]
         for r in range(m2):
-            base += fL[c, r] * p0[r]
+            base += fr[fo[O_FL_L] + c * m2 + r] * p0[r]
         for j in range(n):
-            base += fJ[c, j] * Fc[j]
-        if stk_of[c] >= 0:
-            nsig = 2
-        else:
-            nsig = 1
+            base += fr[fo[O_FJ] + c * n + j] * Fc[j]
+        nsig = 2 if stk_of[c] >= 0 else 1
         for t in range(nsig):
             if stk_of[c] >= 0:
                 sg = -1.0 if t == 0 else 1.0
@@ -292,25 +281,25 @@ def functions(mv, n, nc, nh, k, stk_of, sigma, static, belts, modal, c0, av, p0,
                 lab_s[i] = 0.0
             lab_c[i] = c
             p[i] = sg * base + const
-            l[i] = sg * fp1[c]
+            l[i] = sg * fr[fo[O_FP1] + c]
             sc = abs(p[i])
             for h in range(nh):
-                P[i, h] = sg * (fH[c, h] * Fhs[h])
+                P[i, h] = sg * (cr[co[C_FH] + c * nh + h] * Fhs[h])
                 sc += abs(P[i, h])
             for r in range(nl):
-                acoef[i, r] = sg * (fLV[c, r] * av[r])
+                acoef[i, r] = sg * (cr[co[C_FLV] + c * m2 + r] * av[r])
                 sc += abs(acoef[i, r])
             for r in range(m2):
-                L[i, r] = sg * fL[c, r]
-                LA[i, r] = sg * fLA[c, r]
+                L[i, r] = sg * fr[fo[O_FL_L] + c * m2 + r]
+                LA[i, r] = sg * fr[fo[O_FL_A] + c * m2 + r]
                 sc += abs(L[i, r]) * abs(c0[r])
-            LA2n[i] = fLA2n[c]
+            LA2n[i] = fr[fo[O_FL_A2N] + c]
             scale[i] = sc
             i += 1
     return i
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _stuck_list(stuck, stk, stk_of):
     """The stuck contacts in increasing order (stk) and each contact's place there
     (stk_of, -1 if slipping); returns their number k."""
@@ -325,7 +314,7 @@ def _stuck_list(stuck, stk, stk_of):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _record(t, q, v, stuck, sigma, ns, nsig, only_release, ev_t, ev_kind, ev_c, ev_q,
             ev_v, at):
     """The events of the change (stuck, sigma) -> (ns, nsig), one per contact that changed,
@@ -345,14 +334,15 @@ def _record(t, q, v, stuck, sigma, ns, nsig, only_release, ev_t, ev_kind, ev_c, 
         ev_t[at + cnt] = t
         ev_kind[at + cnt] = kind
         ev_c[at + cnt] = c
-        ev_q[at + cnt, :] = q
-        ev_v[at + cnt, :] = v
+        _copy(ev_q[at + cnt], q)
+        _copy(ev_v[at + cnt], v)
         cnt += 1
     return cnt
 
 
-@njit(cache=True)
-def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, nsig, need):
+@njit(cache=True, _nrt=False)
+def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, nsig, need,
+             wk):
     """The consistent mode (ns, nsig) at (t, q, v) after the contacts ``stick`` reached belt
     speed and ``release`` (slip direction rdir) their static limits: the rules of
     ``core/simulate_system.py``'s module text.  Returns NEED_MODE (``need`` the stuck set
@@ -360,7 +350,7 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
     D, belts, static, kinetic, amp, freq, phase, hdof = sysa
     ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window, slot_used, nslots, \
         clock = tab
-    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg) = work
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = work
     n, nc, nh = q.size, stuck.size, freq.size
     for c in range(nc):
         ns[c] = 1 if (stuck[c] or stick[c]) and not release[c] else 0
@@ -372,16 +362,17 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
     for _ in range(MAX_RESOLVE):
         slot = find_slot(ns, slot_stuck, nslots)
         if slot < 0:
-            need[:] = ns
+            _copy(need, ns)
             return NEED_MODE
         slot_used[slot] = clock
         k = _stuck_list(ns, stk, stk_of)
         modal = slot_modal[slot] != 0
-        mv = mode_views(ftab, ctab, slot, n, nc, nh, k)
-        segment_core(mv, n, nc, nh, k, stk, modal, t, q, v, nsig, D, kinetic, amp, freq,
-                     phase, hdof, c0, av, p0, Fc, Fhs, s0)
-        accel_forces_at0(mv, n, k, modal, freq, scratch, hdof, nh, c0, av, p0, Fc, Fhs, z,
-                         out)
+        mode_offsets(n, nc, nh, k, fo, co)
+        fr, cr = ftab[slot], ctab[slot]
+        segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, q, v, nsig, D, kinetic, amp,
+                     freq, phase, c0, av, p0, Fc, Fhs, s0)
+        accel_forces_at0(fr, cr, fo, co, n, k, modal, freq, scratch, hdof, nh, c0, av, p0,
+                         Fc, Fhs, z, out, wk)
         again = False
         for e in range(nseen):
             same = True
@@ -394,8 +385,8 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
                 break
         if again:
             break
-        seen_st[nseen, :] = ns
-        seen_sg[nseen, :] = nsig
+        _copy(seen_st[nseen], ns)
+        _copy(seen_sg[nseen], nsig)
         nseen += 1
         # the worst excess of a needed force above its static limit is released first
         worst = -1
@@ -438,57 +429,56 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
     """Runs the event loop from the state (fst, ist, qs, vs, sig, stuck, fresh) to t_end, a
     stop, or a return to the caller (NEED_MODE, GROW); the state is updated at every
     committed segment.  ist[I_PHASE] = 0: the start's mode is not resolved yet (a release
-    at the start is its only event)."""
+    at the start is its only event).  (Allocates the scratch arrays; ``_loop`` runs.)"""
+    n, nc, nh = qs.size, stuck.size, sysa[5].size
+    return _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sysa,
+                 tab, need, evs, segs, _segment_work(n, nc, nh), _segment_work(n, nc, nh),
+                 _function_work(n, nc, nh), search_work(2 * nc, 2 * n, 2 * n, nh))
+
+
+@njit(cache=True)
+def _segment_work(n, nc, nh):
+    """Scratch of one segment's closed form and of the mode resolution."""
+    m2max = 2 * n
+    return (np.empty(nc, np.int64), np.empty(nc, np.int64), np.empty(m2max),
+            np.empty(m2max, np.complex128), np.empty(m2max), np.empty(n),
+            np.empty(nh, np.complex128), np.empty(nc), np.empty(m2max), np.empty(n + nc),
+            np.empty(n), np.empty((MAX_RESOLVE, nc), np.int8), np.empty((MAX_RESOLVE, nc)),
+            np.empty(21, np.int64), np.empty(7, np.int64))
+
+
+@njit(cache=True)
+def _function_work(n, nc, nh):
+    """Scratch of the switching functions and of one event's bookkeeping."""
+    nfmax, m2max = 2 * nc, 2 * n
+    return (np.empty(nfmax * m2max, np.complex128), np.empty(nfmax * nh, np.complex128),
+            np.empty(nfmax * m2max), np.empty(nfmax * m2max), np.empty(nfmax),
+            np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.empty(nfmax, np.int64),
+            np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.zeros(nc, np.int8),
+            np.zeros(nc, np.int8), np.zeros(nc), np.empty(nc, np.int8), np.empty(nc),
+            np.empty(n), np.empty(n))
+
+
+@njit(cache=True, _nrt=False)
+def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sysa, tab,
+          need, evs, segs, cur, work, fwork, swork):
+    """``run_loop``'s body: allocates nothing (compiled without reference counting)."""
     D, belts, static, kinetic, amp, freq, phase, hdof = sysa
     ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window, slot_used, nslots, \
         clock = tab
     ev_t, ev_kind, ev_c, ev_q, ev_v = evs
-    sg_t, sg_stuck, sg_q, sg_v, sg_sig, sl_k, sl_u, sl_i, sl_g1 = segs
+    sg_t = segs[0]
     n, nc, nh = qs.size, stuck.size, freq.size
-    nfmax = 2 * nc
-    m2max = 2 * n
-    stk = np.empty(nc, np.int64)
-    stk_of = np.empty(nc, np.int64)
-    c0 = np.empty(m2max)
-    av = np.empty(m2max, np.complex128)
-    p0 = np.empty(m2max)
-    Fc = np.empty(n)
-    Fhs = np.empty(nh, np.complex128)
-    s0 = np.empty(nc)
-    z = np.empty(m2max)
-    out = np.empty(n + nc)
-    scratch = np.empty(n)
-    seen_st = np.empty((MAX_RESOLVE, nc), np.int8)
-    seen_sg = np.empty((MAX_RESOLVE, nc))
-    work = (np.empty(nc, np.int64), np.empty(nc, np.int64), np.empty(m2max),
-            np.empty(m2max, np.complex128), np.empty(m2max), np.empty(n),
-            np.empty(nh, np.complex128), np.empty(nc), np.empty(m2max), np.empty(n + nc),
-            scratch, seen_st, seen_sg)
-    acoef_b = np.empty(nfmax * m2max, np.complex128)
-    P_b = np.empty(nfmax * nh, np.complex128)
-    L_b = np.empty(nfmax * m2max)
-    LA_b = np.empty(nfmax * m2max)
-    p = np.empty(nfmax)
-    l = np.empty(nfmax)
-    LA2n = np.empty(nfmax)
-    scale = np.empty(nfmax)
-    lab_c = np.empty(nfmax, np.int64)
-    lab_s = np.empty(nfmax)
-    g = np.empty(nfmax)
-    g1 = np.empty(nfmax)
-    stick = np.zeros(nc, np.int8)
-    release = np.zeros(nc, np.int8)
-    rdir = np.zeros(nc)
-    ns = np.empty(nc, np.int8)
-    nsig = np.empty(nc)
-    q = np.empty(n)
-    v = np.empty(n)
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = cur
+    (acoef_b, P_b, L_b, LA_b, p, l, LA2n, scale, lab_c, lab_s, g, g1, stick, release, rdir,
+     ns, nsig, q, v) = fwork
+    wk = swork[9]
     cap_ev, cap_sg = ev_t.size, sg_t.size
     if ist[I_PHASE] == 0:
         if ist[I_NEV] + nc > cap_ev or ist[I_NSEG] + 1 > cap_sg:
             return GROW
         st = _resolve(fst[F_T], qs, vs, stuck, sig, stick, release, rdir, sysa, tab, work,
-                      ns, nsig, need)
+                      ns, nsig, need, wk)
         if st == NEED_MODE:
             return NEED_MODE
         ist[I_NEV] += _record(fst[F_T], qs, vs, stuck, sig, ns, nsig, True, ev_t, ev_kind,
@@ -506,7 +496,7 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
             return GROW
         slot = find_slot(stuck, tab[2], nslots)
         if slot < 0:
-            need[:] = stuck
+            _copy(need, stuck)
             return NEED_MODE
         ist[I_CLOCK] += 1
         slot_used[slot] = ist[I_CLOCK]
@@ -514,22 +504,23 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
         modal = slot_modal[slot] != 0
         m2 = 2 * (n - k)
         nl = m2 if modal else 0
-        mv = mode_views(ftab, ctab, slot, n, nc, nh, k)
-        segment_core(mv, n, nc, nh, k, stk, modal, t, qs, vs, sig, D, kinetic, amp, freq,
-                     phase, hdof, c0, av, p0, Fc, Fhs, s0)
+        mode_offsets(n, nc, nh, k, fo, co)
+        fr, cr = ftab[slot], ctab[slot]
+        segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp,
+                     freq, phase, c0, av, p0, Fc, Fhs, s0)
         nf = nc + k
         acoef = acoef_b[:nf * nl].reshape((nf, nl))
         P = P_b[:nf * nh].reshape((nf, nh))
         L = L_b[:nf * m2].reshape((nf, m2))
         LA = LA_b[:nf * m2].reshape((nf, m2))
-        functions(mv, n, nc, nh, k, stk_of, sig, static, belts, modal, c0, av, p0, Fc, Fhs,
-                  acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s)
-        lam = mv[20][:nl]
-        A = mv[8]
+        functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sig, static, belts, modal, c0, av,
+                  p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s)
+        lam = cr[co[C_LAM]:co[C_LAM] + nl]
+        A = fr[fo[O_A]:fo[O_A] + m2 * m2].reshape((m2, m2))
         c0m = c0[:m2]
-        status, u, i, _ = first_event(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf],
-                                      l[:nf], P, freq, modal, A, L, LA, LA2n[:nf],
-                                      slot_mu[slot], slot_window[slot], c0m, max_steps)
+        status, u, i, _ = search(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf], l[:nf], P,
+                                 freq, modal, A, L, LA, LA2n[:nf], slot_mu[slot],
+                                 slot_window[slot], c0m, max_steps, swork)
         if status == NO_EVENT:
             fst[F_T] = t_end
             break
@@ -538,11 +529,11 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
             fst[F_T] = t + u
             return DONE
         t_ev = t + u
-        state_at(mv, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v)
+        state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v, wk)
         gg = g[:nf]
         gg1 = g1[:nf]
         evaluate(u, lam, acoef, p[:nf], l[:nf], P, freq, modal, A, L, LA, c0m, z[:m2], gg,
-                 gg1)
+                 gg1, swork[7], swork[8], wk)
         # functions at zero and not moving away switch together with i; a slip just
         # released that leaves its belt tangentially is not a stick (_tangential_starts)
         for c in range(nc):
@@ -562,7 +553,7 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
         tab_now = (ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window,
                    slot_used, nslots, ist[I_CLOCK])
         st = _resolve(t_ev, q, v, stuck, sig, stick, release, rdir, sysa, tab_now, work,
-                      ns, nsig, need)
+                      ns, nsig, need, wk)
         if st == NEED_MODE:
             return NEED_MODE
         same = True
@@ -589,8 +580,8 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
             fresh[c] = 1 if stuck[c] and not ns[c] else 0
             stuck[c] = ns[c]
             sig[c] = nsig[c]
-        qs[:] = q
-        vs[:] = v
+        _copy(qs, q)
+        _copy(vs, v)
         fst[F_T] = t_ev
         fst[F_USTART] = 0.0
         if ist[I_NEV] >= max_events and ist[I_NEV] > n_before:
@@ -599,17 +590,17 @@ def run_loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, 
     return DONE
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _append_segment(segs, at, t, ns, q, v, nsig, k_old, u, i, g1):
     """Segment record ``at``: its start and the saltation data (k_old: the segment the
     event ended, -1 for the first; u: its time there; i: the triggering function; g1: its
     rate)."""
     sg_t, sg_stuck, sg_q, sg_v, sg_sig, sl_k, sl_u, sl_i, sl_g1 = segs
     sg_t[at] = t
-    sg_stuck[at, :] = ns
-    sg_q[at, :] = q
-    sg_v[at, :] = v
-    sg_sig[at, :] = nsig
+    _copy(sg_stuck[at], ns)
+    _copy(sg_q[at], q)
+    _copy(sg_v[at], v)
+    _copy(sg_sig[at], nsig)
     sl_k[at] = k_old
     sl_u[at] = u
     sl_i[at] = i

@@ -2,7 +2,7 @@
 
 Each stuck set met is built once with ``core/_modes.py`` (``Mode``, through the run's
 ``ModeCache``) and its constant arrays are written into one row of the kernel's table
-(``_kernels/ndof_loop.mode_views`` lays the row out: the same code reads it in the kernel).
+(``_kernels/ndof_loop.mode_offsets`` lays the row out: the same code reads it in the kernel).
 The table holds at most ``capacity`` modes (all 2^k where that is small); when it is full,
 the least recently used slot is overwritten (a mode met again is rebuilt with the same
 arithmetic, so a run's results do not depend on the capacity).
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernels.ndof_loop import mode_sizes, mode_views
+from .._kernels.ndof_loop import mode_offsets, mode_sizes
 
 MIN_CAPACITY = 256      # slots kept at most (more when one event may visit more modes)
 
@@ -28,6 +28,19 @@ def contact_rows(system, stuck: tuple) -> np.ndarray:
         else:
             rows[c, n:2 * n] = system.D[c]
     return rows
+
+
+def mode_views(frow, crow, n: int, nc: int, nh: int, k: int) -> list:
+    """The arrays of ``mode_offsets``' list as views into a mode's table rows."""
+    m2 = 2 * (n - k)
+    fo, co = np.empty(21, np.int64), np.empty(7, np.int64)
+    mode_offsets(n, nc, nh, k, fo, co)
+    fshapes = [(n, n - k), (n, k), (n - k, n), (n,), (n,), (n,), (n, k), (k, n), (m2, m2),
+               (m2, m2), (m2, n), (m2,), (n + k, m2), (n + k, n), (nc, m2), (nc, m2), (nc,),
+               (nc, n), (nc,), (nc,)]
+    cshapes = [(m2,), (m2, m2), (m2, m2), (nh, m2), (nc, m2), (nc, nh)]
+    return ([frow[fo[i]:fo[i + 1]].reshape(sh) for i, sh in enumerate(fshapes)]
+            + [crow[co[i]:co[i + 1]].reshape(sh) for i, sh in enumerate(cshapes)])
 
 
 class ModeTable:
@@ -82,8 +95,7 @@ class ModeTable:
         s, mode = self.system, self.modes(stuck)
         n, nc, nh, k = s.n, len(s.contacts), len(s.forcing), len(stuck)
         (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
-         lam, V, Vinv, Rc, fLV, fH, _, _) = mode_views(self.ftab, self.ctab, slot, n, nc,
-                                                       nh, k)
+         lam, V, Vinv, Rc, fLV, fH) = mode_views(self.ftab[slot], self.ctab[slot], n, nc, nh, k)
         yb = mode.Y @ mode.bS
         Z[:], Y[:], LZ[:], Yb[:], Ds[:] = mode.Z, mode.Y, mode.LZ, yb, mode.Ds
         Fl[:] = -s.K @ yb
