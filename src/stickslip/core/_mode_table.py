@@ -5,10 +5,14 @@ Each stuck set met is built once with ``core/_modes.py`` (``Mode``, through the 
 (``_kernels/ndof_loop.mode_offsets`` lays the row out: the same code reads it in the kernel).
 The table holds at most ``capacity`` modes (all 2^k where that is small); when it is full,
 the least recently used slot is overwritten (a mode met again is rebuilt with the same
-arithmetic, so a run's results do not depend on the capacity).
+arithmetic, so a run's results do not depend on the capacity).  One table serves every run
+of a system (``table_of``): a map iterated period by period builds its modes once.
 """
 
 from __future__ import annotations
+
+import threading
+import weakref
 
 import numpy as np
 
@@ -43,14 +47,27 @@ def mode_views(frow, crow, n: int, nc: int, nh: int, k: int) -> list:
             + [crow[co[i]:co[i + 1]].reshape(sh) for i, sh in enumerate(cshapes)])
 
 
-class ModeTable:
-    """The kernel's mode table of one run (arrays grown on demand up to ``capacity``)."""
+_TABLES = weakref.WeakKeyDictionary()      # system -> its ModeTable, while it lives
+_LOCK = threading.Lock()
 
-    def __init__(self, system, modes):
-        self.system, self.modes = system, modes
+
+def table_of(system) -> "ModeTable":
+    """The mode table of ``system``, shared by all its runs."""
+    with _LOCK:
+        table = _TABLES.get(system)
+        if table is None:
+            table = _TABLES[system] = ModeTable(system)
+        return table
+
+
+class ModeTable:
+    """The kernel's mode table of a system (arrays grown on demand up to ``capacity``)."""
+
+    def __init__(self, system):
+        self.system = system
         n, nc, nh = system.n, len(system.contacts), len(system.forcing)
         self.fsize, self.csize = mode_sizes(n, nc, nh)
-        self.capacity = int(min(2 ** min(nc, 30), max(MIN_CAPACITY, modes.size, 4 * nc + 4)))
+        self.capacity = int(min(2 ** min(nc, 30), max(MIN_CAPACITY, 4 * nc + 4)))
         size = min(self.capacity, 8)
         self.ftab = np.zeros((size, self.fsize))
         self.ctab = np.zeros((size, self.csize), complex)
@@ -66,10 +83,13 @@ class ModeTable:
         return (self.ftab, self.ctab, self.stuck, self.k, self.modal, self.mu, self.window,
                 self.used, self.nslots, clock)
 
-    def add(self, need: np.ndarray) -> None:
-        """Builds the stuck set ``need`` (0/1 per contact) into a free or the least recently
-        used slot."""
-        stuck = tuple(int(c) for c in np.flatnonzero(need))
+    def add(self, need: np.ndarray, modes) -> None:
+        """Builds the stuck set ``need`` (0/1 per contact) with ``modes`` (a ``ModeCache``)
+        into a free or the least recently used slot."""
+        with _LOCK:
+            self._add(tuple(int(c) for c in np.flatnonzero(need)), need, modes)
+
+    def _add(self, stuck, need, modes):
         if self.nslots < len(self.k):
             slot = self.nslots
             self.nslots += 1
@@ -79,8 +99,9 @@ class ModeTable:
             self.nslots += 1
         else:
             slot = int(np.argmin(self.used))
-        self._pack(slot, stuck)
+        self._pack(slot, stuck, modes(stuck))
         self.stuck[slot] = need
+        self.used[slot] = self.used.max() + 1        # not the next one dropped
 
     def _grow(self):
         size = min(2 * len(self.k), self.capacity)
@@ -90,9 +111,10 @@ class ModeTable:
             new[:len(old)] = old
             setattr(self, name, new)
 
-    def _pack(self, slot: int, stuck: tuple) -> None:
-        """Writes the mode ``stuck``'s arrays (``mode_views``' list) into ``slot``."""
-        s, mode = self.system, self.modes(stuck)
+    def _pack(self, slot: int, stuck: tuple, mode) -> None:
+        """Writes the arrays (``mode_offsets``' list) of ``mode`` (the stuck set ``stuck``)
+        into ``slot``."""
+        s = self.system
         n, nc, nh, k = s.n, len(s.contacts), len(s.forcing), len(stuck)
         (Z, Y, LZ, Yb, Fl, CYb, KY, Ds, A, Ainv, B, p1, Lt, Jt, fL, fLA, fLA2n, fJ, fp1, fext,
          lam, V, Vinv, Rc, fLV, fH) = mode_views(self.ftab[slot], self.ctab[slot], n, nc, nh, k)

@@ -26,6 +26,8 @@ stuck set (``Mode``, cached by ``ModeCache``), at most 2^k of them, lazily.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections import OrderedDict
 
 import numpy as np
@@ -193,10 +195,12 @@ class Segment:
 class ModeCache:
     """Each stuck set's ``Mode``, built on first use; the ``size`` most recently used are
     kept (a chain of many blocks visits thousands of the 2^k stuck sets, each mode holding
-    O(n^2) numbers; one dropped and met again is rebuilt with the same arithmetic)."""
+    O(n^2) numbers; one dropped and met again is rebuilt with the same arithmetic).
+    ``source``: another cache to take a missing mode from (the system's shared one,
+    ``shared_modes``) instead of building it."""
 
-    def __init__(self, system, size: int = 256):
-        self.system, self.size, self._modes = system, size, OrderedDict()
+    def __init__(self, system, size: int = 256, *, source=None):
+        self.system, self.size, self._modes, self.source = system, size, OrderedDict(), source
 
     def __call__(self, stuck: tuple) -> Mode:
         if stuck in self._modes:
@@ -204,5 +208,20 @@ class ModeCache:
         else:
             if len(self._modes) >= self.size:
                 self._modes.popitem(last=False)
-            self._modes[stuck] = Mode(self.system, stuck)
+            self._modes[stuck] = (self.source(stuck) if self.source is not None
+                                  else Mode(self.system, stuck))
         return self._modes[stuck]
+
+
+_SHARED = weakref.WeakKeyDictionary()      # system -> its shared ModeCache, while it lives
+_LOCK = threading.Lock()
+
+
+def shared_modes(system) -> ModeCache:
+    """The modes of ``system`` built so far by any of its runs (a map iterated period by
+    period, or a sweep over starts, builds each mode once)."""
+    with _LOCK:
+        cache = _SHARED.get(system)
+        if cache is None:
+            cache = _SHARED[system] = ModeCache(system, 256)
+        return cache

@@ -26,8 +26,8 @@ import numpy as np
 
 from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
                                    REL_TOL, STOP_EVENTS, STOP_NONE, STOP_STEPS, run_loop)
-from ._mode_table import ModeTable, contact_rows
-from ._modes import ModeCache
+from ._mode_table import contact_rows, table_of
+from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
 from .model import _real
 from .solution import _ShortRepr
@@ -243,8 +243,8 @@ def _run(system, t0, t_end, q, v, max_events):
     """The compiled event loop from (t0, q, v) to t_end (or a stop), building the modes it
     meets: (records, counts, final stuck set, stop code, t reached, modes)."""
     n, nc = system.n, len(system.contacts)
-    modes = ModeCache(system)
-    table = ModeTable(system, modes)
+    modes = ModeCache(system, source=shared_modes(system))
+    table = table_of(system)
     w = system.D @ v - system.belts
     at_belt = np.array([abs(w[c]) <= REL_TOL * (1.0 + abs(system.belts[c]) + np.abs(v).max())
                         for c in range(nc)], np.int8)
@@ -265,7 +265,7 @@ def _run(system, t0, t_end, q, v, max_events):
                           MAX_STEPS, sysa, table.arrays(int(ist[I_CLOCK])), need,
                           tuple(rec.ev), tuple(rec.seg))
         if status == NEED_MODE:
-            table.add(need)
+            table.add(need, modes)
         elif status == GROW:
             rec.grow(limit)
         else:
