@@ -1,14 +1,17 @@
 """Issue 22 speed benchmark: the n-DOF engine, side by side in one run, on one core.
 
-    python benchmarks/bench_ndof.py          # prints the three tables (about 1 min)
+    python benchmarks/bench_ndof.py          # prints the four tables (about 2 min)
 
 1. a one-mass System through the general path vs the seed's 1-DOF engine (simulate(osc)),
    time per event, and their largest event-time difference;
-2. cost per event against n: spring-block chains of n = 1 ... 20 blocks (n contacts);
-3. the 2-DOF system of tests/test_ndof.py vs the independent solve_ivp reference (DOP853,
+2. cost per event against n: spring-block chains of n = 1 ... 20 blocks (n contacts), the
+   first run of a system (it builds every mode it meets) and a later one (the modes kept);
+3. cost per event against the number of contacts k at a fixed n = 8;
+4. the 2-DOF system of tests/test_ndof.py vs the independent solve_ivp reference (DOP853,
    rtol 1e-12, terminal events per contact; tests/ndof_reference.py), events per second
    and the largest event-time difference between the two.
-Times are best of three (the machine is shared).
+Times are CPU seconds of this process (time.process_time: the machine is shared, and the
+wall clock counts the other sessions' work), best of three unless said.
 """
 
 from __future__ import annotations
@@ -34,44 +37,69 @@ from stickslip.models import spring_block_chain  # noqa: E402
 def best(f, repeats=3):
     out, t = None, np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = f()
-        t = min(t, time.perf_counter() - t0)
+        t = min(t, time.process_time() - t0)
     return out, t
 
 
 def one_mass():
     osc = Oscillator(lam=0.1)
+    simulate(osc, 10.0)
     simulate(osc.system, 10.0)                      # compile / warm
     a, ta = best(lambda: simulate(osc, 20000.0))
     b, tb = best(lambda: simulate(osc.system, 20000.0))
     n = len(a.events)
     print(f"1. one mass, {n} events: 1-DOF engine {1e6 * ta / n:.2f} us/event, System "
-          f"{1e6 * tb / len(b.events):.1f} us/event (ratio {tb / ta:.0f}x); max |dt| "
+          f"{1e6 * tb / len(b.events):.2f} us/event (ratio {tb / ta:.1f}x); max |dt| "
           f"{np.abs(a.events.time - b.events.time).max():.1e}")
 
 
+def _chain(n, contacts=None):
+    s = spring_block_chain(n, coupling=1.0, leaf=0.2, driver_speed=0.01, damping=0.05)
+    if contacts is not None:
+        s = System(mass=s.M, stiffness=s.K, damping=s.C, contacts=s.contacts[:contacts])
+    q0 = np.linalg.solve(s.K, np.random.default_rng(7).uniform(-0.95, 0.95, n))
+    return s, q0
+
+
+def _first_and_later(make, t_end):
+    s, q0 = make()
+    t0 = time.process_time()
+    first = simulate(s, t_end, q0=q0)               # builds the modes it meets
+    t_first = time.process_time() - t0
+    later, t_later = best(lambda: simulate(s, t_end, q0=q0))
+    ev = len(later.events)
+    assert np.array_equal(first.events.time, later.events.time)
+    return ev, len(first._segments.modes.source._modes), 1e6 * t_first / ev, \
+        1e6 * t_later / ev
+
+
 def scaling():
-    print("2. spring-block chain (n blocks, n contacts), t_end chosen for ~500+ events:")
+    print("2. spring-block chain (n blocks, n contacts): us/event, first run (building the "
+          "modes) / later run (modes kept, at most 256):")
     for n in (1, 2, 5, 10, 20):
-        s = spring_block_chain(n, coupling=1.0, leaf=0.2, driver_speed=0.01, damping=0.05)
-        q0 = np.linalg.solve(s.K, np.random.default_rng(7).uniform(-0.95, 0.95, n))
-        t_end = 30000.0 / n
-        simulate(s, t_end, q0=q0)                   # builds the modes met (cached per run:
-        tr, t = best(lambda: simulate(s, t_end, q0=q0))  # each run builds its own)
-        print(f"   n = {n:2d}: {len(tr.events):5d} events, {1e6 * t / len(tr.events):7.0f} "
-              f"us/event")
+        ev, modes, a, b = _first_and_later(lambda: _chain(n), 30000.0 / n)
+        print(f"   n = {n:2d}: {ev:5d} events, {modes:4d} modes: {a:7.1f} / {b:7.1f}")
+
+
+def contacts():
+    print("3. chain of n = 8 blocks, the first k with a contact: us/event, first / later run:")
+    for k in (1, 2, 4, 8):
+        ev, modes, a, b = _first_and_later(lambda: _chain(8, k), 4000.0)
+        print(f"   k = {k}: {ev:5d} events, {modes:4d} modes: {a:7.1f} / {b:7.1f}")
 
 
 def peer():
     s = System(**TWO)
     t_end = 300.0
+    simulate(s, 10.0, q0=[0.0, 0.0])
     tr, t = best(lambda: simulate(s, t_end, q0=[0.0, 0.0]))
     v0 = tr(0.0)[1]
     ref, tref = best(lambda: reference_events(s, t_end, np.zeros(2), v0), repeats=1)
     same = [e[1:] for e in ref] == list(zip(tr.events.kind, tr.events.contact))
     dt = max(abs(a - e[0]) for a, e in zip(tr.events.time, ref))
-    print(f"3. 2-DOF, {len(tr.events)} events: engine {len(tr.events) / t:.0f} events/s, "
+    print(f"4. 2-DOF, {len(tr.events)} events: engine {len(tr.events) / t:.0f} events/s, "
           f"solve_ivp reference {len(ref) / tref:.0f} events/s: {tref / t:.0f}x faster; "
           f"same sequence: {same}; max |dt| {dt:.1e}")
 
@@ -79,4 +107,5 @@ def peer():
 if __name__ == "__main__":
     one_mass()
     scaling()
+    contacts()
     peer()

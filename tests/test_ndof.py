@@ -496,3 +496,29 @@ def test_too_many_samples_are_refused_before_the_run():
     with pytest.raises(ValueError, match=r"dt gives 1000000001 samples; dt must be >= 100"):
         simulate(System(**TWO), 1e9, q0=[0.0, 0.0], dt=1.0)
     assert time.perf_counter() - t < 5.0
+
+
+def test_a_full_mode_table_drops_modes_and_gives_the_same_run(monkeypatch):
+    """The compiled loop returns to Python for each mode it has no slot for and resumes
+    from the same state; with a table too small for the modes met (the least recently used
+    overwritten, then built again), the run is the same bit for bit."""
+    import stickslip.core._mode_table as T
+
+    def chain():
+        return spring_block_chain(5, coupling=0.3, leaf=0.5, driver_speed=0.1, damping=0.05)
+
+    q0 = np.linalg.solve(chain().K, np.random.default_rng(3).uniform(-0.9, 0.9, 5))
+    s_wide = chain()
+    wide = simulate(s_wide, 400.0, q0=q0)
+    monkeypatch.setattr(T, "MIN_CAPACITY", 0)
+    s_narrow = chain()
+    narrow = simulate(s_narrow, 400.0, q0=q0)
+    small, big = T.table_of(s_narrow), T.table_of(s_wide)
+    assert small.capacity < big.capacity
+    assert small.built > small.capacity          # modes were dropped and built again
+    assert big.built == big.nslots <= big.capacity
+    assert len(wide.events) > 100
+    np.testing.assert_array_equal(narrow.events.time, wide.events.time)
+    np.testing.assert_array_equal(narrow.events.contact, wide.events.contact)
+    np.testing.assert_array_equal(narrow.events.q, wide.events.q)
+    np.testing.assert_array_equal(narrow.final[2], wide.final[2])

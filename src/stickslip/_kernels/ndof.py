@@ -100,15 +100,18 @@ def expm_times(A, u, c0, out, wk):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk):
-    """g_i(u) and g_i'(u) for every function; z = e^{A u} c0 on the safe path.  e, eh:
-    scratch for e^{lam_j u} and e^{i w_h u} (sizes lam, w), wk for ``expm_times``: nothing
-    is allocated."""
-    nf = g.size
+def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i0, i1):
+    """g_i(u) and g_i'(u) for the functions i0 <= i < i1; z = e^{A u} c0 on the safe path.
+    e, eh: scratch for e^{lam_j u} and e^{i w_h u} (sizes lam, w), wk for ``expm_times``:
+    nothing is allocated.  e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a
+    conjugate is the conjugate), taken so for each conjugate pair."""
     if modal:
         for j in range(lam.size):
-            e[j] = np.exp(lam[j] * u)
-        for i in range(nf):
+            if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
+                e[j] = e[j - 1].conjugate()
+            else:
+                e[j] = np.exp(lam[j] * u)
+        for i in range(i0, i1):
             s0 = 0.0
             s1 = 0.0
             for j in range(lam.size):
@@ -119,12 +122,12 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
             g1[i] = s1
     else:
         expm_times(A, u, c0, z, wk)
-        for i in range(nf):
+        for i in range(i0, i1):
             g[i] = np.dot(L[i], z)
             g1[i] = np.dot(LA[i], z)
     for h in range(w.size):
         eh[h] = np.exp(1j * w[h] * u)
-    for i in range(nf):
+    for i in range(i0, i1):
         s0 = p[i] + l[i] * u
         s1 = l[i]
         for h in range(w.size):
@@ -209,7 +212,7 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
     gl1 = gl1w[:nf]
     u = u_start
     for step in range(max_steps):
-        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
+        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, 0, nf)
         curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b)
         tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
         h = min(u_max - u, window)
@@ -243,11 +246,15 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
 
 
 @njit(cache=True, _nrt=False)
-def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk):
-    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi)) to rounding."""
-    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
+def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh,
+            wk):
+    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi)) to rounding (only g_i
+    is evaluated)."""
+    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
+                 i + 1)
     glo = g[i]
-    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
+    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
+                 i + 1)
     ghi = g[i]
     if glo <= 0.0:
         return lo
@@ -260,7 +267,8 @@ def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1
         x = (lo * ghi - hi * glo) / (ghi - glo)          # secant (Illinois-weighted)
         if not (lo < x < hi):
             x = 0.5 * (lo + hi)
-        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk)
+        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
+                 i + 1)
         gx = g[i]
         if gx > 0.0:
             lo, glo = x, gx

@@ -533,7 +533,7 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
         gg = g[:nf]
         gg1 = g1[:nf]
         evaluate(u, lam, acoef, p[:nf], l[:nf], P, freq, modal, A, L, LA, c0m, z[:m2], gg,
-                 gg1, swork[7], swork[8], wk)
+                 gg1, swork[7], swork[8], wk, 0, nf)
         # functions at zero and not moving away switch together with i; a slip just
         # released that leaves its belt tangentially is not a stick (_tangential_starts)
         for c in range(nc):

@@ -78,6 +78,7 @@ class ModeTable:
         self.window = np.zeros(size)
         self.used = np.zeros(size, np.int64)
         self.nslots = 0
+        self.built = 0                  # modes written in (more than capacity: some dropped)
 
     def arrays(self, clock: int) -> tuple:
         return (self.ftab, self.ctab, self.stuck, self.k, self.modal, self.mu, self.window,
@@ -100,6 +101,7 @@ class ModeTable:
         else:
             slot = int(np.argmin(self.used))
         self._pack(slot, stuck, modes(stuck))
+        self.built += 1
         self.stuck[slot] = need
         self.used[slot] = self.used.max() + 1        # not the next one dropped
 
