@@ -522,3 +522,19 @@ def test_a_full_mode_table_drops_modes_and_gives_the_same_run(monkeypatch):
     np.testing.assert_array_equal(narrow.events.contact, wide.events.contact)
     np.testing.assert_array_equal(narrow.events.q, wide.events.q)
     np.testing.assert_array_equal(narrow.final[2], wide.final[2])
+
+
+def test_a_constant_needed_force_stays_stuck():
+    """Undamped, unforced, on a belt at rest: the needed force of the stuck contact is
+    constant (g' = g'' = 0), and the search's safe step divided by zero (ZeroDivisionError
+    from the kernel; found by the n-DOF fuzz campaign).  It stays stuck to t_end."""
+    law = Coulomb(static=1.0, kinetic=0.5)
+    s = System(mass=[1.0, 2.0], stiffness=[[1.0, -0.2], [-0.2, 0.7]],
+               contacts=[Contact(dof=0, belt=0.0, friction=law),
+                         Contact(dof=1, belt=0.0, friction=law)])
+    q0 = [0.5, -0.3]
+    tr = simulate(s, 50.0, q0=q0)
+    assert tr.stop_reason is None and len(tr.events) == 0
+    np.testing.assert_array_equal(tr.final[1], q0)
+    _, phi = forces(s, 0.0, np.array(q0), np.zeros(2), [0, 1], [0.0, 0.0])
+    assert np.all(np.abs(phi) < law.static_limit)     # the independent needed forces

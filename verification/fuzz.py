@@ -54,21 +54,24 @@ def run_case(c: Case, events: int = EVENTS, horizon: float = HORIZON) -> dict:
                 total_s=time.perf_counter() - t, notes=chk.notes[:3])
 
 
-def _worker(seed, indices, conn, events, horizon, runner):
+def _worker(seed, indices, conn, events, horizon, runner, make_case):
     for i in indices:
         conn.send(("start", i))
         try:
-            conn.send(("done", runner(case(seed, i), events, horizon)))
+            conn.send(("done", runner(make_case(seed, i), events, horizon)))
         except Exception as exc:          # reported as a failure of the case, never hidden
             conn.send(("error", (i, f"{type(exc).__name__}: {exc}")))
     conn.send(("end", None))
 
 
 def campaign(n: int, seed: int, events: int = EVENTS, horizon: float = HORIZON,
-             case_timeout: float = 30.0, progress: bool = True, runner=run_case) -> dict:
+             case_timeout: float = 30.0, progress: bool = True, runner=run_case,
+             make_case=case, verdicts=None) -> dict:
     """Run cases 0..n-1 in a watched worker process; returns the aggregate.
 
-    ``runner(case, events, horizon) -> dict`` checks one case (default :func:`run_case`).
+    ``runner(case, events, horizon) -> dict`` checks one case (default :func:`run_case`),
+    ``make_case(seed, i)`` draws it (default :func:`case`); ``verdicts``: the names of the
+    runner's flag bits (default ``VERDICTS``).
     """
     todo = list(range(n))
     results, errors, hangs = [], [], []
@@ -76,8 +79,8 @@ def campaign(n: int, seed: int, events: int = EVENTS, horizon: float = HORIZON,
     ctx = mp.get_context("fork")
     while todo:
         parent, child = ctx.Pipe()
-        proc = ctx.Process(target=_worker, args=(seed, todo, child, events, horizon, runner),
-                           daemon=True)
+        proc = ctx.Process(target=_worker, args=(seed, todo, child, events, horizon, runner,
+                                                 make_case), daemon=True)
         proc.start()
         current, last = None, time.time()
         finished = False
@@ -105,14 +108,16 @@ def campaign(n: int, seed: int, events: int = EVENTS, horizon: float = HORIZON,
         if finished:
             break
         todo = todo[todo.index(current) + 1:] if current is not None else todo[1:]
-    return summarize(results, errors, hangs, n, seed, events, horizon, time.time() - t_start)
+    return summarize(results, errors, hangs, n, seed, events, horizon, time.time() - t_start,
+                     verdicts or VERDICTS)
 
 
-def summarize(results, errors, hangs, n, seed, events, horizon, wall) -> dict:
+def summarize(results, errors, hangs, n, seed, events, horizon, wall,
+              verdicts=VERDICTS) -> dict:
     flags = Counter()
     failing = []
     for r in results:
-        for bit, name in VERDICTS.items():
+        for bit, name in verdicts.items():
             if r["flags"] & bit:
                 flags[name] += 1
         if r["flags"]:
@@ -123,6 +128,7 @@ def summarize(results, errors, hangs, n, seed, events, horizon, wall) -> dict:
     stops = Counter(str(r["stop"]) for r in results)
     arr = lambda key: np.array([r[key] for r in results]) if results else np.zeros(1)
     return dict(n=n, seed=seed, events_per_case=events, horizon=horizon, wall_s=wall,
+                verdicts=verdicts,
                 checked=len(results), errors=errors, hangs=hangs, flags=flags,
                 failing=failing[:20], n_failing=len(failing),
                 events=int(arr("events").sum()), tangential=int(arr("tangential").sum()),
@@ -137,10 +143,10 @@ def summarize(results, errors, hangs, n, seed, events, horizon, wall) -> dict:
                 mean_sim_s=float(arr("sim_s").mean()))
 
 
-def report(s: dict) -> str:
+def report(s: dict, command: str = "python -m verification.fuzz") -> str:
     """The campaign's result as Markdown."""
     lines = [
-        f"Command: `python -m verification.fuzz --n {s['n']} --seed {s['seed']}` "
+        f"Command: `{command} --n {s['n']} --seed {s['seed']}` "
         f"(first {s['events_per_case']} events per case, horizon {s['horizon']:g}); "
         f"wall time {s['wall_s']:.0f} s.",
         "",
@@ -152,7 +158,7 @@ def report(s: dict) -> str:
         f"{s['tangential']} |",
         f"| cases with any flag | {s['n_failing']} |",
     ]
-    for name in VERDICTS.values():
+    for name in s.get("verdicts", VERDICTS).values():
         lines.append(f"| {name} | {s['flags'].get(name, 0)} |")
     lines += [
         f"| hangs (no progress in the case timeout) | {len(s['hangs'])} |",
@@ -161,8 +167,8 @@ def report(s: dict) -> str:
         f"(case {s['worst_time_case']}) |",
         f"| 99th percentile of the per-case max time error | {s['p99_time_error']:.2e} |",
         f"| max state error at events (relative) | {s['max_state_error']:.2e} |",
-        f"| smallest switching-function value proved inside a segment | "
-        f"{s['min_margin']:.2e} |",
+        f"| {s.get('margin_label', 'smallest switching-function value proved inside a segment')}"
+        f" | {s['min_margin']:.2e} |",
         f"| slowest case (simulate + check, first case = compilation excluded) | "
         f"{s['max_case_s']:.3f} s |",
         f"| stop reasons | {', '.join(f'{k}: {v}' for k, v in sorted(s['stops'].items()))} |",

@@ -168,7 +168,8 @@ def _safe(g, g1, b):
         return 2.0 * g1 / b if b > 0.0 else np.inf
     root = math.sqrt(g1 * g1 + 2.0 * b * g)
     if g1 <= 0.0:                         # the two forms of one root, each free of
-        return 2.0 * g / (root - g1)      # cancellation on its side
+        den = root - g1                   # cancellation on its side; den = 0: g' = 0
+        return 2.0 * g / den if den > 0.0 else np.inf   # and g'' = 0, g constant > 0
     return (g1 + root) / b if b > 0.0 else np.inf
 
 

@@ -119,6 +119,14 @@ def mode_sizes(n, nc, nh):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def _matrix(buf, at, r, c):
+    """buf[at:at + r c] as an r x c matrix; a matrix with no entries is given as 1 x 1 (one
+    unused entry: numba's reshape divides by the dimensions), never read."""
+    r1, c1 = max(r, 1), max(c, 1)
+    return buf[at:at + r1 * c1].reshape((r1, c1))
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def _copy(dst, src):
     """dst[:] = src, element by element (a slice assignment may allocate a temporary)."""
     for i in range(src.size):
@@ -207,7 +215,7 @@ def _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk):
                 s += (cr[co[C_V] + r * m2 + j] * (av[j] * np.exp(cr[co[C_LAM] + j] * u))).real
             z[r] = s
     else:
-        A = fr[fo[O_A]:fo[O_A] + m2 * m2].reshape((m2, m2))
+        A = _matrix(fr, fo[O_A], m2, m2)
         expm_times(A, u, c0[:m2], z[:m2], wk)
     for r in range(m2):
         s = p0[r] + fr[fo[O_P1] + r] * u
@@ -451,7 +459,8 @@ def _segment_work(n, nc, nh):
 def _function_work(n, nc, nh):
     """Scratch of the switching functions and of one event's bookkeeping."""
     nfmax, m2max = 2 * nc, 2 * n
-    return (np.empty(nfmax * m2max, np.complex128), np.empty(nfmax * nh, np.complex128),
+    return (np.empty(nfmax * m2max, np.complex128),
+            np.empty(nfmax * max(nh, 1), np.complex128),
             np.empty(nfmax * m2max), np.empty(nfmax * m2max), np.empty(nfmax),
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.empty(nfmax, np.int64),
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.zeros(nc, np.int8),
@@ -509,14 +518,14 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
         segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp,
                      freq, phase, c0, av, p0, Fc, Fhs, s0)
         nf = nc + k
-        acoef = acoef_b[:nf * nl].reshape((nf, nl))
-        P = P_b[:nf * nh].reshape((nf, nh))
-        L = L_b[:nf * m2].reshape((nf, m2))
-        LA = LA_b[:nf * m2].reshape((nf, m2))
+        acoef = _matrix(acoef_b, 0, nf, nl)
+        P = _matrix(P_b, 0, nf, nh)
+        L = _matrix(L_b, 0, nf, m2)
+        LA = _matrix(LA_b, 0, nf, m2)
         functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sig, static, belts, modal, c0, av,
                   p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s)
         lam = cr[co[C_LAM]:co[C_LAM] + nl]
-        A = fr[fo[O_A]:fo[O_A] + m2 * m2].reshape((m2, m2))
+        A = _matrix(fr, fo[O_A], m2, m2)
         c0m = c0[:m2]
         status, u, i, _ = search(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf], l[:nf], P,
                                  freq, modal, A, L, LA, LA2n[:nf], slot_mu[slot],
