@@ -6,6 +6,8 @@ events      root search that cannot miss a switching event
 engine      event-to-event state machine, the one event loop, the map H and its derivative,
             batch entry, the dense solution's segment states
 walk        H^p from a given breakaway and the stroboscopic advance (on the same event loop)
+ndof        the n-DOF engine's event search (exponential-polynomial switching functions)
+ndof_loop   the n-DOF engine's event loop: mode table by stuck set, resolution, records
 orbit_stats a row's period, sum of ln|H'| and exponent error; the batch entry that takes them
 
 The scalar kernels are compiled with ``_nrt=False``: they never allocate, and without Numba's

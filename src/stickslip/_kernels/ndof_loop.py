@@ -18,11 +18,9 @@ caller builds it with ``core/_modes.py`` and calls again) or ``GROW`` (the recor
 are full).  Both are met before anything of the current event is committed, and the
 state always describes the start of a segment search, so a resumed run repeats the same
 arithmetic as an uninterrupted one: its results are bit-identical.  Every loop is bounded:
-``max_steps`` safe steps per search (``first_event``), 60 grazing restarts, a mode
+``max_steps`` safe steps per search (``ndof.search``), 60 grazing restarts, a mode
 resolution of at most ``MAX_RESOLVE`` candidate modes.
 """
-
-import math
 
 import numpy as np
 from numba import njit
