@@ -538,3 +538,36 @@ def test_a_constant_needed_force_stays_stuck():
     np.testing.assert_array_equal(tr.final[1], q0)
     _, phi = forces(s, 0.0, np.array(q0), np.zeros(2), [0, 1], [0.0, 0.0])
     assert np.all(np.abs(phi) < law.static_limit)     # the independent needed forces
+
+
+@pytest.mark.parametrize("v0, max_events", [(True, 1_000_000), (False, 1_000_000),
+                                            (True, 7)], ids=["moving", "stuck", "capped"])
+def test_final_states_is_simulate_for_many_starts(v0, max_events):
+    """The batch entry (runs in parallel, all modes built first) reaches the states, event
+    counts and stops of simulate, start by start (states to rounding: the final state is
+    taken in the kernel, simulate's from the Python closed form)."""
+    from stickslip.core.simulate_system import final_states
+    s = System(**THREE)
+    rng = np.random.default_rng(4)
+    q0 = rng.uniform(-1, 1, (12, 3))
+    v = rng.uniform(-1, 1, (12, 3)) if v0 else None
+    fs = final_states(s, 80.0, q0, v, t0=1.5, max_events=max_events)
+    for r in range(12):
+        tr = simulate(s, 80.0, q0=q0[r], v0=None if v is None else v[r], t0=1.5,
+                      max_events=max_events)
+        assert fs.events[r] == len(tr.events) and fs.stop_reason[r] == tr.stop_reason
+        assert fs.t[r] == tr.final[0]
+        np.testing.assert_allclose(fs.q[r], tr.final[1], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fs.v[r], tr.final[2], rtol=0, atol=1e-12)
+    assert fs.events.sum() > 12 * (5 if max_events > 7 else 6)
+
+
+def test_final_states_refuses_bad_starts():
+    from stickslip.core.simulate_system import final_states
+    s = System(**TWO)
+    with pytest.raises(ValueError, match=r"q0 must be an array of shape \(rows, 2\)"):
+        final_states(s, 10.0, [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"v0 must be None or of the shape of q0"):
+        final_states(s, 10.0, np.zeros((3, 2)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match=r"system must have at most 8 contacts"):
+        final_states(spring_block_chain(9), 10.0, np.zeros((1, 9)))

@@ -23,7 +23,7 @@ resolution of at most ``MAX_RESOLVE`` candidate modes.
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .ndof import FOUND, NO_EVENT, evaluate, expm_times, search, search_work
 
@@ -528,8 +528,7 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
         status, u, i, _ = search(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf], l[:nf], P,
                                  freq, modal, A, L, LA, LA2n[:nf], slot_mu[slot],
                                  slot_window[slot], c0m, max_steps, swork)
-        if status == NO_EVENT:
-            fst[F_T] = t_end
+        if status == NO_EVENT:          # to t_end: the state stays the last segment's start
             break
         if status != FOUND:
             ist[I_STOP] = STOP_STEPS
@@ -612,3 +611,65 @@ def _append_segment(segs, at, t, ns, q, v, nsig, k_old, u, i, g1):
     sl_u[at] = u
     sl_i[at] = i
     sl_g1[at] = g1
+
+
+@njit(cache=True, parallel=True)
+def run_batch(t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, tab, tf, qf,
+              vf, nev, stop):
+    """Many runs of one system at once (``prange`` over the rows of starts), each to t_end
+    or a stop, with every mode it meets already in the table: the state reached (tf, qf,
+    vf), the events passed (nev) and the stop code (stop; -1: a mode without a slot was
+    met, the row is not done).  The records are scratch here (reset when full)."""
+    rows, n = q0s.shape
+    nc = stuck0.shape[1]
+    nh = sysa[5].size
+    cap = max(64, 2 * nc + 2)
+    for r in prange(rows):
+        fst = np.array([t0s[r], 0.0])
+        ist = np.zeros(7, np.int64)
+        qs, vs = q0s[r].copy(), v0s[r].copy()
+        sig, stuck = sig0[r].copy(), stuck0[r].copy()
+        fresh = np.zeros(nc, np.int8)
+        need = np.zeros(nc, np.int8)
+        evs = (np.empty(cap), np.empty(cap, np.int8), np.empty(cap, np.int64),
+               np.empty((cap, n)), np.empty((cap, n)))
+        segs = (np.empty(cap), np.empty((cap, nc), np.int8), np.empty((cap, n)),
+                np.empty((cap, n)), np.empty((cap, nc)), np.empty(cap, np.int64),
+                np.empty(cap), np.empty(cap, np.int64), np.empty(cap))
+        cur, work = _segment_work(n, nc, nh), _segment_work(n, nc, nh)
+        fwork, swork = _function_work(n, nc, nh), search_work(2 * nc, 2 * n, 2 * n, nh)
+        total = 0
+        while True:
+            status = _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events - total,
+                           max_steps, sysa, tab, need, evs, segs, cur, work, fwork, swork)
+            if status != GROW:
+                break
+            total += ist[I_NEV]
+            ist[I_NEV] = 0
+            ist[I_NSEG] = 0
+        nev[r] = total + ist[I_NEV]
+        if status == NEED_MODE:
+            stop[r] = -1
+            continue
+        stop[r] = ist[I_STOP]
+        tf[r] = t_end if ist[I_STOP] == STOP_NONE else fst[F_T]
+        _state_in_segment(fst[F_T], qs, vs, sig, stuck, tf[r], sysa, tab, cur, swork[9],
+                          qf[r], vf[r])
+
+
+@njit(cache=True, _nrt=False)
+def _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, cur, wk, q, v):
+    """q, v at t_at of the segment that starts at (t, qs, vs) in the mode (stuck, sig)."""
+    D, belts, static, kinetic, amp, freq, phase, hdof = sysa
+    ftab, ctab, slot_stuck = tab[0], tab[1], tab[2]
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = cur
+    n, nc, nh = qs.size, stuck.size, freq.size
+    slot = find_slot(stuck, slot_stuck, tab[8])
+    k = _stuck_list(stuck, stk, stk_of)
+    modal = tab[4][slot] != 0
+    mode_offsets(n, nc, nh, k, fo, co)
+    fr, cr = ftab[slot], ctab[slot]
+    segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp, freq,
+                 phase, c0, av, p0, Fc, Fhs, s0)
+    state_at(fr, cr, fo, co, n, k, modal, t_at - t, freq, nh, c0, av, p0, s0, Fhs, z, q, v,
+             wk)

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
-                                   REL_TOL, STOP_EVENTS, STOP_NONE, STOP_STEPS, run_loop)
+                                   REL_TOL, STOP_EVENTS, STOP_NONE, STOP_STEPS, find_slot,
+                                   run_batch, run_loop)
 from ._mode_table import contact_rows, table_of
 from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
@@ -33,7 +34,8 @@ from .model import _real
 from .solution import _ShortRepr
 from .system import System
 
-__all__ = ["simulate_system", "SystemEvents", "SystemTrajectory"]
+__all__ = ["simulate_system", "final_states", "SystemEvents", "SystemTrajectory",
+           "SystemFinals"]
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
 MAX_SAMPLES = 10_000_000     # samples of q and v a run may return (2 n floats each)
@@ -239,25 +241,36 @@ class _Records:
                 lst[j] = new
 
 
+def _start_mode(system, v):
+    """The contacts at belt speed at the start (tried stuck: 1) and the others' slip
+    directions (sigma, 0 where at the belt)."""
+    w = system.D @ v - system.belts
+    at_belt = np.array([abs(w[c]) <= REL_TOL * (1.0 + abs(system.belts[c]) + np.abs(v).max())
+                        for c in range(len(w))], np.int8)
+    return at_belt, np.where(at_belt == 1, 0.0, np.sign(w))
+
+
+def _system_arrays(system) -> tuple:
+    """The kernel's arrays of the system: D, belts, static and kinetic levels, harmonics."""
+    return (np.ascontiguousarray(system.D), system.belts, system.static, system.kinetic,
+            np.array([h.amplitude for h in system.forcing], float),
+            np.array([h.frequency for h in system.forcing], float),
+            np.array([h.phase for h in system.forcing], float),
+            np.array([h.dof for h in system.forcing], np.int64))
+
+
 def _run(system, t0, t_end, q, v, max_events):
     """The compiled event loop from (t0, q, v) to t_end (or a stop), building the modes it
     meets: (records, counts, final stuck set, stop code, t reached, modes)."""
     n, nc = system.n, len(system.contacts)
     modes = ModeCache(system, source=shared_modes(system))
     table = table_of(system)
-    w = system.D @ v - system.belts
-    at_belt = np.array([abs(w[c]) <= REL_TOL * (1.0 + abs(system.belts[c]) + np.abs(v).max())
-                        for c in range(nc)], np.int8)
-    sigma = np.where(at_belt == 1, 0.0, np.sign(w))
+    at_belt, sigma = _start_mode(system, v)
     fst = np.array([t0, 0.0])
     ist = np.zeros(7, np.int64)
     qs, vs, stuck, fresh = q.copy(), v.copy(), at_belt.copy(), np.zeros(nc, np.int8)
     need = np.zeros(nc, np.int8)
-    sysa = (np.ascontiguousarray(system.D), system.belts, system.static, system.kinetic,
-            np.array([h.amplitude for h in system.forcing], float),
-            np.array([h.frequency for h in system.forcing], float),
-            np.array([h.phase for h in system.forcing], float),
-            np.array([h.dof for h in system.forcing], np.int64))
+    sysa = _system_arrays(system)
     rec = _Records(n, nc)
     limit = max_events + nc + 2      # events (and segments) a run can record at most
     while True:
@@ -330,6 +343,72 @@ def _result(system, segments, salt, ev, t_keep, t_fin, qf, vf, stuck, stop, dt):
     return SystemTrajectory(events=events, t=ts, q=st[0].T, v=st[1].T,
                             final=(t_fin, qf, vf, stuck), stop_reason=stop, start=t_keep,
                             _segments=segments, _saltations=salt)
+
+
+@dataclass(frozen=True, repr=False)
+class SystemFinals(_ShortRepr):
+    """Result of :func:`final_states`: per start (row), the time reached t, the state q, v
+    there (rows, n), the events passed, and the stop reason (None, or as for simulate)."""
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    events: np.ndarray
+    stop_reason: list
+
+
+BATCH_CONTACTS = 8      # final_states builds all 2^k modes first: k at most this
+
+
+def final_states(system, t_end, q0, v0=None, t0=0.0,
+                 max_events: int = 1_000_000) -> SystemFinals:
+    """The state at t_end of ``system`` from each of many starts, the runs in parallel
+    (``_kernels/ndof_loop.run_batch``): the batch form of ``simulate(system, t_end, q0=q0[i],
+    v0=v0[i], t0=t0)``'s ``final`` (the same events and stops; the states agree to
+    rounding).  q0 : (rows, n) start positions; v0 : (rows, n) or None (each start stuck on
+    the belts).  Every stuck set's mode is built first, so at most BATCH_CONTACTS contacts.
+    """
+    system = as_system(system)
+    n, nc = system.n, len(system.contacts)
+    if nc > BATCH_CONTACTS:
+        raise ValueError(f"system must have at most {BATCH_CONTACTS} contacts for "
+                         f"final_states (every stuck set's mode is built first); got {nc}")
+    t0 = _real("t0", t0)
+    t_end = _real("t_end", t_end)
+    if t_end < t0:
+        raise ValueError(f"t_end must be >= t0; got t_end={t_end!r} < t0={t0!r}")
+    max_events = check_count("max_events", max_events)
+    q0 = np.array(q0, dtype=float)
+    if q0.ndim != 2 or q0.shape[1] != n or q0.shape[0] == 0:
+        raise ValueError(f"q0 must be an array of shape (rows, {n}) (one start per row); "
+                         f"got shape {q0.shape}")
+    if v0 is not None and np.shape(v0) != q0.shape:
+        raise ValueError(f"v0 must be None or of the shape of q0 {q0.shape}; got shape "
+                         f"{np.shape(v0)}")
+    starts = [_start(system, q, None if v0 is None else v)
+              for q, v in zip(q0, [None] * len(q0) if v0 is None else v0)]
+    qs = np.array([q for q, _ in starts])
+    vs = np.array([v for _, v in starts])
+    mode0 = [_start_mode(system, v) for v in vs]
+    stuck0 = np.array([m[0] for m in mode0], np.int8)
+    sig0 = np.array([m[1] for m in mode0])
+    table, modes = table_of(system), ModeCache(system, source=shared_modes(system))
+    for mask in range(2 ** nc):
+        need = np.array([(mask >> c) & 1 for c in range(nc)], np.int8)
+        if find_slot(need, table.stuck, table.nslots) < 0:
+            try:
+                table.add(need, modes)
+            except ValueError:            # a resonant mode: met only by the rows below
+                pass
+    rows = len(qs)
+    tf, qf, vf = np.empty(rows), np.empty((rows, n)), np.empty((rows, n))
+    nev, stop = np.empty(rows, np.int64), np.empty(rows, np.int64)
+    run_batch(np.full(rows, t0), qs, vs, sig0, stuck0, t_end, max_events, MAX_STEPS,
+              _system_arrays(system), table.arrays(0), tf, qf, vf, nev, stop)
+    for r in np.flatnonzero(stop < 0):    # met a mode not built: one by one (it raises)
+        tr = simulate_system(system, t_end, qs[r], vs[r], t0, max_events=max_events)
+        tf[r], qf[r], vf[r] = tr.final[0], tr.final[1], tr.final[2]
+        nev[r], stop[r] = len(tr.events), STOP_NONE
+    return SystemFinals(t=tf, q=qf, v=vf, events=nev, stop_reason=[STOPS[c] for c in stop])
 
 
 def as_system(model) -> System:
