@@ -9,7 +9,9 @@
 3. cost per event against the number of contacts k at a fixed n = 8;
 4. the 2-DOF system of tests/test_ndof.py vs the independent solve_ivp reference (DOP853,
    rtol 1e-12, terminal events per contact; tests/ndof_reference.py), events per second
-   and the largest event-time difference between the two.
+   and the largest event-time difference between the two;
+5. the batch entry final_states (prange over starts) vs simulate start by start, 2-DOF,
+   wall time (the batch uses every core numba is given).
 Times are CPU seconds of this process (time.process_time: the machine is shared, and the
 wall clock counts the other sessions' work), best of three unless said.
 """
@@ -104,8 +106,26 @@ def peer():
           f"same sequence: {same}; max |dt| {dt:.1e}")
 
 
+def batch():
+    from stickslip.core.simulate_system import final_states
+    s = System(**TWO)
+    rng = np.random.default_rng(2)
+    q0, v0 = rng.uniform(-1, 1, (400, 2)), rng.uniform(-1, 1, (400, 2))
+    final_states(s, 1.0, q0[:2], v0[:2])
+    t = time.perf_counter()
+    fs = final_states(s, 100.0, q0, v0)
+    t_batch = time.perf_counter() - t
+    t = time.perf_counter()
+    one = [simulate(s, 100.0, q0=q, v0=v).final[1] for q, v in zip(q0, v0)]
+    t_one = time.perf_counter() - t
+    print(f"5. 400 starts of the 2-DOF system to t = 100 ({fs.events.sum()} events): "
+          f"final_states {t_batch:.3f} s, simulate one by one {t_one:.3f} s (wall); max "
+          f"|dq| {np.abs(fs.q - np.array(one)).max():.1e}")
+
+
 if __name__ == "__main__":
     one_mass()
     scaling()
     contacts()
     peer()
+    batch()
