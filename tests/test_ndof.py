@@ -571,3 +571,19 @@ def test_final_states_refuses_bad_starts():
         final_states(s, 10.0, np.zeros((3, 2)), np.zeros((2, 2)))
     with pytest.raises(ValueError, match=r"system must have at most 8 contacts"):
         final_states(spring_block_chain(9), 10.0, np.zeros((1, 9)))
+
+
+def test_a_systems_shared_modes_are_freed_with_it():
+    """Each system keeps one mode table and one store of built modes for all its runs;
+    they must not keep the system alive (a sweep makes thousands of systems)."""
+    import gc
+    import weakref
+
+    from stickslip.core import _mode_table, _modes
+    s = System(**TWO)
+    simulate(s, 50.0, q0=[0.0, 0.0])
+    assert s in _mode_table._TABLES and s in _modes._SHARED
+    ref = weakref.ref(s)
+    del s
+    gc.collect()
+    assert ref() is None

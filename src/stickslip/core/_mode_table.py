@@ -55,8 +55,8 @@ def table_of(system) -> "ModeTable":
     """The mode table of ``system``, shared by all its runs."""
     with _LOCK:
         table = _TABLES.get(system)
-        if table is None:
-            table = _TABLES[system] = ModeTable(system)
+        if table is None:        # a proxy: a table holding its key would never be freed
+            table = _TABLES[system] = ModeTable(weakref.proxy(system))
         return table
 
 

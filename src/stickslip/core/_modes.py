@@ -222,6 +222,6 @@ def shared_modes(system) -> ModeCache:
     period, or a sweep over starts, builds each mode once)."""
     with _LOCK:
         cache = _SHARED.get(system)
-        if cache is None:
-            cache = _SHARED[system] = ModeCache(system, 256)
+        if cache is None:        # a proxy: a cache holding its key would never be freed
+            cache = _SHARED[system] = ModeCache(weakref.proxy(system), 256)
         return cache
