@@ -249,38 +249,40 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
 @njit(cache=True, _nrt=False)
 def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh,
             wk):
-    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi)) to rounding (only g_i
-    is evaluated)."""
+    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi); g_i decreases there) to
+    rounding, only g_i evaluated: Newton steps from the last point (each evaluation gives
+    g_i' too), kept inside the bracket (a secant, then the midpoint, where a step leaves
+    it), until the bracket or the step is below the time resolution."""
     evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-                 i + 1)
+             i + 1)
     glo = g[i]
+    x, gx, g1x = lo, glo, g1[i]
     evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-                 i + 1)
+             i + 1)
     ghi = g[i]
     if glo <= 0.0:
         return lo
     if ghi >= 0.0:
         return hi
-    side = 0
     for _ in range(200):
-        if hi - lo <= 2.0 * _EPS * (abs(t0) + hi):
+        res = 2.0 * _EPS * (abs(t0) + hi)
+        if hi - lo <= res:
             break
-        x = (lo * ghi - hi * glo) / (ghi - glo)          # secant (Illinois-weighted)
-        if not (lo < x < hi):
-            x = 0.5 * (lo + hi)
-        evaluate(x, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
+        xn = x - gx / g1x if g1x < 0.0 else lo
+        if not (lo < xn < hi):
+            xn = (lo * ghi - hi * glo) / (ghi - glo)
+            if not (lo < xn < hi):
+                xn = 0.5 * (lo + hi)
+        evaluate(xn, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
                  i + 1)
-        gx = g[i]
+        step = abs(xn - x)
+        x, gx, g1x = xn, g[i], g1[i]
         if gx > 0.0:
             lo, glo = x, gx
-            if side == 1:
-                ghi *= 0.5
-            side = 1
         elif gx < 0.0:
             hi, ghi = x, gx
-            if side == -1:
-                glo *= 0.5
-            side = -1
         else:
             return x
+        if step <= res:
+            break
     return hi if -ghi < glo else lo
