@@ -100,13 +100,18 @@ def reference_run(s, t_end, q0, v0, rtol=1e-12, max_step=0.05):
             a, _ = forces(s, tt, yy[:n], yy[n:], stuck, sigma)
             return np.concatenate([yy[n:], a])
         evs = []
+        lam0 = forces(s, t, y[:n], y[n:], stuck, sigma)[1]
         for c in range(len(s.contacts)):
             if c in stuck:
                 j = stuck.index(c)
                 for sg in (-1.0, 1.0):
-                    def ev(tt, yy, j=j, c=c, sg=sg, stuck=stuck, sigma=sigma):
-                        return s.static[c] + sg * forces(s, tt, yy[:n], yy[n:], stuck,
-                                                         sigma)[1][j]
+                    # a start kept stuck a rounding above its limit (_mode_after's 1e-9)
+                    # starts its function at 0, not below: else its crossing is never seen
+                    off = max(0.0, -(s.static[c] + sg * lam0[j]))
+
+                    def ev(tt, yy, j=j, c=c, sg=sg, stuck=stuck, sigma=sigma, off=off):
+                        return s.static[c] + off + sg * forces(s, tt, yy[:n], yy[n:], stuck,
+                                                               sigma)[1][j]
                     ev.terminal, ev.direction = True, -1
                     evs.append(ev)
             else:

@@ -21,6 +21,7 @@ Several contacts may switch at the same time; each change is one event record.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -147,9 +148,9 @@ class _Segments:
         self.system, self.modes, self._recent = system, modes, {}
         self.t0, self.stuck, self.q0, self.v0, self.sigma = t0, stuck, q0, v0, sigma
 
-    @property
+    @cached_property
     def rec(self) -> list:
-        """(t0, stuck set, q0, v0, sigma) per segment."""
+        """(t0, stuck set, q0, v0, sigma) per segment (built once, when first asked for)."""
         return [self._start(k) for k in range(len(self))]
 
     def _start(self, k):
