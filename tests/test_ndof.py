@@ -496,3 +496,94 @@ def test_too_many_samples_are_refused_before_the_run():
     with pytest.raises(ValueError, match=r"dt gives 1000000001 samples; dt must be >= 100"):
         simulate(System(**TWO), 1e9, q0=[0.0, 0.0], dt=1.0)
     assert time.perf_counter() - t < 5.0
+
+
+def test_a_full_mode_table_drops_modes_and_gives_the_same_run(monkeypatch):
+    """The compiled loop returns to Python for each mode it has no slot for and resumes
+    from the same state; with a table too small for the modes met (the least recently used
+    overwritten, then built again), the run is the same bit for bit."""
+    import stickslip.core._mode_table as T
+
+    def chain():
+        return spring_block_chain(5, coupling=0.3, leaf=0.5, driver_speed=0.1, damping=0.05)
+
+    q0 = np.linalg.solve(chain().K, np.random.default_rng(3).uniform(-0.9, 0.9, 5))
+    s_wide = chain()
+    wide = simulate(s_wide, 400.0, q0=q0)
+    monkeypatch.setattr(T, "MIN_CAPACITY", 0)
+    s_narrow = chain()
+    narrow = simulate(s_narrow, 400.0, q0=q0)
+    small, big = T.table_of(s_narrow), T.table_of(s_wide)
+    assert small.capacity < big.capacity
+    assert small.built > small.capacity          # modes were dropped and built again
+    assert big.built == big.nslots <= big.capacity
+    assert len(wide.events) > 100
+    np.testing.assert_array_equal(narrow.events.time, wide.events.time)
+    np.testing.assert_array_equal(narrow.events.contact, wide.events.contact)
+    np.testing.assert_array_equal(narrow.events.q, wide.events.q)
+    np.testing.assert_array_equal(narrow.final[2], wide.final[2])
+
+
+def test_a_constant_needed_force_stays_stuck():
+    """Undamped, unforced, on a belt at rest: the needed force of the stuck contact is
+    constant (g' = g'' = 0), and the search's safe step divided by zero (ZeroDivisionError
+    from the kernel; found by the n-DOF fuzz campaign).  It stays stuck to t_end."""
+    law = Coulomb(static=1.0, kinetic=0.5)
+    s = System(mass=[1.0, 2.0], stiffness=[[1.0, -0.2], [-0.2, 0.7]],
+               contacts=[Contact(dof=0, belt=0.0, friction=law),
+                         Contact(dof=1, belt=0.0, friction=law)])
+    q0 = [0.5, -0.3]
+    tr = simulate(s, 50.0, q0=q0)
+    assert tr.stop_reason is None and len(tr.events) == 0
+    np.testing.assert_array_equal(tr.final[1], q0)
+    _, phi = forces(s, 0.0, np.array(q0), np.zeros(2), [0, 1], [0.0, 0.0])
+    assert np.all(np.abs(phi) < law.static_limit)     # the independent needed forces
+
+
+@pytest.mark.parametrize("v0, max_events", [(True, 1_000_000), (False, 1_000_000),
+                                            (True, 7)], ids=["moving", "stuck", "capped"])
+def test_final_states_is_simulate_for_many_starts(v0, max_events):
+    """The batch entry (runs in parallel, all modes built first) reaches the states, event
+    counts and stops of simulate, start by start (states to rounding: the final state is
+    taken in the kernel, simulate's from the Python closed form)."""
+    from stickslip.core.simulate_system import final_states
+    s = System(**THREE)
+    rng = np.random.default_rng(4)
+    q0 = rng.uniform(-1, 1, (12, 3))
+    v = rng.uniform(-1, 1, (12, 3)) if v0 else None
+    fs = final_states(s, 80.0, q0, v, t0=1.5, max_events=max_events)
+    for r in range(12):
+        tr = simulate(s, 80.0, q0=q0[r], v0=None if v is None else v[r], t0=1.5,
+                      max_events=max_events)
+        assert fs.events[r] == len(tr.events) and fs.stop_reason[r] == tr.stop_reason
+        assert fs.t[r] == tr.final[0]
+        np.testing.assert_allclose(fs.q[r], tr.final[1], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fs.v[r], tr.final[2], rtol=0, atol=1e-12)
+    assert fs.events.sum() > 12 * (5 if max_events > 7 else 6)
+
+
+def test_final_states_refuses_bad_starts():
+    from stickslip.core.simulate_system import final_states
+    s = System(**TWO)
+    with pytest.raises(ValueError, match=r"q0 must be an array of shape \(rows, 2\)"):
+        final_states(s, 10.0, [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"v0 must be None or of the shape of q0"):
+        final_states(s, 10.0, np.zeros((3, 2)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match=r"system must have at most 8 contacts"):
+        final_states(spring_block_chain(9), 10.0, np.zeros((1, 9)))
+
+
+def test_a_systems_shared_modes_are_freed_with_it():
+    """Each system keeps one mode table and one store of built modes for all its runs;
+    they must not keep the system alive (a sweep makes thousands of systems)."""
+    import gc
+    import weakref
+
+    from stickslip.core import _mode_table, _modes
+    s = System(**TWO)
+    simulate(s, 50.0, q0=[0.0, 0.0])
+    assert s in _mode_table._TABLES and s in _modes._SHARED
+    ref = weakref.ref(s)
+    del s
+    gc.collect()
+    assert ref() is None

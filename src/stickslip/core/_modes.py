@@ -26,6 +26,8 @@ stuck set (``Mode``, cached by ``ModeCache``), at most 2^k of them, lazily.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections import OrderedDict
 
 import numpy as np
@@ -127,20 +129,6 @@ class Mode:
             out = out + Zb @ dz
         return out
 
-    def switching_rows(self, system, rows) -> dict:
-        """The parts of the kernel's arrays for the functions rows . y that depend on the
-        mode alone (the safe path's maps and bounds, the eigenvalues, the frequencies)."""
-        nf = rows.shape[0]
-        L = rows @ self.Lz
-        LA = L @ self.A if self.m else np.zeros((nf, 0))
-        return dict(rows=rows, lam=self.lam.astype(complex),
-                    w=np.array([h.frequency for h in system.forcing], float),
-                    modal=bool(self.modal), A=np.ascontiguousarray(self.A, float),
-                    L=np.ascontiguousarray(L, float), LA=np.ascontiguousarray(LA, float),
-                    LA2n=np.linalg.norm(LA @ self.A, axis=1) if self.m else np.zeros(nf),
-                    mu=float(getattr(self, "mu", 0.0)),
-                    window=float(getattr(self, "window", np.inf)))
-
     # -- one segment -------------------------------------------------------------------
     def segment(self, system, t0, q0, v0, sigma):
         """The closed form of the segment starting at (t0, q0, v0): a ``Segment``."""
@@ -204,28 +192,15 @@ class Segment:
             out += (self.H @ np.exp(1j * np.outer(self.w, u))).real
         return out
 
-    def switching(self, fixed, consts):
-        """The kernel's arrays for switching functions g = rows . y + consts, ``fixed``
-        being ``Mode.switching_rows(rows)`` (what does not change from segment to segment)."""
-        mode, rows = self.mode, fixed["rows"]
-        acoef = rows @ self.acoef
-        p = rows @ self.poly0 + consts
-        P = rows @ self.H if self.w.size else np.zeros((rows.shape[0], 0), complex)
-        scale = np.abs(acoef).sum(axis=1) + np.abs(p) + np.abs(P).sum(axis=1)
-        if mode.m:
-            scale += np.abs(fixed["L"]) @ np.abs(self.c0)
-        return dict(fixed, acoef=np.ascontiguousarray(acoef, complex), p=p,
-                    l=rows @ self.poly1, P=np.ascontiguousarray(P, complex),
-                    c0=np.ascontiguousarray(self.c0, float), scale=scale)
-
-
 class ModeCache:
     """Each stuck set's ``Mode``, built on first use; the ``size`` most recently used are
     kept (a chain of many blocks visits thousands of the 2^k stuck sets, each mode holding
-    O(n^2) numbers; one dropped and met again is rebuilt with the same arithmetic)."""
+    O(n^2) numbers; one dropped and met again is rebuilt with the same arithmetic).
+    ``source``: another cache to take a missing mode from (the system's shared one,
+    ``shared_modes``) instead of building it."""
 
-    def __init__(self, system, size: int = 256):
-        self.system, self.size, self._modes = system, size, OrderedDict()
+    def __init__(self, system, size: int = 256, *, source=None):
+        self.system, self.size, self._modes, self.source = system, size, OrderedDict(), source
 
     def __call__(self, stuck: tuple) -> Mode:
         if stuck in self._modes:
@@ -233,5 +208,20 @@ class ModeCache:
         else:
             if len(self._modes) >= self.size:
                 self._modes.popitem(last=False)
-            self._modes[stuck] = Mode(self.system, stuck)
+            self._modes[stuck] = (self.source(stuck) if self.source is not None
+                                  else Mode(self.system, stuck))
         return self._modes[stuck]
+
+
+_SHARED = weakref.WeakKeyDictionary()      # system -> its shared ModeCache, while it lives
+_LOCK = threading.Lock()
+
+
+def shared_modes(system) -> ModeCache:
+    """The modes of ``system`` built so far by any of its runs (a map iterated period by
+    period, or a sweep over starts, builds each mode once)."""
+    with _LOCK:
+        cache = _SHARED.get(system)
+        if cache is None:        # a proxy: a cache holding its key would never be freed
+            cache = _SHARED[system] = ModeCache(weakref.proxy(system), 256)
+        return cache
