@@ -111,7 +111,7 @@ def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
     force touches the static limit inside the stick (a grazing-stick: H jumps).  The
     one-mass System's branch has the same folds (1e-9) and ends at the same grazing,
     located from its grazing function (static - the interior maximum of |phi| over the
-    stick), to 1e-8 and within its own error estimate."""
+    stick), to 1e-10 and within its own error estimate."""
     osc = HYST.replace(xv=0.75)
     seed = continuation(find_orbit(osc, period=1), "xv", (0.65, 0.8))
     graze = next(sp for sp in seed.special if sp.kind == "grazing-stick")
@@ -120,7 +120,7 @@ def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
                       (0.65, 0.8), ds_max=0.1, max_points=150)
     got = next(sp for sp in br.special if sp.kind == "grazing-stick")
     assert br.special[-1].code == "discontinuity" and "inside stick" in got.detail
-    assert abs(got.value - graze.value) < 1e-8 and got.error < 1e-8
+    assert abs(got.value - graze.value) < 1e-10 and got.error < 1e-10
     assert abs(got.value - graze.value) <= 2 * got.error + 1e-12
     np.testing.assert_allclose(sorted(sp.value for sp in br.special if sp.kind == "fold"),
                                sorted(sp.value for sp in seed.special if sp.kind == "fold"),

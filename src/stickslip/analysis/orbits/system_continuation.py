@@ -283,8 +283,9 @@ def anchor_time(orb: SystemOrbit, tr) -> tuple[float, bool]:
 def _grazing_end(branch, a: Point, points) -> Outcome:
     """The end of a branch whose corrector fails away from the section time: where a
     grazing function of the orbit (``grazings``) heads to zero, the end is placed at its
-    zero, extrapolated linearly in mu from the last two points (they are ds_min apart, so
-    the extrapolation is good to the square of that), and reported as that grazing."""
+    zero, extrapolated linearly in mu from the last two points, then refined by the
+    secant on orbits solved at fixed mu towards it (``_refine_zero``), and reported as
+    that grazing."""
     ending = Ending(End.NEWTON_FAILED, f"the corrector failed at {branch.parameter} = "
                                        f"{a.mu:.12g}")
     if len(points) < 2:
@@ -302,12 +303,57 @@ def _grazing_end(branch, a: Point, points) -> Outcome:
     older = (_zero(points[-3].mu, zs[0].get(best[0], math.nan), points[-2].mu,
                    zb[best[0]]) if len(zs) == 3 else None)
     err = abs(best[1] - older) if older is not None else abs(best[1] - a.mu)
-    (kind, c, what), mu_g = best
-    sp = SpecialPoint(kind, branch.parameter, mu_g, a.orbit, error=err,
+    mu_g, err, orb = _refine_zero(branch, a, best[0], (points[-2].mu, zb[best[0]]),
+                                  (a.mu, za[best[0]]), best[1], err)
+    kind, c, what = best[0]
+    sp = SpecialPoint(kind, branch.parameter, mu_g, orb, error=err,
                       detail=f"contact {c}: {what} reaches zero; the branch ends there")
     return Outcome(ending=Ending(End.DISCONTINUITY, f"the orbit meets a grazing at "
                                  f"contact {c} ({what}) at {branch.parameter} = "
                                  f"{mu_g:.12g}", value=mu_g, error=sp.error), special=[sp])
+
+
+def _refine_zero(branch, a: Point, key, prev, last, mu_g, err):
+    """(mu, error, orbit) of the zero of the grazing function ``key`` (smooth along the
+    branch on its own side), by the secant in mu: each iterate is an orbit solved by
+    Newton at fixed mu from the nearest one (``solve_at``), kept only while it has a's
+    segments (past the zero the orbit is another one); an iterate past the zero is
+    halved back towards the last kept mu.  The error is the last move of the zero's
+    estimate (the secant converges superlinearly); the start's (mu_g, err) where no
+    iterate can be kept."""
+    orb, y = a.orbit, a.y[:-1]
+    want = cycle(a.orbit)
+    for _ in range(LOCATE):
+        mu_t = mu_g
+        for _ in range(40):              # back towards the last kept mu until one holds
+            got = _graze_at(branch, mu_t, y, key, want)
+            if got is not None:
+                break
+            mu_t = last[0] + 0.5 * (mu_t - last[0])
+        else:
+            break
+        prev, last = last, (mu_t, got[0])
+        orb, y = got[1], branch.unknowns(got[1])
+        new = _zero(*prev, *last)
+        if new is None:
+            break
+        mu_g, err = new, abs(new - mu_g)
+        if err <= 0.1 * MU_TOL or abs(last[1]) <= 1e-15:
+            break
+    return mu_g, err, orb
+
+
+def _graze_at(branch, mu, u, key, want):
+    """(the grazing function ``key``, the orbit) at fixed mu from the unknowns u, or None
+    where Newton fails or the orbit's segments are not ``want``."""
+    try:
+        orb = branch.solve_at(mu, u)
+    except ValueError:
+        return None
+    if cycle(orb) != want:
+        return None
+    z = grazings(branch.system(mu), orb).get(key)
+    return None if z is None or not math.isfinite(z) else (z, orb)
 
 
 def _zero(mu0, z0, mu1, z1):
