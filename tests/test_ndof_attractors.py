@@ -65,3 +65,39 @@ def test_bad_input_names_the_parameter(call, words):
     with pytest.raises(ValueError) as e:
         call(System(**TWO))
     assert words in str(e.value)
+
+
+def test_two_mass_basins_store_resumes_bit_identical(tmp_path, monkeypatch):
+    """basins of a System with store= (batches of 16 starts, done marks as a sweep's):
+    the labels and convergence are those in memory; a run killed after its first batch
+    and called again computes only the rest and gives the same arrays; a store made with
+    other settings is refused; progress=True gives the same labels."""
+    from stickslip.analysis.attractors.system import SystemAttractorMapper
+    s = System(**TWO)
+    a, b = np.linspace(-0.5, 0.5, 5), np.linspace(-0.4, 0.4, 4)     # 20 starts: 2 batches
+    kw = dict(coordinates=("q0[0]", "v0[1]"), n=20, transient=40)
+    mem = basins(s, a, b, **kw)
+    assert len(json.loads(mem.attrs["catalogue"])) >= 1
+    calls, real = [], SystemAttractorMapper.map
+
+    def killed(self, starts):
+        calls.append(len(starts))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(self, starts)
+    monkeypatch.setattr(SystemAttractorMapper, "map", killed)
+    path = tmp_path / "b.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        basins(s, a, b, store=path, **kw)
+    calls.clear()
+    monkeypatch.setattr(SystemAttractorMapper, "map",
+                        lambda self, st: (calls.append(len(st)), real(self, st))[1])
+    got = basins(s, a, b, store=path, **kw)
+    assert calls == [4]                              # only the second batch
+    for name in ("attractor", "convergence"):
+        assert np.array_equal(got[name].values, mem[name].values)
+    assert got.attrs["catalogue"] == mem.attrs["catalogue"]
+    with pytest.raises(ValueError, match="other parameters.*n="):
+        basins(s, a, b, store=path, **{**kw, "n": 21})
+    bar = basins(s, a, b, progress=True, **kw)
+    assert np.array_equal(bar.attractor.values, mem.attractor.values)

@@ -101,7 +101,8 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     of two start coordinates ``coordinates``, e.g. ("q0[0]", "v0[1]"), whose values are
     x0 and v0 (both axes), the other coordinates from base = (q0, v0) (default: q0 = 0, stuck
     on the belts), at t0; n, transient in forcing periods (:func:`.attractors.system.
-    system_basins`, in memory: store and progress are the Oscillator's).
+    system_basins`); store= and progress= as below (batches of 16 starts; the labels
+    are numbered in the order the attractors are found, and the Dataset is in memory).
 
     Parameters
     ----------
@@ -139,15 +140,14 @@ def basins(osc: Oscillator, x0, v0=None, t0=0.0, n: int = 200, transient: int = 
     memory holds the orbits of two kernel batches (attractors.tails.BATCH_BYTES, 64 MiB).
     """
     if isinstance(osc, System):
-        if store is not None or progress is not None:
-            raise ValueError("store and progress are for an Oscillator's basins; a "
-                             "System's are computed in memory")
         if coordinates is None or v0 is None:
             raise ValueError("coordinates: a System's basins need coordinates=(two start "
                              "coordinates, e.g. ('q0[0]', 'v0[1]')) with x0 and v0 their "
                              "values")
+        sink_of = None if store is None else (
+            lambda dims, axes, spec: _Store(store, dims, axes, {"system_basins": 1, **spec}))
         return system_basins(osc, coordinates, x0, v0, base, n, transient, max_period, t0,
-                             box)
+                             box, sink_of, progress)
     if coordinates is not None or base is not None:
         raise ValueError("coordinates and base are for a System; an Oscillator's plane is "
                          "(x0, v0) or (x0, t0)")

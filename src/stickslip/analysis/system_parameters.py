@@ -17,6 +17,7 @@ that reads these paths: continuation, sweeps and diagrams of a System go through
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -24,7 +25,7 @@ import numpy as np
 from ..core.system import System
 from .paths import parse_path
 
-__all__ = ["system_value", "system_with", "systems_along"]
+__all__ = ["system_value", "system_with", "systems_along", "describe_system"]
 
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
@@ -128,3 +129,11 @@ def systems_along(system: System, path, values) -> list:
         except ValueError as e:
             raise ValueError(f"values[{i}] = {v.item()!r}: {e}") from None
     return out
+
+
+def describe_system(system: System) -> str:
+    """The System as text (its matrices, contacts, forcing): the part of a store's spec
+    that says which System made it (a resumed store must have been made with the same)."""
+    return json.dumps({"M": system.M.tolist(), "K": system.K.tolist(), "C": system.C.tolist(),
+                       "contacts": [repr(c.__dict__) for c in system.contacts],
+                       "forcing": [repr(h) for h in system.forcing]})

@@ -29,7 +29,7 @@ from ..analysis.orbits.find import check_section
 from ..analysis.orbits.system_orbit import check_forcing
 from ..analysis.paths import dimension
 from ..analysis.system_bifurcation import point
-from ..analysis.system_parameters import system_with, systems_along
+from ..analysis.system_parameters import describe_system, system_with, systems_along
 from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
@@ -94,16 +94,8 @@ def _plan(system, grid, n, transient, chunks, q0, v0, t0, section, contact):
             "values": [np.asarray(grid[p], float).tolist() for p in grid],
             "shape": shape, "chunks": [int(c) for c in chunks], "n": n,
             "transient": transient, "section": section, "contact": contact, "t0": t0,
-            "q0": q.tolist(), "v0": v.tolist(), "system": _describe(system)}
+            "q0": q.tolist(), "v0": v.tolist(), "system": describe_system(system)}
     return spec, systems
-
-
-def _describe(system) -> str:
-    """The fixed System as text (its matrices, contacts, forcing): a resumed store must
-    have been made with the same one."""
-    return json.dumps({"M": system.M.tolist(), "K": system.K.tolist(), "C": system.C.tolist(),
-                       "contacts": [repr(c.__dict__) for c in system.contacts],
-                       "forcing": [repr(h) for h in system.forcing]})
 
 
 def _open(url, spec):

@@ -5,7 +5,6 @@ sweeps' multistability counts (:func:`count_attractors`) all map their starts wi
 from __future__ import annotations
 
 import dataclasses
-import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -14,6 +13,7 @@ from ...core import _runner as R
 from ...core.model import Oscillator
 from ...core.periods import MAX_PERIOD
 from .catalogue import _Collector, _Entry
+from .sink import Labels, progress_bar
 from ...core.system import System
 from .result import Attractor, Catalogue, settings
 from .system import system_attractors
@@ -160,27 +160,6 @@ class AttractorMapper:
                          unresolved=unresolved, settings=self.settings), new
 
 
-class Labels:
-    """Labels and convergence times of m starts, in memory (8 bytes a start): the sink of
-    :meth:`AttractorMapper.map_batches` that keeps nothing to resume."""
-
-    def __init__(self, m: int):
-        self.labels = np.empty(m, np.int32)
-        self.convergence = np.empty(m, np.int32)
-
-    def write(self, lo, hi, labels, conv):
-        self.labels[lo:hi], self.convergence[lo:hi] = labels, conv
-
-    def relabel(self, new):
-        self.labels = new[self.labels]
-
-    def resume(self, batches, per_batch):
-        return 0, None           # in memory: nothing to resume
-
-    def done(self, k, mapper):
-        pass
-
-
 def attractors(osc: Oscillator, starts=64, n: int = 2000, transient: int = 2000,
                max_period: int = MAX_PERIOD, seed: int = 0,
                progress: bool | None = None) -> Catalogue:
@@ -247,21 +226,3 @@ def count_attractors(oscs, orb, k: int, n: int, max_period: int = MAX_PERIOD):
         count[p] = len(mapper)
         largest[p] = max(mapper.shares(), default=0)
     return count, largest
-
-
-class _NoBar:
-    def update(self, k):
-        pass
-
-    def close(self):
-        pass
-
-
-def progress_bar(progress, total, per_start, what):
-    """A tqdm bar over starts (default: stderr is a terminal and > 2e6 breakaways)."""
-    if progress is None:
-        progress = sys.stderr.isatty() and total * per_start > 2_000_000
-    if not progress:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, unit="start", desc=what, leave=False)

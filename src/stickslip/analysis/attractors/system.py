@@ -29,11 +29,14 @@ from ..classify import classify_motion
 from ..orbits.system_orbit import check_forcing
 from ..paths import parse_path
 from ..system_bifurcation import _one, state_period
+from ..system_parameters import describe_system
+from .sink import Labels, progress_bar
 
 __all__ = ["SystemAttractorMapper", "SystemAttractor", "SystemCatalogue", "system_attractors",
            "system_basins", "start_plane", "random_system_starts"]
 
 SAME = 1e-6          # two cycle states closer than this (relative) are one attractor
+BATCH = 16           # starts per batch of a basin grid (a store's unit of work)
 
 
 @dataclass
@@ -48,6 +51,18 @@ class SystemAttractor:
     states: np.ndarray = field(repr=False)
     exponent: float
     starts: int = 0
+
+    def record(self) -> dict:
+        """As JSON values, exactly (floats as hex: a store's resumption point)."""
+        return {"label": self.label, "kind": self.kind, "period": self.period,
+                "states": [[float(x).hex() for x in row] for row in self.states],
+                "exponent": float(self.exponent).hex(), "starts": self.starts}
+
+    @classmethod
+    def from_record(cls, r: dict) -> "SystemAttractor":
+        states = np.array([[float.fromhex(x) for x in row] for row in r["states"]])
+        return cls(int(r["label"]), str(r["kind"]), int(r["period"]), states,
+                   float.fromhex(r["exponent"]), int(r["starts"]))
 
 
 class SystemAttractorMapper:
@@ -77,6 +92,32 @@ class SystemAttractorMapper:
         for i, (q0, v0) in enumerate(starts):
             labels[i], conv[i] = self._one(q0, v0)
         return labels, conv
+
+    def map_batches(self, starts, sink, progress=None, what: str = "basins") -> None:
+        """Map the starts (q0, v0) in batches of BATCH, in order, into the sink's protocol
+        (``AttractorMapper.map_batches``): sink.resume(batches, BATCH) gives the first
+        batch to compute and the :meth:`records` before it (a resumed store), each batch's
+        labels go to sink.write(lo, hi, labels, convergence), then sink.done(k, self).  A
+        start's label depends only on it and the attractors found before it, so a resumed
+        run's labels are those of an uninterrupted one."""
+        m = len(starts)
+        bounds = [(lo, min(lo + BATCH, m)) for lo in range(0, m, BATCH)]
+        first, records = sink.resume(len(bounds), BATCH)
+        if records is not None:
+            self.entries = [SystemAttractor.from_record(r) for r in records]
+        bar = progress_bar(progress, m, self.transient + self.n, what)
+        try:
+            for k in range(first, len(bounds)):
+                lo, hi = bounds[k]
+                sink.write(lo, hi, *self.map(starts[lo:hi]))
+                sink.done(k, self)
+                bar.update(hi - lo)
+        finally:
+            bar.close()
+
+    def records(self) -> list[dict]:
+        """The attractors so far as JSON values, exactly (SystemAttractor.record)."""
+        return [e.record() for e in self.entries]
 
     def _one(self, q0, v0) -> tuple[int, int]:
         got = _one(self.system, (q0, v0, self.t0), self.transient, self.n, self.n, self.n,
@@ -232,20 +273,33 @@ def start_plane(system, plane, a, b, base=None):
 
 
 def system_basins(system, plane, a, b, base=None, n=100, transient=200,
-                  max_period=MAX_PERIOD, t0=0.0, box=None):
+                  max_period=MAX_PERIOD, t0=0.0, box=None, sink_of=None, progress=None):
     """Basins of the stroboscopic map's attractors over a plane of starts (``start_plane``):
     an xarray Dataset on the two axes with ``attractor`` (label, -1 unresolved) and
     ``convergence``; attrs: the catalogue (kind, period, exponent, starts per attractor)
-    and the basin entropy (``fractality.basin_entropy``, where the grid holds a box)."""
+    and the basin entropy (``fractality.basin_entropy``, where the grid holds a box).
+    sink_of(dims, axes, spec) : the sink of the labels (a resumable store: ``basins``'s
+    store=), None: in memory; spec holds every setting that makes the labels.  progress :
+    a progress bar over the starts (``sink.progress_bar``)."""
     import json
 
     import xarray as xr
     from ..fractality import DAZA_BOX, basin_entropy
     axes, pairs = start_plane(system, plane, a, b, base)
-    cat = system_attractors(system, pairs, n, transient, max_period, t0)
-    found, labels, conv = cat.attractors, cat.labels, cat.convergence
+    mapper = SystemAttractorMapper(system, n, transient, t0, max_period)
     shape = (len(axes[0]), len(axes[1]))
     dims = tuple(name.replace("[", "_").replace("]", "") for name in plane)
+    q0, v0 = _start(system, *(base if base is not None else (None, None)))
+    spec = {"system": describe_system(system), "plane": list(plane), "q0": q0.tolist(),
+            "v0": v0.tolist(), "n": mapper.n, "transient": mapper.transient,
+            "max_period": mapper.max_period, "t0": mapper.t0}
+    sink = Labels(len(pairs)) if sink_of is None else sink_of(dims, axes, spec)
+    mapper.map_batches(pairs, sink, progress)
+    sink.relabel(np.append(np.arange(len(mapper.entries), dtype=np.int32), -1))
+    found = mapper.entries
+    labels, conv = ((sink.labels, sink.convergence) if sink_of is None else
+                    (np.asarray(sink.grid[...]).ravel(),
+                     np.asarray(sink.arrays["convergence"][...]).ravel()))
     attrs = {"plane": list(plane), "t0": float(t0), "n": n, "transient": transient,
              "catalogue": json.dumps([dict(label=e.label, kind=e.kind, period=e.period,
                                            exponent=e.exponent, starts=e.starts)
