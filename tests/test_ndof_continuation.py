@@ -48,19 +48,24 @@ def _reversal_margin(s, orb):
     return s.static[0] - abs(lam[0])
 
 
-def test_a_reversal_that_becomes_a_stick_ends_the_branch():
-    """TWO's period-1 orbit continued up in forcing[0].frequency ends where the needed
-    force at contact 0's reversal reaches the static limit (the reversal would stick and
-    the orbit jumps): that margin, computed with the reference's formula on orbits found
-    by Newton just below, extrapolates to zero at the reported value to 1e-9."""
+@pytest.mark.parametrize("bounds", [(1.3, 1.4), (1.1, 1.3)], ids=["up", "down"])
+def test_a_reversal_that_becomes_a_stick_ends_the_branch(bounds):
+    """TWO's period-1 orbit continued in forcing[0].frequency ends, both ways, where the
+    needed force at contact 0's reversal reaches the static limit (the reversal would
+    stick and the orbit jumps): that margin, computed with the reference's formula on
+    orbits found by Newton on the branch's side, extrapolates to zero at the reported
+    value to 1e-9.  (Down, at 1.1439, the orbit's section time moves just before the end,
+    which renumbers its reversals: the end was "the corrector failed".)"""
     s = System(**TWO)
     near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
     orb = find_orbit(s, q0=near.q, v0=near.v)
-    br = continuation(orb, "forcing[0].frequency", (1.3, 1.4), ds_max=0.05, max_points=80)
+    br = continuation(orb, "forcing[0].frequency", bounds, ds_max=0.05, max_points=200)
+    end = br.special[-1] if bounds[0] == 1.3 else br.special[0]
     sp = next(sp for sp in br.special if sp.kind == "stick-reversal")
-    assert br.special[-1].code == "discontinuity" and "contact 0" in sp.detail
+    assert end.code == "discontinuity" and "contact 0" in sp.detail
     assert sp.error <= 1e-10
-    zs, mus = [], [sp.value - 2e-5, sp.value - 1e-5]
+    side = 1.0 if sp.value < 1.3 else -1.0           # towards the branch's start
+    zs, mus = [], [sp.value + side * 2e-6, sp.value + side * 1e-6]
     o = sp.orbit
     for mu in mus:
         sm = system_with(s, "forcing[0].frequency", mu)

@@ -283,27 +283,28 @@ def anchor_time(orb: SystemOrbit, tr) -> tuple[float, bool]:
 def _grazing_end(branch, a: Point, points) -> Outcome:
     """The end of a branch whose corrector fails away from the section time: where a
     grazing function of the orbit (``grazings``) heads to zero, the end is placed at its
-    zero, extrapolated linearly in mu from the last two points, then refined by the
-    secant on orbits solved at fixed mu towards it (``_refine_zero``), and reported as
-    that grazing."""
+    zero, extrapolated linearly in mu from the last two points (``_same_cut``), then
+    refined by the secant on orbits solved at fixed mu towards it (``_refine_zero``), and
+    reported as that grazing."""
     ending = Ending(End.NEWTON_FAILED, f"the corrector failed at {branch.parameter} = "
                                        f"{a.mu:.12g}")
-    if len(points) < 2:
+    pts = _same_cut(branch, a, points)
+    if len(pts) < 2:
         return Outcome(ending=ending)
-    zs = [grazings(branch.system(p.mu), p.orbit) for p in points[-3:]]
+    zs = [grazings(branch.system(p.mu), p.orbit) for p in pts]
     za, zb = zs[-1], zs[-2]
     best = None
     for key in za.keys() & zb.keys():
-        mu_g = _zero(points[-2].mu, zb[key], a.mu, za[key])
+        mu_g = _zero(pts[-2].mu, zb[key], a.mu, za[key])
         if mu_g is not None and (best is None or abs(mu_g - a.mu) < abs(best[1] - a.mu)):
             best = (key, mu_g)
-    if best is None or abs(best[1] - a.mu) > 10 * abs(a.mu - points[-2].mu):
+    if best is None or abs(best[1] - a.mu) > 10 * abs(a.mu - pts[-2].mu):
         return Outcome(ending=ending)
     # the error: how far the zero moves when the extrapolation uses the points before
-    older = (_zero(points[-3].mu, zs[0].get(best[0], math.nan), points[-2].mu,
+    older = (_zero(pts[-3].mu, zs[0].get(best[0], math.nan), pts[-2].mu,
                    zb[best[0]]) if len(zs) == 3 else None)
     err = abs(best[1] - older) if older is not None else abs(best[1] - a.mu)
-    mu_g, err, orb = _refine_zero(branch, a, best[0], (points[-2].mu, zb[best[0]]),
+    mu_g, err, orb = _refine_zero(branch, a, best[0], (pts[-2].mu, zb[best[0]]),
                                   (a.mu, za[best[0]]), best[1], err)
     kind, c, what = best[0]
     sp = SpecialPoint(kind, branch.parameter, mu_g, orb, error=err,
@@ -311,6 +312,27 @@ def _grazing_end(branch, a: Point, points) -> Outcome:
     return Outcome(ending=Ending(End.DISCONTINUITY, f"the orbit meets a grazing at "
                                  f"contact {c} ({what}) at {branch.parameter} = "
                                  f"{mu_g:.12g}", value=mu_g, error=sp.error), special=[sp])
+
+
+def _same_cut(branch, a: Point, points) -> list:
+    """Up to three orbits at distinct mu, a last, all cut at a's section time: the
+    grazing functions are named by their events' order from that time, so orbits cut
+    elsewhere (before a re-anchoring, ``_reanchor``) do not compare.  Where a was just
+    re-anchored, two orbits solved at fixed mu on the way back to the point before
+    (``solve_at`` from a, with a's segments) stand in for them."""
+    pts = [p for p in points[-4:] if p is not a and p.mu != a.mu
+           and p.orbit.t0 == a.orbit.t0][-2:]
+    if not pts:
+        prev = next((p for p in reversed(points) if p.mu != a.mu), None)
+        for f in ((1.0, 0.5) if prev is not None else ()):
+            mu = a.mu + f * (prev.mu - a.mu)
+            try:
+                orb = branch.solve_at(mu, a.y[:-1])
+            except ValueError:
+                continue
+            if cycle(orb) == cycle(a.orbit):
+                pts.append(Point(np.append(branch.unknowns(orb), mu), orb))
+    return pts + [a]
 
 
 def _refine_zero(branch, a: Point, key, prev, last, mu_g, err):
