@@ -212,3 +212,20 @@ def test_the_multiplier_detectors_locate_a_known_crossing():
     found = Multipliers().between(branch, at(1.05), at(1.2))
     assert [sp.kind for _, sp in found] == ["period-doubling"]
     assert abs(found[0][1].value - 1.1) < 1e-10
+
+
+def test_a_branch_reaches_a_bound_at_the_edge_of_the_parameters_range():
+    """TWO's orbit continued down in damping[0,0] to the bound 0 (the edge of its range:
+    a negative damping is refused) ends on the bound, not 1e-6 above it ("the corrector
+    failed": F_mu's central difference stepped below 0 there); the end's orbit is the
+    one find_orbit solves at damping 0 from it, to 1e-10."""
+    s = System(**TWO)
+    near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
+    orb = find_orbit(s, q0=near.q, v0=near.v)
+    br = continuation(orb, "damping[0,0]", (0.0, 0.05), ds_max=0.05, max_points=60)
+    end = br.special[0]
+    assert end.code == "bound" and end.value == 0.0
+    o = find_orbit(system_with(s, "damping[0,0]", 0.0), q0=end.orbit.q, v0=end.orbit.v,
+                   t0=end.orbit.t0)
+    gap = np.abs(np.concatenate([o.q - end.orbit.q, o.v - end.orbit.v])).max()
+    assert gap < 1e-10 and end.orbit.residual <= 1e-12

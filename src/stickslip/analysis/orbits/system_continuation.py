@@ -140,9 +140,18 @@ class SystemBranch:
         return np.column_stack([got[1] - np.eye(len(got[0])), f_mu])
 
     def f_mu(self, y):
+        """dF/dmu by the central difference; where one side leaves the parameter's range
+        (the System is refused there: a damping within h of its bound 0), the one-sided
+        difference on the other (F_mu steers the corrector and the tangent only: the
+        corrector converges on |F| <= TOL whatever its error)."""
         h = FD_STEP * max(1.0, abs(y[-1]))
         up, down = (self.residual(np.append(y[:-1], y[-1] + d)) for d in (h, -h))
-        return None if up is None or down is None else (up - down) / (2 * h)
+        if up is not None and down is not None:
+            return (up - down) / (2 * h)
+        mid = self.residual(y) if (up is None) != (down is None) else None
+        if mid is None:
+            return None
+        return (up - mid) / h if up is not None else (mid - down) / h
 
     def valid(self, y) -> bool:
         return self.residual(y) is not None
