@@ -48,19 +48,24 @@ def _reversal_margin(s, orb):
     return s.static[0] - abs(lam[0])
 
 
-def test_a_reversal_that_becomes_a_stick_ends_the_branch():
-    """TWO's period-1 orbit continued up in forcing[0].frequency ends where the needed
-    force at contact 0's reversal reaches the static limit (the reversal would stick and
-    the orbit jumps): that margin, computed with the reference's formula on orbits found
-    by Newton just below, extrapolates to zero at the reported value to 1e-9."""
+@pytest.mark.parametrize("bounds", [(1.3, 1.4), (1.1, 1.3)], ids=["up", "down"])
+def test_a_reversal_that_becomes_a_stick_ends_the_branch(bounds):
+    """TWO's period-1 orbit continued in forcing[0].frequency ends, both ways, where the
+    needed force at contact 0's reversal reaches the static limit (the reversal would
+    stick and the orbit jumps): that margin, computed with the reference's formula on
+    orbits found by Newton on the branch's side, extrapolates to zero at the reported
+    value to 1e-9.  (Down, at 1.1439, the orbit's section time moves just before the end,
+    which renumbers its reversals: the end was "the corrector failed".)"""
     s = System(**TWO)
     near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
     orb = find_orbit(s, q0=near.q, v0=near.v)
-    br = continuation(orb, "forcing[0].frequency", (1.3, 1.4), ds_max=0.05, max_points=80)
+    br = continuation(orb, "forcing[0].frequency", bounds, ds_max=0.05, max_points=200)
+    end = br.special[-1] if bounds[0] == 1.3 else br.special[0]
     sp = next(sp for sp in br.special if sp.kind == "stick-reversal")
-    assert br.special[-1].code == "discontinuity" and "contact 0" in sp.detail
+    assert end.code == "discontinuity" and "contact 0" in sp.detail
     assert sp.error <= 1e-10
-    zs, mus = [], [sp.value - 2e-5, sp.value - 1e-5]
+    side = 1.0 if sp.value < 1.3 else -1.0           # towards the branch's start
+    zs, mus = [], [sp.value + side * 2e-6, sp.value + side * 1e-6]
     o = sp.orbit
     for mu in mus:
         sm = system_with(s, "forcing[0].frequency", mu)
@@ -111,7 +116,7 @@ def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
     force touches the static limit inside the stick (a grazing-stick: H jumps).  The
     one-mass System's branch has the same folds (1e-9) and ends at the same grazing,
     located from its grazing function (static - the interior maximum of |phi| over the
-    stick), to 1e-8 and within its own error estimate."""
+    stick), to 1e-10 and within its own error estimate."""
     osc = HYST.replace(xv=0.75)
     seed = continuation(find_orbit(osc, period=1), "xv", (0.65, 0.8))
     graze = next(sp for sp in seed.special if sp.kind == "grazing-stick")
@@ -120,7 +125,7 @@ def test_one_mass_branch_ends_at_the_seeds_grazing_stick():
                       (0.65, 0.8), ds_max=0.1, max_points=150)
     got = next(sp for sp in br.special if sp.kind == "grazing-stick")
     assert br.special[-1].code == "discontinuity" and "inside stick" in got.detail
-    assert abs(got.value - graze.value) < 1e-8 and got.error < 1e-8
+    assert abs(got.value - graze.value) < 1e-10 and got.error < 1e-10
     assert abs(got.value - graze.value) <= 2 * got.error + 1e-12
     np.testing.assert_allclose(sorted(sp.value for sp in br.special if sp.kind == "fold"),
                                sorted(sp.value for sp in seed.special if sp.kind == "fold"),
@@ -207,3 +212,20 @@ def test_the_multiplier_detectors_locate_a_known_crossing():
     found = Multipliers().between(branch, at(1.05), at(1.2))
     assert [sp.kind for _, sp in found] == ["period-doubling"]
     assert abs(found[0][1].value - 1.1) < 1e-10
+
+
+def test_a_branch_reaches_a_bound_at_the_edge_of_the_parameters_range():
+    """TWO's orbit continued down in damping[0,0] to the bound 0 (the edge of its range:
+    a negative damping is refused) ends on the bound, not 1e-6 above it ("the corrector
+    failed": F_mu's central difference stepped below 0 there); the end's orbit is the
+    one find_orbit solves at damping 0 from it, to 1e-10."""
+    s = System(**TWO)
+    near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
+    orb = find_orbit(s, q0=near.q, v0=near.v)
+    br = continuation(orb, "damping[0,0]", (0.0, 0.05), ds_max=0.05, max_points=60)
+    end = br.special[0]
+    assert end.code == "bound" and end.value == 0.0
+    o = find_orbit(system_with(s, "damping[0,0]", 0.0), q0=end.orbit.q, v0=end.orbit.v,
+                   t0=end.orbit.t0)
+    gap = np.abs(np.concatenate([o.q - end.orbit.q, o.v - end.orbit.v])).max()
+    assert gap < 1e-10 and end.orbit.residual <= 1e-12

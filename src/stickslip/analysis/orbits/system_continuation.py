@@ -140,9 +140,18 @@ class SystemBranch:
         return np.column_stack([got[1] - np.eye(len(got[0])), f_mu])
 
     def f_mu(self, y):
+        """dF/dmu by the central difference; where one side leaves the parameter's range
+        (the System is refused there: a damping within h of its bound 0), the one-sided
+        difference on the other (F_mu steers the corrector and the tangent only: the
+        corrector converges on |F| <= TOL whatever its error)."""
         h = FD_STEP * max(1.0, abs(y[-1]))
         up, down = (self.residual(np.append(y[:-1], y[-1] + d)) for d in (h, -h))
-        return None if up is None or down is None else (up - down) / (2 * h)
+        if up is not None and down is not None:
+            return (up - down) / (2 * h)
+        mid = self.residual(y) if (up is None) != (down is None) else None
+        if mid is None:
+            return None
+        return (up - mid) / h if up is not None else (mid - down) / h
 
     def valid(self, y) -> bool:
         return self.residual(y) is not None
@@ -283,31 +292,99 @@ def anchor_time(orb: SystemOrbit, tr) -> tuple[float, bool]:
 def _grazing_end(branch, a: Point, points) -> Outcome:
     """The end of a branch whose corrector fails away from the section time: where a
     grazing function of the orbit (``grazings``) heads to zero, the end is placed at its
-    zero, extrapolated linearly in mu from the last two points (they are ds_min apart, so
-    the extrapolation is good to the square of that), and reported as that grazing."""
+    zero, extrapolated linearly in mu from the last two points (``_same_cut``), then
+    refined by the secant on orbits solved at fixed mu towards it (``_refine_zero``), and
+    reported as that grazing."""
     ending = Ending(End.NEWTON_FAILED, f"the corrector failed at {branch.parameter} = "
                                        f"{a.mu:.12g}")
-    if len(points) < 2:
+    pts = _same_cut(branch, a, points)
+    if len(pts) < 2:
         return Outcome(ending=ending)
-    zs = [grazings(branch.system(p.mu), p.orbit) for p in points[-3:]]
+    zs = [grazings(branch.system(p.mu), p.orbit) for p in pts]
     za, zb = zs[-1], zs[-2]
     best = None
     for key in za.keys() & zb.keys():
-        mu_g = _zero(points[-2].mu, zb[key], a.mu, za[key])
+        mu_g = _zero(pts[-2].mu, zb[key], a.mu, za[key])
         if mu_g is not None and (best is None or abs(mu_g - a.mu) < abs(best[1] - a.mu)):
             best = (key, mu_g)
-    if best is None or abs(best[1] - a.mu) > 10 * abs(a.mu - points[-2].mu):
+    if best is None or abs(best[1] - a.mu) > 10 * abs(a.mu - pts[-2].mu):
         return Outcome(ending=ending)
     # the error: how far the zero moves when the extrapolation uses the points before
-    older = (_zero(points[-3].mu, zs[0].get(best[0], math.nan), points[-2].mu,
+    older = (_zero(pts[-3].mu, zs[0].get(best[0], math.nan), pts[-2].mu,
                    zb[best[0]]) if len(zs) == 3 else None)
     err = abs(best[1] - older) if older is not None else abs(best[1] - a.mu)
-    (kind, c, what), mu_g = best
-    sp = SpecialPoint(kind, branch.parameter, mu_g, a.orbit, error=err,
+    mu_g, err, orb = _refine_zero(branch, a, best[0], (pts[-2].mu, zb[best[0]]),
+                                  (a.mu, za[best[0]]), best[1], err)
+    kind, c, what = best[0]
+    sp = SpecialPoint(kind, branch.parameter, mu_g, orb, error=err,
                       detail=f"contact {c}: {what} reaches zero; the branch ends there")
     return Outcome(ending=Ending(End.DISCONTINUITY, f"the orbit meets a grazing at "
                                  f"contact {c} ({what}) at {branch.parameter} = "
                                  f"{mu_g:.12g}", value=mu_g, error=sp.error), special=[sp])
+
+
+def _same_cut(branch, a: Point, points) -> list:
+    """Up to three orbits at distinct mu, a last, all cut at a's section time: the
+    grazing functions are named by their events' order from that time, so orbits cut
+    elsewhere (before a re-anchoring, ``_reanchor``) do not compare.  Where a was just
+    re-anchored, two orbits solved at fixed mu on the way back to the point before
+    (``solve_at`` from a, with a's segments) stand in for them."""
+    pts = [p for p in points[-4:] if p is not a and p.mu != a.mu
+           and p.orbit.t0 == a.orbit.t0][-2:]
+    if not pts:
+        prev = next((p for p in reversed(points) if p.mu != a.mu), None)
+        for f in ((1.0, 0.5) if prev is not None else ()):
+            mu = a.mu + f * (prev.mu - a.mu)
+            try:
+                orb = branch.solve_at(mu, a.y[:-1])
+            except ValueError:
+                continue
+            if cycle(orb) == cycle(a.orbit):
+                pts.append(Point(np.append(branch.unknowns(orb), mu), orb))
+    return pts + [a]
+
+
+def _refine_zero(branch, a: Point, key, prev, last, mu_g, err):
+    """(mu, error, orbit) of the zero of the grazing function ``key`` (smooth along the
+    branch on its own side), by the secant in mu: each iterate is an orbit solved by
+    Newton at fixed mu from the nearest one (``solve_at``), kept only while it has a's
+    segments (past the zero the orbit is another one); an iterate past the zero is
+    halved back towards the last kept mu.  The error is the last move of the zero's
+    estimate (the secant converges superlinearly); the start's (mu_g, err) where no
+    iterate can be kept."""
+    orb, y = a.orbit, a.y[:-1]
+    want = cycle(a.orbit)
+    for _ in range(LOCATE):
+        mu_t = mu_g
+        for _ in range(40):              # back towards the last kept mu until one holds
+            got = _graze_at(branch, mu_t, y, key, want)
+            if got is not None:
+                break
+            mu_t = last[0] + 0.5 * (mu_t - last[0])
+        else:
+            break
+        prev, last = last, (mu_t, got[0])
+        orb, y = got[1], branch.unknowns(got[1])
+        new = _zero(*prev, *last)
+        if new is None:
+            break
+        mu_g, err = new, abs(new - mu_g)
+        if err <= 0.1 * MU_TOL or abs(last[1]) <= 1e-15:
+            break
+    return mu_g, err, orb
+
+
+def _graze_at(branch, mu, u, key, want):
+    """(the grazing function ``key``, the orbit) at fixed mu from the unknowns u, or None
+    where Newton fails or the orbit's segments are not ``want``."""
+    try:
+        orb = branch.solve_at(mu, u)
+    except ValueError:
+        return None
+    if cycle(orb) != want:
+        return None
+    z = grazings(branch.system(mu), orb).get(key)
+    return None if z is None or not math.isfinite(z) else (z, orb)
 
 
 def _zero(mu0, z0, mu1, z1):
