@@ -23,8 +23,8 @@ def law_mu(law):
     name = type(law).__name__
     if name == "Stribeck":
         st, kin, vs, n, b = (mp.mpf(law.static), mp.mpf(law.kinetic), mp.mpf(law.vs),
-                             int(law.shape), mp.mpf(law.viscous))
-        return lambda s: kin + (st - kin) * mp.exp(-(s / vs) ** n) + b * s
+                             mp.mpf(law.shape), mp.mpf(law.viscous))
+        return lambda s: kin + (st - kin) * mp.exp(-(abs(s) / vs) ** n) + b * s
     if name == "Rational":
         st, de = mp.mpf(law.static), mp.mpf(law.delta)
         return lambda s: st / (1 + de * s)
@@ -118,3 +118,44 @@ def reference_run(osc, t_end):
             mode = 1 if Gs > 0 else -1
             events.append(("reversal", t))
     return events
+
+
+def rk4_slip_root(ref, t0, x0, v0, sig, t_guess, h=2e-3):
+    """First root of w = x' - x_v after t0 on a slip in direction sig, by classical RK4 at
+    ``DPS`` digits with Richardson extrapolation (steps h and h/2: error O(h^5)), for laws
+    whose slip from belt speed is not analytic in t (a Stribeck shape that is not whole:
+    s^shape with s ~ t^2 has a branch point at the start, where mpmath.odefun's Taylor
+    series crawl); the steps grow from h / 4096 by doubling, so the start's low smoothness
+    costs no accuracy.  Returns (t_root, x there, the extrapolation's size at the root: a
+    measure of the reference's own error)."""
+    mp.mp.dps = DPS
+    lam, xv, mu, F = ref.lam, ref.xv, ref.mu, ref.F
+
+    def f(t, y):
+        return (y[1], -lam * y[1] - y[0] - sig * mu(sig * (y[1] - xv)) + F(t))
+
+    def rk4(t, y, dt):
+        k1 = f(t, y)
+        k2 = f(t + dt / 2, [y[i] + dt / 2 * k1[i] for i in (0, 1)])
+        k3 = f(t + dt / 2, [y[i] + dt / 2 * k2[i] for i in (0, 1)])
+        k4 = f(t + dt, [y[i] + dt * k3[i] for i in (0, 1)])
+        return [y[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in (0, 1)]
+
+    def step(t, y, dt):
+        """(Richardson's value of one step dt, its correction's size)."""
+        coarse = rk4(t, y, dt)
+        fine = rk4(t + dt / 2, rk4(t, y, dt / 2), dt / 2)
+        return [(16 * fine[i] - coarse[i]) / 15 for i in (0, 1)], abs(fine[1] - coarse[1])
+
+    t, y = mp.mpf(t0), [mp.mpf(x0), mp.mpf(v0)]
+    h, t_stop = mp.mpf(h), mp.mpf(t0) + 1.5 * (mp.mpf(t_guess) - mp.mpf(t0))
+    dt = h / 2 ** 12          # graded from the start (where the law is least smooth) to h
+    while t < t_stop:
+        y1, _ = step(t, y, dt)
+        if sig * (y1[1] - xv) <= 0 and t > t0:
+            tau = mp.findroot(lambda d: step(t, y, d)[0][1] - xv, (mp.mpf(0), dt),
+                              solver="anderson")
+            yr, corr = step(t, y, tau)
+            return t + tau, yr[0], corr
+        t, y, dt = t + dt, y1, min(2 * dt, h)
+    return None, None, None

@@ -42,7 +42,9 @@ def test_special_cases_are_coulomb():
     (lambda: Stribeck(1.0, 2.0, 0.5), "static must be >= kinetic"),
     (lambda: Stribeck(-1.0, 0.0, 0.5), "static must be >= 0"),
     (lambda: Stribeck(1.0, 0.5, 0.0), "vs must be a finite real number > 0"),
-    (lambda: Stribeck(1.0, 0.5, 0.5, shape=-1.0), "shape must be a finite real number > 0"),
+    (lambda: Stribeck(1.0, 0.5, 0.5, shape=-1.0), r"shape must be a finite real number in \[1, 16\]"),
+    (lambda: Stribeck(1.0, 0.5, 0.5, shape=0.5), r"shape must be .* in \[1, 16\]"),
+    (lambda: Stribeck(1.0, 0.5, 0.5, shape=16.5), r"shape must be .* in \[1, 16\]"),
     (lambda: Stribeck(1.0, 0.5, 0.5, viscous=-0.1), "viscous must be >= 0"),
     (lambda: Rational(-1.0, 0.5), "static must be >= 0"),
     (lambda: Rational(1.0, float("nan")), "delta must be"),
@@ -73,8 +75,6 @@ def test_oscillator_friction_argument():
         osc.replace(xfk=0.3)
     with pytest.raises(ValueError, match="friction must be a law"):
         ss.Oscillator(friction="stribeck")
-    with pytest.raises(ValueError, match="friction.shape must be 1, 2, 3 or 4"):
-        ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.5, shape=1.5))
     with pytest.raises(ValueError, match="Custom law cannot run in the compiled engine"):
         ss.Oscillator(friction=Custom(lambda s: 1.0, lambda s: 0.0))
 

@@ -14,9 +14,12 @@ recurrences (automatic differentiation, Jorba & Zou, Exp. Math. 14 (2005) 99):
 x_{k+1} = v_k/(k+1), v_{k+1} = (-lam v_k - x_k - sig mu_k + F_k)/(k+1), where mu_k comes
 from the law's own recurrence:
 
-* Stribeck, mu = kinetic + (static - kinetic) e + b s, e = exp(-z), z = u^n, u = s/vs, n a
-  whole power 1..4 (powers by Cauchy products, so u = 0 at a breakaway is no singularity);
-  k e_k = -sum_{j=1..k} j z_j e_{k-j};  mu' = -(static - kinetic) n u^{n-1} e / vs + b;
+* Stribeck, mu = kinetic + (static - kinetic) e + b s, e = exp(-z), z = u^p, u = s/vs;
+  k e_k = -sum_{j=1..k} j z_j e_{k-j};  mu' = -(static - kinetic) p u^{p-1} e / vs + b.
+  A whole p = 1..4 takes its powers by Cauchy products (u = 0 at a breakaway is no
+  singularity); any other real p in [1, 16] by the power recurrence where u > 0 and a
+  frozen start (z = 0, within TOL mu(0)) where u is at rounding level (``power_terms``),
+  with the coefficients scaled to the last step (``expand``'s H);
 * Rational, mu = q = static / d, d = 1 + delta s: d_0 q_k = -sum_{j=1..k} d_j q_{k-j}
   (k >= 1); mu' = -delta q^2 / static;
 * the forcing F_k = sum_h Re(a_h e^{i(Om_h t + psi_h)} (i Om_h)^k) / k!, in closed form.
@@ -53,7 +56,7 @@ from numba.extending import intrinsic
 
 from .events import EPS, FOUND, NONFINITE, REACHED, ROUND, STEP_LIMIT, safe_step
 from .layout import (AMP, HEAD, LAM, LAW, LP0, LP1, LP2, LP3, NH, OM, PSI, RATIONAL,
-                     STRIDE, XFS, XV)
+                     STRIBECK, STRIDE, XFS, XV)
 
 ORDER = 26              # K: the series' degree
 N1 = ORDER + 1          # coefficients per series
@@ -61,6 +64,7 @@ TOL = 1e-16             # relative size of the last kept terms (step control)
 # the series, each N1 coefficients: state, |w|, powers of u (Stribeck) or d (Rational),
 # exp(-z), mu, mu', a product, forcing, two variational columns
 X, V, S, U1 = 0, 1, 2, 3    # U1 .. U1 + 3 hold u, u^2, u^3, u^4 (Rational: d in U1)
+ZP, WP, FROZEN = 4, 5, 6    # a real shape p: u^p, u^(p-1), the frozen flag (power_terms)
 E, MU, D, T, FF, P1, Q1, P2, Q2 = 7, 8, 9, 10, 11, 12, 13, 14, 15
 NSER = 16
 SIZE = 432              # NSER * N1, a literal for the stack array
@@ -114,20 +118,21 @@ def cauchy(c, a, b, k, j0):
 
 
 @njit(cache=True, _nrt=False)
-def forcing_series(prm, c, t):
-    """F_k at t, k = 0..K, into series FF."""
+def forcing_series(prm, c, t, H):
+    """F_k H^k at t, k = 0..K, into series FF (H the time scale, ``expand``)."""
     for k in range(N1):
         put(c, at(FF, k), 0.0)
     for h in range(int(prm[NH])):
         o = HEAD + STRIDE * h
         om = prm[o + OM]
         alpha = om * t + prm[o + PSI]
+        omh = om * H
         re = prm[o + AMP] * math.cos(alpha)
         im = prm[o + AMP] * math.sin(alpha)
         for k in range(N1):
             put(c, at(FF, k), get(c, at(FF, k)) + re)
-            # times i Om / (k + 1)
-            re, im = -im * om / (k + 1), re * om / (k + 1)
+            # times i Om H / (k + 1)
+            re, im = -im * omh / (k + 1), re * omh / (k + 1)
 
 
 @njit(cache=True, _nrt=False)
@@ -143,16 +148,23 @@ def law_terms(prm, c, k):
         put(c, at(T, k), cauchy(c, MU, MU, k, 0))                           # q^2
         put(c, at(D, k), -delta / static * get(c, at(T, k)) if static > 0.0 else 0.0)
         return
-    # Stribeck: LP0 kinetic, LP1 vs, LP2 shape n, LP3 viscous b
+    # Stribeck: LP0 kinetic, LP1 vs, LP2 shape p, LP3 viscous b
     kin = prm[LP0]
     vs = prm[LP1]
-    n = int(prm[LP2])
+    p = prm[LP2]
+    n = int(p)
     b = prm[LP3]
     drop = prm[XFS] - kin
     put(c, at(U1, k), s_k / vs)
-    for m in range(1, n):                                                  # u^(m+1)
-        put(c, at(U1 + m, k), cauchy(c, U1 + m - 1, U1, k, 0))
-    z = U1 + n - 1
+    if not scaled_law(prm):
+        for m in range(1, n):                                              # u^(m+1)
+            put(c, at(U1 + m, k), cauchy(c, U1 + m - 1, U1, k, 0))
+        z = U1 + n - 1
+        w = U1 + n - 2                                                     # u^(n-1)
+    else:
+        power_terms(prm, c, k, p, drop)
+        z = ZP
+        w = WP
     if k == 0:
         e = math.exp(-get(c, at(z, 0)))
     else:
@@ -162,17 +174,80 @@ def law_terms(prm, c, k):
         e = -acc / k
     put(c, at(E, k), e)
     put(c, at(MU, k), (kin if k == 0 else 0.0) + drop * e + b * s_k)
-    tk = e if n == 1 else cauchy(c, U1 + n - 2, E, k, 0)                   # u^(n-1) e
+    tk = e if n == 1 and p == 1.0 else cauchy(c, w, E, k, 0)              # u^(p-1) e
     put(c, at(T, k), tk)
-    put(c, at(D, k), -drop * n / vs * tk + (b if k == 0 else 0.0))
+    put(c, at(D, k), -drop * p / vs * tk + (b if k == 0 else 0.0))
 
 
 @njit(cache=True, _nrt=False)
-def expand(prm, c, t, x0, v0, sig, p10, q10, p20, q20):
-    """Every series at time t from the state (x0, v0) and the variational columns."""
+def frozen_level(prm, p, drop):
+    """U_f = (TOL mu(0) / drop)^(1/p): while u = s/vs <= U_f, the term drop (1 - e^{-u^p})
+    that a frozen step leaves out of mu is at most TOL mu(0) (inf when drop = 0: exact)."""
+    if drop <= 0.0:
+        return math.inf
+    return (TOL * max(prm[XFS], 1e-300) / drop) ** (1.0 / p)
+
+
+@njit(cache=True, _nrt=False)
+def power_terms(prm, c, k, p, drop):
+    """z = u^p and w = u^(p-1) (series ZP, WP) for a real shape p >= 1 (not 1..4).
+
+    Where u_0 > 0 by the power recurrence of f = g^a (g f' = a g' f):
+        f_0 = g_0^a,   k g_0 f_k = sum_{j=1..k} (a j - (k - j)) g_j f_{k-j}.
+    At u_0 = 0 (a slip that starts at belt speed) u^p is not analytic in t (u ~ t^2 at a
+    breakaway, t^{2p} is a branch point), and no series exists.  There the step is frozen
+    (flag FROZEN, decided at k = 0 while u_0 <= U_f / 4, ``frozen_level``): z = w = 0, so
+    mu = mu(0) + b s, and ``frozen_step`` keeps u <= U_f on the step, so the force left out
+    is at most TOL mu(0) (the state's error is that of the series).  H' leaves out
+    drop p u^(p-1) / vs in mu' there: at most drop p U_f^(p-1) / vs on a time <= the frozen
+    part of the slip, a relative error of H' that is ~1e-16 for p >= 2 and grows to
+    ~1e-8 as p -> 1 (tests/test_friction_shapes.py checks H' against finite differences).
+    """
+    u = get(c, at(U1, 0))
+    if k == 0:
+        frozen = u <= 0.25 * frozen_level(prm, p, drop)
+        put(c, at(FROZEN, 0), 1.0 if frozen else 0.0)
+    if get(c, at(FROZEN, 0)) != 0.0:
+        put(c, at(ZP, k), 0.0)
+        put(c, at(WP, k), 0.0)
+        return
+    for f, a in ((ZP, p), (WP, p - 1.0)):
+        if k == 0:
+            put(c, at(f, 0), u ** a)
+            continue
+        acc = 0.0
+        for j in range(1, k + 1):
+            acc += (a * j - (k - j)) * get(c, at(U1, j)) * get(c, at(f, k - j))
+        put(c, at(f, k), acc / (k * u))
+
+
+@njit(cache=True, _nrt=False)
+def frozen_step(prm, c, h):
+    """h halved until the majorant U(h) = |u_0| + sum_{k>=1} |u_k| h^k of u on the step is
+    at most U_f (``power_terms``): the frozen law is then within TOL mu(0) on the step."""
+    p = prm[LP2]
+    uf = frozen_level(prm, p, prm[XFS] - prm[LP0])
+    for it in range(200):
+        big = 0.0
+        for k in range(ORDER, 0, -1):
+            big = big * h + abs(get(c, at(U1, k)))
+        if abs(get(c, at(U1, 0))) + big * h <= uf:
+            return h
+        h *= 0.5
+    return h
+
+
+@njit(cache=True, _nrt=False)
+def expand(prm, c, t, x0, v0, sig, p10, q10, p20, q20, H):
+    """Every series at time t from the state (x0, v0) and the variational columns, in the
+    scaled time sigma = u / H: the k-th coefficient held is a_k H^k.  H = 1 (the plain
+    coefficients) but for a real Stribeck shape (``scaled_law``), where the coefficients
+    near a slip's start grow like (1/t)^k and would overflow unscaled.  The law's
+    recurrences are homogeneous in the scaling (Cauchy products, powers); the ODE's
+    (x_{k+1} = v_k / (k+1), ...) take the factor H."""
     lam = prm[LAM]
     xv = prm[XV]
-    forcing_series(prm, c, t)
+    forcing_series(prm, c, t, H)
     put(c, at(X, 0), x0)
     put(c, at(V, 0), v0)
     put(c, at(P1, 0), p10)
@@ -186,13 +261,13 @@ def expand(prm, c, t, x0, v0, sig, p10, q10, p20, q20):
         if k == ORDER:
             break
         r = 1.0 / (k + 1)
-        put(c, at(X, k + 1), vk * r)
+        put(c, at(X, k + 1), vk * r * H)
         put(c, at(V, k + 1), (-lam * vk - get(c, at(X, k)) - sig * get(c, at(MU, k))
-                              + get(c, at(FF, k))) * r)
+                              + get(c, at(FF, k))) * r * H)
         for pp, qq in ((P1, Q1), (P2, Q2)):
             cq = cauchy(c, D, qq, k, 0) + lam * get(c, at(qq, k))
-            put(c, at(pp, k + 1), get(c, at(qq, k)) * r)
-            put(c, at(qq, k + 1), -(cq + get(c, at(pp, k))) * r)
+            put(c, at(pp, k + 1), get(c, at(qq, k)) * r * H)
+            put(c, at(qq, k + 1), -(cq + get(c, at(pp, k))) * r * H)
 
 
 @njit(cache=True, _nrt=False)
@@ -207,8 +282,20 @@ def step_size(prm, c):
             if a > 0.0:
                 h = min(h, (TOL * scale / a) ** (1.0 / j))
     if prm[LAW] != RATIONAL:
-        h = exponent_step(c, U1 + int(prm[LP2]) - 1, h)
+        if not scaled_law(prm):
+            h = exponent_step(c, U1 + int(prm[LP2]) - 1, h)
+        else:
+            h = exponent_step(c, ZP, h)
+            if get(c, at(FROZEN, 0)) != 0.0:
+                h = frozen_step(prm, c, h)
     return h
+
+
+@njit(cache=True, inline="always")
+def scaled_law(prm):
+    """A Stribeck law of a real shape (not 1..4): the power recurrence, scaled series."""
+    p = prm[LP2]
+    return prm[LAW] == STRIBECK and not (int(p) == p and p <= 4.0)
 
 
 @njit(cache=True, _nrt=False)
@@ -323,11 +410,13 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     x, v = x0, v0
     p1, q1, p2, q2 = 1.0, 0.0, 0.0, 1.0
     acc0 = math.nan
+    scaled = scaled_law(prm)
+    H = 1.0                      # the time scale of the coefficients (expand): the last step
     for step in range(max_steps):
-        expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2)
+        expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, H)
         if step == 0:
-            acc0 = get(c, at(V, 1))
-        h = min(step_size(prm, c), s_max - s)
+            acc0 = get(c, at(V, 1)) / H
+        h = min(step_size(prm, c) * H, s_max - s) / H       # in the scaled time
         g0 = get(c, at(S, 0))
         scale = abs(v) + abs(xv) + abs(x) + prm[XFS] + abs(get(c, at(FF, 0)))
         tolg = ROUND * scale + 2.0 * TOL * max(abs(v), 1.0)
@@ -335,7 +424,7 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if g0 <= tolg:
             # at belt speed: drop the terms at rounding level (g, then g' = x'')
             m = 1
-            if abs(get(c, at(S, 1))) <= 64.0 * ROUND * scale:
+            if abs(get(c, at(S, 1))) <= 64.0 * ROUND * scale * H:
                 m = 2
             if get(c, at(S, m)) <= 0.0:
                 m = 0                    # it goes back at once: the root is here
@@ -346,15 +435,17 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         v = deriv(c, V, u, 0)
         p1, q1 = deriv(c, P1, u, 0), deriv(c, Q1, u, 0)
         p2, q2 = deriv(c, P2, u, 0), deriv(c, Q2, u, 0)
-        s += u
-        if found:
-            acc = deriv(c, V, u, 1)
-            return (FOUND, s, x, xv, acc, p1, p2, q1, q2, acc0, step + 1,
-                    deriv(c, FF, u, 1), deriv(c, FF, u, 2), deriv(c, FF, u, 3))
-        if s >= s_max:
-            acc = deriv(c, V, u, 1)
-            return (REACHED, s, x, v, acc, p1, p2, q1, q2, acc0, step + 1,
-                    deriv(c, FF, u, 1), deriv(c, FF, u, 2), deriv(c, FF, u, 3))
+        s += u * H
+        if found or s >= s_max:
+            acc = deriv(c, V, u, 1) / H
+            f1 = deriv(c, FF, u, 1) / H
+            f2 = deriv(c, FF, u, 2) / (H * H)
+            f3 = deriv(c, FF, u, 3) / (H * H * H)
+            if found:
+                return FOUND, s, x, xv, acc, p1, p2, q1, q2, acc0, step + 1, f1, f2, f3
+            return REACHED, s, x, v, acc, p1, p2, q1, q2, acc0, step + 1, f1, f2, f3
+        if scaled and u > 0.0:
+            H = min(1.0, u * H)
     return (STEP_LIMIT, s, x, v, math.nan, p1, p2, q1, q2, acc0, max_steps, 0.0, 0.0, 0.0)
 
 

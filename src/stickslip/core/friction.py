@@ -26,6 +26,8 @@ from numbers import Real
 
 __all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES"]
 
+# the Stribeck shapes allowed (Stribeck's docstring says why)
+SHAPE_RANGE = (1.0, 16.0)
 # law codes of the parameter row (``_kernels/layout.py: LAW``)
 LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2}
 
@@ -129,9 +131,17 @@ class Stribeck(FrictionLaw):
         The level the law falls to at large speed (without the viscous term).
     vs : float > 0
         The Stribeck speed: the width of the fall.
-    shape : float > 0
-        The exponent of the fall (1: exponential, 2: Gaussian).  The compiled engine runs
-        shape = 1, 2, 3 or 4 (whole powers keep the series of the law analytic at s = 0).
+    shape : float in [1, 16]
+        The exponent of the fall (1: exponential, 2: Gaussian), any real in ``SHAPE_RANGE``.
+        Below 1 the slope mu'(0+) = -(static - kinetic) shape s^(shape-1) / vs^shape is
+        infinite: the slip equation is not Lipschitz at belt speed, a slip from it is not
+        unique (s'' = c s^shape has s = 0 and s ~ t^(2/(1-shape)) both) and H' has no
+        variational equation, so shape < 1 is refused.  At 16 the fall is nearly a jump
+        at s = vs (from 99 % to 1 % of the drop within s / vs in [0.75, 1.1]): the series'
+        steps shrink like vs / shape, and u^shape overflows beyond s = 10^(308/shape) vs, so
+        larger shapes (a jump law) are refused too.
+        Whole shapes 1..4 take Cauchy products of u = s / vs; the others the power
+        recurrence (``_kernels/series.py: power_terms``).
     viscous : float >= 0
         The viscous coefficient b of the term b s.
     """
@@ -147,11 +157,17 @@ class Stribeck(FrictionLaw):
     def __post_init__(self):
         for f in ("static", "kinetic", "viscous"):
             object.__setattr__(self, f, check_real(f, getattr(self, f)))
-        for f in ("vs", "shape"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, Real) or not v > 0 or not math.isfinite(v):
-                raise ValueError(f"{f} must be a finite real number > 0; got {v!r}")
-            object.__setattr__(self, f, float(v))
+        v = self.vs
+        if isinstance(v, bool) or not isinstance(v, Real) or not v > 0 or not math.isfinite(v):
+            raise ValueError(f"vs must be a finite real number > 0; got {v!r}")
+        object.__setattr__(self, "vs", float(v))
+        v, (lo, hi) = self.shape, SHAPE_RANGE
+        if (isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v)
+                or not lo <= v <= hi):
+            raise ValueError(f"shape must be a finite real number in [{lo:g}, {hi:g}] (below 1 "
+                             f"the law's slope at belt speed is infinite and a slip from it is "
+                             f"not unique); got {v!r}")
+        object.__setattr__(self, "shape", float(v))
         _static_at_least_kinetic(self.static, self.kinetic)
 
     @property
@@ -168,9 +184,10 @@ class Stribeck(FrictionLaw):
                 + self.viscous * s)
 
     def dmu(self, s: float) -> float:
-        # d/ds (s/vs)^shape = shape (s/vs)^(shape - 1) / vs (at s = 0: 1/vs for shape 1)
+        # d/ds (s/vs)^shape = shape (s/vs)^(shape - 1) / vs (at s = 0: 1/vs for shape 1, 0
+        # above: 0.0 ** 0.0 is 1)
         u = s / self.vs
-        dz = self.shape * u ** (self.shape - 1.0) / self.vs if u > 0 or self.shape >= 1 else math.inf
+        dz = self.shape * u ** (self.shape - 1.0) / self.vs
         return -(self.static - self.kinetic) * dz * math.exp(-u ** self.shape) + self.viscous
 
     def row_params(self) -> tuple:

@@ -67,18 +67,6 @@ def _positive_int(name: str, value) -> int:
 # point where its axes hold both fields of such a pair.
 CHECKED_TOGETHER = (frozenset({"M", "N"}), frozenset({"xfk", "xfs"}))
 DEFAULT_XFK, DEFAULT_XFS = 2.5, 4.0
-# the Stribeck shapes the compiled engine runs (whole powers: the series stays analytic)
-ENGINE_SHAPES = (1.0, 2.0, 3.0, 4.0)
-
-
-def _check_engine_law(law):
-    shape = getattr(law, "shape", None)
-    if shape is not None and shape not in ENGINE_SHAPES:
-        raise ValueError(f"friction.shape must be 1, 2, 3 or 4 for the compiled engine (the "
-                         f"series of exp(-(s/vs)^shape) at s = 0 needs a whole power); got "
-                         f"{shape!r}")
-
-
 def law_with(law: FrictionLaw, paths: dict) -> FrictionLaw:
     """The law with parameters changed, given as paths {"friction.vs": 0.6} (checked)."""
     names = LAW_PARAMETERS.get(law.name, ())
@@ -187,7 +175,6 @@ class Oscillator:
             raise ValueError(f"friction must be a law of stickslip.friction (Coulomb, "
                              f"Stribeck, Rational); got {law!r}")
         law.row_params()          # a law the engine cannot run is refused here, by name
-        _check_engine_law(law)
         if isinstance(law, Coulomb):
             s(self, "xfk", law.kinetic)
             s(self, "xfs", law.static)

@@ -1,0 +1,80 @@
+"""Stribeck laws of any real shape in [1, 16] (issue 21): the power recurrence of
+_kernels/series.py (z = u^shape by g f' = p g' f where u > 0, a frozen start where u = 0)
+against an independent 20-digit reference, and H' against finite differences.
+
+The reference is classical RK4 at 20 digits with Richardson extrapolation
+(tests/friction_reference.py: rk4_slip_root), not a Taylor series: for a shape that is not
+whole the slip from belt speed is not analytic in t (s^shape, s ~ t at a reversal), and
+mpmath.odefun's Taylor steps crawl there.
+"""
+
+import numpy as np
+import pytest
+from friction_reference import LawReference, rk4_slip_root
+
+import stickslip as ss
+from stickslip.friction import Stribeck
+
+FORCED = dict(u0=0.6, eta=0.9, lam=0.1, xv=0.4)
+SHAPES = {
+    "1.5 forced": (Stribeck(1.0, 0.4, 0.3, shape=1.5, viscous=0.05), FORCED),
+    "1.25 forced": (Stribeck(1.0, 0.4, 0.3, shape=1.25), FORCED),
+    "2.7 unforced": (Stribeck(1.0, 0.4, 0.3, shape=2.7, viscous=0.05),
+                     dict(u0=0.0, lam=0.05, xv=0.3)),
+    "9.5 forced": (Stribeck(1.0, 0.4, 0.3, shape=9.5, viscous=0.05), FORCED),
+}
+
+
+@pytest.mark.parametrize("name", list(SHAPES))
+def test_real_shape_event_times_match_20_digit_reference(name):
+    law, kw = SHAPES[name]
+    osc = ss.Oscillator(friction=law, **kw)
+    ev = ss.simulate(osc, t_end=40.0).events
+    assert len(ev) >= 4
+    ref = LawReference(osc)
+    kinds = set()
+    for i in range(3):
+        if ev.mode[i] != 0:
+            t_ref, _, _ = rk4_slip_root(ref, ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]),
+                                        ev.time[i + 1], h=5e-4)
+        else:
+            t_ref = ref.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
+        assert t_ref is not None, (i, ev.kind[i])
+        assert abs(float(t_ref) - ev.time[i + 1]) <= 1e-10, (i, ev.kind[i], float(t_ref))
+        kinds.add(str(ev.kind[i]))
+    assert "stick-slip" in kinds            # a frozen start from belt speed was met
+
+
+def test_whole_shape_by_power_recurrence_matches_cauchy_products():
+    """Shape 5 (whole, above 4) takes the power recurrence and the frozen start too: a law
+    1e-9 away in shape gives events within 1e-7 (the recurrence is continuous in the shape,
+    no branch of it changes at whole shapes)."""
+    base = ss.simulate(ss.Oscillator(friction=Stribeck(1.0, 0.4, 0.3, shape=5.0), **FORCED),
+                       t_end=60.0).events
+    near = ss.simulate(ss.Oscillator(friction=Stribeck(1.0, 0.4, 0.3, shape=5.0 - 1e-9),
+                                     **FORCED), t_end=60.0).events
+    assert len(base) == len(near) >= 8 and list(base.kind) == list(near.kind)
+    assert np.max(np.abs(base.time - near.time)) <= 1e-7
+
+
+@pytest.mark.parametrize("shape", [1.5, 3.3])
+def test_real_shape_map_derivative_against_finite_differences(shape):
+    osc = ss.Oscillator(friction=Stribeck(1.2, 0.5, 0.3, shape=shape, viscous=0.05),
+                        u0=0.4, eta=0.5, lam=0.1, xv=0.3)
+    orbit = ss.stick_slip_map(osc, 4, transient=3)
+    assert orbit.stop_reason is None and len(orbit.t) == 4
+    d = 1e-6
+    for t, direction, der in zip(orbit.t, orbit.direction, orbit.derivative):
+        nxt = []
+        for t0 in (t - d, t + d):
+            x0 = float(ss.core.physics.breakaway_x(osc, osc.omega * t0, int(direction)))
+            ev = ss.simulate(osc, t_end=t0 + 100.0, x0=x0, t0=t0).events
+            nxt.append(ev.time[(ev.kind == "stick-slip") & (ev.time > t0 + 1e-9)][0])
+        fd = (nxt[1] - nxt[0]) / (2 * d)
+        assert abs(der - fd) <= 1e-5 * max(1.0, abs(fd)), (t, der, fd)
+
+
+@pytest.mark.parametrize("shape", [0.5, 0.999, 16.01, float("nan")])
+def test_shapes_outside_the_range_are_refused_naming_shape(shape):
+    with pytest.raises(ValueError, match=r"shape must be a finite real number in \[1, 16\]"):
+        Stribeck(1.0, 0.5, 0.5, shape=shape)
