@@ -34,11 +34,12 @@ def law_mu(law):
 
 
 class LawReference:
-    def __init__(self, osc):
+    def __init__(self, osc, mu=None):
+        """mu: the law in mpmath (a Custom law's), else written here from the law's fields."""
         mp.mp.dps = DPS
         self.osc = osc
         self.lam, self.xv = mp.mpf(osc.lam), mp.mpf(osc.xv)
-        self.mu = law_mu(osc.law)
+        self.mu = law_mu(osc.law) if mu is None else mu
         self.mu0 = mp.mpf(osc.xfs)
         amps, mults, phases = osc.harmonics()
         self.harm = [(mp.mpf(a), mp.mpf(n) * mp.mpf(osc.omega), mp.mpf(p))

@@ -75,8 +75,8 @@ def test_oscillator_friction_argument():
         osc.replace(xfk=0.3)
     with pytest.raises(ValueError, match="friction must be a law"):
         ss.Oscillator(friction="stribeck")
-    with pytest.raises(ValueError, match="Custom law cannot run in the compiled engine"):
-        ss.Oscillator(friction=Custom(lambda s: 1.0, lambda s: 0.0))
+    custom = ss.Oscillator(friction=Custom(lambda s: 1.0, lambda s: 0.0))   # runs (issue 21)
+    assert custom.row[22] == 3 and custom.xfs == 1.0
 
 
 def test_coulomb_law_is_the_seed_oscillator():

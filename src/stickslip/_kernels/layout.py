@@ -14,8 +14,10 @@ Base entries (written by :mod:`stickslip.core.model`)
     OMEGA omega, base circular frequency of the forcing, eta/N  (1/time)
     PER_HI, PER_LO  forcing period T = 2 pi / omega as a double-double (hi + lo)
     NH    number of harmonics H
-    LAW   the friction law's code (0 Coulomb, 1 Stribeck, 2 Rational; ``core/friction.py``)
-    LP0 .. LP3  its parameters: Stribeck (kinetic, vs, shape, viscous), Rational (delta);
+    LAW   the friction law's code (0 Coulomb, 1 Stribeck, 2 Rational, 3 Custom;
+          ``core/friction.py``)
+    LP0 .. LP3  its parameters: Stribeck (kinetic, vs, shape, viscous), Rational (delta),
+          Custom (the addresses of its compiled mu and dmu, ``_kernels/custom_law.py``);
           XFS holds mu(0) and XFK mu(0+), the slip level at belt speed, for every law
     per harmonic k (offset ``HEAD + STRIDE*k``): AMP a_k, MULT n_k, PSI psi_k, so that
           F(tau) = sum_k a_k cos(n_k omega tau + psi_k);  derived: OM = n_k omega, BETA,
@@ -46,7 +48,7 @@ KRES = 20     # index of the harmonic treated in resonant form, or -1
 LAW = 22      # friction law code: COULOMB (closed-form slip) or a law of _kernels/series.py
 LP0, LP1, LP2, LP3 = 23, 24, 25, 26
 HEAD = 28
-COULOMB, STRIBECK, RATIONAL = 0, 1, 2
+COULOMB, STRIBECK, RATIONAL, CUSTOM = 0, 1, 2, 3
 
 AMP, MULT, PSI, OM, BETA, COSTH, SINTH, COSPSI, SINPSI = 0, 1, 2, 3, 4, 5, 6, 7, 8
 STRIDE = 10

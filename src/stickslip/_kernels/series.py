@@ -43,68 +43,25 @@ dropped and the walk runs on g(u)/u^m, m the order of the first kept one.  For a
 continuous at w = 0 a breakaway has g'(0) = x'' = G - sig mu(0) = 0 too: the slip leaves the
 belt tangentially, g ~ (G'/2) u^2 (models-and-proofs.md, section 1), m = 2.
 
-Scratch.  The coefficients live on the stack (``scratch``: an LLVM alloca of a fixed size,
-no allocator: the kernels run with _nrt=False), read and written by ``get`` / ``put``.
+Scratch.  The coefficients live on the stack (``slip_scratch.py``).  A Custom law fills the
+same scratch from DOP853's dense output instead (``custom_law.py``), and the search below
+runs on it unchanged.
 """
 
 import math
 
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
+from .custom_law import DENSE_TOL, FIRST_STEP, custom_step, land
 from .events import EPS, FOUND, NONFINITE, REACHED, ROUND, STEP_LIMIT, safe_step
-from .layout import (AMP, HEAD, LAM, LAW, LP0, LP1, LP2, LP3, NH, OM, PSI, RATIONAL,
-                     STRIBECK, STRIDE, XFS, XV)
+from .layout import CUSTOM, LAM, LAW, LP0, LP1, LP2, LP3, RATIONAL, STRIBECK, XFS, XV
+from .slip_scratch import (FF, FROZEN, MU, N1, ORDER, P1, P2, Q1, Q2, S, TOL, U1, V, WP, X,
+                           SIZE, ZP, D, E, T, at, forcing_series, get, put, scratch)
 
-ORDER = 26              # K: the series' degree
-N1 = ORDER + 1          # coefficients per series
-TOL = 1e-16             # relative size of the last kept terms (step control)
-# the series, each N1 coefficients: state, |w|, powers of u (Stribeck) or d (Rational),
-# exp(-z), mu, mu', a product, forcing, two variational columns
-X, V, S, U1 = 0, 1, 2, 3    # U1 .. U1 + 3 hold u, u^2, u^3, u^4 (Rational: d in U1)
-ZP, WP, FROZEN = 4, 5, 6    # a real shape p: u^p, u^(p-1), the frozen flag (power_terms)
-E, MU, D, T, FF, P1, Q1, P2, Q2 = 7, 8, 9, 10, 11, 12, 13, 14, 15
-NSER = 16
-SIZE = 432              # NSER * N1, a literal for the stack array
+
 ZMAX = 2.0              # largest move of a Stribeck exponent over one step (exponent_step)
 ZCUT = 40.0             # exp(-ZCUT): an exponential term below this level is negligible
 MAX_WALK = 400          # safe steps on one polynomial before the step is cut to the proved part
-
-
-@intrinsic
-def scratch(typingctx, n):
-    """A stack array of n (a literal) float64, as a pointer (no allocator involved)."""
-    if not isinstance(n, types.IntegerLiteral):
-        return None
-    size = n.literal_value
-
-    def codegen(context, builder, signature, args):
-        return cgutils.alloca_once(builder, ir.DoubleType(), size=size)
-    return types.CPointer(types.float64)(n), codegen
-
-
-@intrinsic
-def get(typingctx, p, i):
-    """p[i] of a scratch pointer."""
-    def codegen(context, builder, signature, args):
-        return builder.load(builder.gep(args[0], [args[1]]))
-    return types.float64(p, types.intp), codegen
-
-
-@intrinsic
-def put(typingctx, p, i, v):
-    """p[i] = v on a scratch pointer."""
-    def codegen(context, builder, signature, args):
-        builder.store(args[2], builder.gep(args[0], [args[1]]))
-        return context.get_dummy_value()
-    return types.void(p, types.intp, types.float64), codegen
-
-
-@njit(cache=True, inline="always")
-def at(ser, k):
-    return ser * N1 + k
 
 
 @njit(cache=True, inline="always")
@@ -115,24 +72,6 @@ def cauchy(c, a, b, k, j0):
     for j in range(j0, k + 1):
         acc += get(c, at(a, j)) * get(c, at(b, k - j))
     return acc
-
-
-@njit(cache=True, _nrt=False)
-def forcing_series(prm, c, t, H):
-    """F_k H^k at t, k = 0..K, into series FF (H the time scale, ``expand``)."""
-    for k in range(N1):
-        put(c, at(FF, k), 0.0)
-    for h in range(int(prm[NH])):
-        o = HEAD + STRIDE * h
-        om = prm[o + OM]
-        alpha = om * t + prm[o + PSI]
-        omh = om * H
-        re = prm[o + AMP] * math.cos(alpha)
-        im = prm[o + AMP] * math.sin(alpha)
-        for k in range(N1):
-            put(c, at(FF, k), get(c, at(FF, k)) + re)
-            # times i Om H / (k + 1)
-            re, im = -im * omh / (k + 1), re * omh / (k + 1)
 
 
 @njit(cache=True, _nrt=False)
@@ -411,15 +350,25 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     p1, q1, p2, q2 = 1.0, 0.0, 0.0, 1.0
     acc0 = math.nan
     scaled = scaled_law(prm)
+    custom = prm[LAW] == CUSTOM  # DOP853's dense output (custom_law.py) in place of a series
+    tail = DENSE_TOL if custom else 2.0 * TOL
+    h_next = FIRST_STEP
     H = 1.0                      # the time scale of the coefficients (expand): the last step
     for step in range(max_steps):
-        expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, H)
+        if custom:
+            H, h_next, ok = custom_step(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, h_next,
+                                        s_max - s)
+            if not ok:
+                return NONFINITE, s, x, v, math.nan, p1, p2, q1, q2, acc0, step, 0.0, 0.0, 0.0
+            h = 1.0                                          # the whole step, scaled
+        else:
+            expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, H)
+            h = min(step_size(prm, c) * H, s_max - s) / H   # in the scaled time
         if step == 0:
             acc0 = get(c, at(V, 1)) / H
-        h = min(step_size(prm, c) * H, s_max - s) / H       # in the scaled time
         g0 = get(c, at(S, 0))
         scale = abs(v) + abs(xv) + abs(x) + prm[XFS] + abs(get(c, at(FF, 0)))
-        tolg = ROUND * scale + 2.0 * TOL * max(abs(v), 1.0)
+        tolg = ROUND * scale + tail * max(abs(v), 1.0)
         m = 0
         if g0 <= tolg:
             # at belt speed: drop the terms at rounding level (g, then g' = x'')
@@ -431,6 +380,9 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
         if not math.isfinite(g0):
             return NONFINITE, s, x, v, math.nan, p1, p2, q1, q2, acc0, step, 0.0, 0.0, 0.0
         found, u = (True, 0.0) if (m == 0 and g0 <= tolg) else first_root(c, h, m, tolg)
+        if custom and found and u > 0.0:
+            H = land(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, u * H)
+            u = 1.0
         x = deriv(c, X, u, 0)
         v = deriv(c, V, u, 0)
         p1, q1 = deriv(c, P1, u, 0), deriv(c, Q1, u, 0)
@@ -448,5 +400,3 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             H = min(1.0, u * H)
     return (STEP_LIMIT, s, x, v, math.nan, p1, p2, q1, q2, acc0, max_steps, 0.0, 0.0, 0.0)
 
-
-assert SIZE == NSER * N1

@@ -16,3 +16,11 @@ def compile_scalar(fn):
     disp.compile((numba.float64,))
     disp(0.5)
     return disp
+
+
+def c_callback(disp):
+    """A C callback double f(double) of a compiled scalar function (``compile_scalar``),
+    for the engine's Custom law (``custom_law.call`` calls it by its address).  Built with
+    error_model="numpy" (a division by zero gives inf or NaN, which the engine reports as
+    a non-finite state, instead of an exception a C callback cannot raise)."""
+    return numba.cfunc(numba.float64(numba.float64), error_model="numpy")(disp.py_func)

@@ -29,7 +29,7 @@ __all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODE
 # the Stribeck shapes allowed (Stribeck's docstring says why)
 SHAPE_RANGE = (1.0, 16.0)
 # law codes of the parameter row (``_kernels/layout.py: LAW``)
-LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2}
+LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2, "custom": 3}
 
 
 def check_real(name: str, value, lo: float = 0.0) -> float:
@@ -234,9 +234,11 @@ class Custom(FrictionLaw):
     float (s = |w| >= 0).  Checked when made: both compile in nopython mode and give finite
     values, mu >= 0, at the speeds ``CUSTOM_SAMPLES``.
 
-    The compiled engine has no series of an arbitrary function (it would need mu's Taylor
-    coefficients along the slip, which mu and dmu do not give), so an Oscillator refuses a
-    Custom law for now; the law's own values serve the Python side.
+    The engine integrates its slip by DOP853 with dense output (``_kernels/custom_law.py``:
+    mu and dmu give no Taylor coefficients for the series method), calling the two
+    functions through C callbacks whose addresses the parameter row holds.  A pickled law
+    compiles its functions again where it is unpickled (the addresses are this process's).
+    The CUDA backend cannot call them and refuses the law.
     """
 
     mu_function: object
@@ -247,6 +249,10 @@ class Custom(FrictionLaw):
     def __init__(self, mu, dmu):
         object.__setattr__(self, "mu_function", _compiled("mu", mu))
         object.__setattr__(self, "dmu_function", _compiled("dmu", dmu))
+        from .._kernels.user import c_callback
+        # kept on the law: the row's addresses are valid while these objects live
+        object.__setattr__(self, "_callbacks", (c_callback(self.mu_function),
+                                                c_callback(self.dmu_function)))
         for s in CUSTOM_SAMPLES:
             m = self.mu(s)
             if not math.isfinite(m) or m < 0.0:
@@ -268,9 +274,12 @@ class Custom(FrictionLaw):
         return float(self.dmu_function(float(s)))
 
     def row_params(self) -> tuple:
-        raise ValueError("friction: a Custom law cannot run in the compiled engine yet (it "
-                         "needs the law's Taylor coefficients along a slip); use Stribeck, "
-                         "Rational or Coulomb")
+        mu_cb, dmu_cb = self._callbacks
+        return (LAW_CODES["custom"], float(mu_cb.address), float(dmu_cb.address), 0.0, 0.0)
+
+    def __reduce__(self):
+        # compiled again where unpickled: the callbacks' addresses belong to this process
+        return (Custom, (self.mu_function.py_func, self.dmu_function.py_func))
 
 
 def _compiled(name, fn):

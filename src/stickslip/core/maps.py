@@ -9,6 +9,7 @@ from numba import parallel_chunksize
 
 from .._kernels.engine import MAP_START, MAX_BETWEEN, run_map_part, run_map_batch
 from .._kernels.orbit_stats import row_spreads, run_map_batch_tails
+from .._kernels.layout import CUSTOM, LAW
 from . import _runner as R
 from .backend import check_backend, run_map_batch_cuda
 from .model import Oscillator
@@ -147,9 +148,12 @@ class BatchRun:
 
     def __init__(self, rows, n, transient, states, keep=None, s_cap=1e4, out=None,
                  backend="cpu", max_between=MAX_BETWEEN):
+        self.rows = np.ascontiguousarray(rows, dtype=float)
+        if backend == "cuda" and np.any(self.rows[:, LAW] == CUSTOM):
+            raise ValueError("backend='cuda' cannot run a Custom friction law (its functions "
+                             "are CPU callbacks); use backend='cpu'")
         self.backend = check_backend(backend)
         self.max_between = max_between
-        self.rows = np.ascontiguousarray(rows, dtype=float)
         self.states = np.ascontiguousarray(states, dtype=float)
         m = self.rows.shape[0]
         self.n, self.transient, self.s_cap = n, transient, s_cap

@@ -158,6 +158,13 @@ class Oscillator:
         self._check_general()
         s(self, "_row", self._pack())
 
+    def __setstate__(self, state):
+        """Unpickled: a Custom law's row is packed again (its callbacks' addresses are this
+        process's; the law itself compiled again on unpickling, Custom.__reduce__)."""
+        self.__dict__.update(state)
+        if getattr(self.friction, "name", "") == "custom":
+            object.__setattr__(self, "_row", self._pack())
+
     def _resolve_friction(self):
         """Settle (xfk, xfs, friction): a Coulomb law as xfk, xfs; another law kept, with
         xfs = mu(0) and xfk = mu(0+) derived from it."""
