@@ -28,9 +28,15 @@ Order and error.  ORDER = 26 terms.  The step is h = min_j (TOL / |c_j|)^{1/j}, 
 over the scaled series of x, v and the variational columns (Jorba & Zou's step control):
 the last kept terms are at most TOL = 1e-16 relative, so where the coefficients decay at
 the geometric rate the last two show (h at most 0.25 of the radius they indicate), the
-truncation error of a step is at most 2 TOL relative: near rounding.  This is an estimate
-(not an enclosure: a rigorous tail needs a bound of the solution on a complex disc);
-tests/test_friction_engine.py checks event times against a 30-digit mpmath Taylor series.
+truncation error of a step is at most 2 TOL relative: near rounding.  That rule is an
+estimate.  The rigorous bound is the verification path ``core/interval/series_step.py``
+(``step_bound``): in ball arithmetic, the defect d = p' - f(p) of a step's polynomials
+(Taylor coefficients to order 60 exactly, the rest by Cauchy's estimate with sup |d| on
+the circle |tau| = 2h), then Gronwall, |y - p| <= sup|d| (e^{Lh} - 1)/L, plus the float
+evaluation's rounding; inf where the law is not analytic on the disc (a real shape's start
+at belt speed).  tests/test_friction_step_bound.py: on 60 random steps the bound holds
+against a 30-digit mpmath integration and is below 1e-13 where finite (56 of 60; most
+below 1e-15); tests/test_friction_engine.py checks event times against mpmath.
 
 Events.  On a step, g(u) = s(t + u) is the polynomial sum s_k u^k (plus the truncation
 tail, below TOL relative).  Its first root on [0, h] is bracketed as the Coulomb engine does
@@ -400,3 +406,18 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
             H = min(1.0, u * H)
     return (STEP_LIMIT, s, x, v, math.nan, p1, p2, q1, q2, acc0, max_steps, 0.0, 0.0, 0.0)
 
+
+
+@njit(cache=True, _nrt=False)
+def series_step(prm, t, x, v, sig, out):
+    """One step of the series method from (t, x, v) in direction sig, as a slip's first
+    step (identity variational columns, H = 1): the coefficients of X and V into out[0],
+    out[1] (N1 each) and (h, x(h), v(h)) evaluated as law_slip_search does.  For the
+    interval verification of a step (``core/interval/series_step.py``)."""
+    c = scratch(SIZE)
+    expand(prm, c, t, x, v, sig, 1.0, 0.0, 0.0, 1.0, 1.0)
+    h = step_size(prm, c)
+    for k in range(N1):
+        out[0, k] = get(c, at(X, k))
+        out[1, k] = get(c, at(V, k))
+    return h, deriv(c, X, h, 0), deriv(c, V, h, 0)
