@@ -883,3 +883,34 @@ def test_orbits_view_names_branch_ends_cut_by_its_point_budget():
     assert capped >= 1 and f"limit hit: {capped} branch ends at 6 points" in view.note
     full = C.orbits_view(_point(**HYST_FIELDS), window, 1)
     assert "branch ends" not in full.note
+
+
+@pytest.mark.browser
+def test_friction_law_from_the_cli_and_typed_on_the_page(page):
+    """--friction reaches the page's friction field; typing another law there recomputes the
+    orbit numbers, which are the API's for that law (issue 21)."""
+    from stickslip.friction import Rational, Stribeck
+    proc, url = _start_server("--friction", "stribeck", "--static", "1", "--kinetic", "0.5",
+                              "--vs", "0.5", "--u0", "0.3", "--M", "1", "--N", "1", "--eta",
+                              "0.8", "--lam", "0.1", "--xv", "0.3", "--n", "50",
+                              "--transient", "50")
+    try:
+        _open(page, url)
+        pt = _point_of_page(page)
+        assert pt.osc.friction == Stribeck(1.0, 0.5, 0.5)
+        assert _field(page, "xfs").input_value() == ""
+        for law in (None, "Rational(static=1.2, delta=0.8)"):
+            if law is not None:
+                old = _data(page, "ss-orbit-numbers")["point"]
+                _type(page, "friction", law)
+                _wait_new(page, "ss-orbit-numbers", "point", old)
+                pt = _point_of_page(page)
+                assert pt.osc.friction == Rational(1.2, 0.8)
+            page.wait_for_function("(want) => Bokeh.documents[0].get_model_by_name("
+                                   "'ss-orbit-numbers').data.point[0] === want", arg=repr(pt),
+                                   timeout=60_000)
+            nums = _data(page, "ss-orbit-numbers")
+            ref = stickslip.lyapunov(pt.osc, pt.n, pt.transient)
+            assert nums["exponent"] == [ref.exponent]
+    finally:
+        _stop(proc)

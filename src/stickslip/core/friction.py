@@ -21,10 +21,12 @@ compiled engine a code and its parameters (``row_code``, ``row_params``: see
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from numbers import Real
 
-__all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES"]
+__all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES",
+           "parse_law"]
 
 # the Stribeck shapes allowed (Stribeck's docstring says why)
 SHAPE_RANGE = (1.0, 16.0)
@@ -293,3 +295,37 @@ def _compiled(name, fn):
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ValueError(f"{name} must be a Numba-compilable function of one float "
                          f"(nopython mode); compiling it failed: {first}") from None
+
+
+def parse_law(text: str) -> FrictionLaw | None:
+    """A law written as its repr, e.g. ``Stribeck(static=1, kinetic=0.5, vs=0.5)`` (the name
+    in any case; numbers positional or by keyword, in the law's own order): the explorer's
+    friction field.  Empty text gives None (Coulomb from x_fs, x_fk); anything else that
+    is not such a law is a ValueError naming the field and the laws."""
+    laws = {"coulomb": Coulomb, "stribeck": Stribeck, "rational": Rational}
+    s = text.strip()
+    if not s:
+        return None
+    m = re.fullmatch(r"(\w+)\s*\((.*)\)", s)
+    if not m or m.group(1).lower() not in laws:
+        raise ValueError(f"friction must be empty (Coulomb) or a law such as "
+                         f"Stribeck(static=1, kinetic=0.5, vs=0.5) or Rational(static=1, "
+                         f"delta=0.5) (laws: {', '.join(laws)}); got {text!r}")
+    pos, kw = [], {}
+    for part in filter(None, (a.strip() for a in m.group(2).split(","))):
+        key, _, val = part.rpartition("=")
+        try:
+            num = float(val)
+        except ValueError:
+            raise ValueError(f"friction: {part!r} is not a number (write name=value or a "
+                             f"number); got {text!r}") from None
+        if key:
+            kw[key.strip()] = num
+        elif kw:
+            raise ValueError(f"friction: a number after a name=value; got {text!r}")
+        else:
+            pos.append(num)
+    try:
+        return laws[m.group(1).lower()](*pos, **kw)
+    except TypeError as e:
+        raise ValueError(f"friction: {e}; got {text!r}") from None

@@ -20,8 +20,7 @@ def cmd_explore(args):
     except ImportError as e:
         fail(str(e))
     osc = _oscillator(args)
-    fields = {k: repr(getattr(osc, k)) for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs",
-                                                 "xv")}
+    fields = compute.point_fields(osc)          # a law (--friction) as the friction field
     fields.update(n=str(args.n), transient=str(args.transient), x0=repr(args.x0),
                   v0="" if args.v0 is None else repr(args.v0), t0=repr(args.t0))
     if not 1 <= args.port <= 65535:

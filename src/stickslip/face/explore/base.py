@@ -15,6 +15,7 @@ __all__ = ["Panel", "new_figure", "empty_image", "LABELS", "MOTION_COLORS"]
 MOTION_COLORS = dict(zip(MOTIONS, Category10[10]))
 _FIG = dict(toolbar_location="above", background_fill_color="#fbfbfb")
 LABELS = {"eta": "η", "u0": "u0", "lam": "λ", "xfk": "x_fk", "xfs": "x_fs", "xv": "x_v",
+          "friction": "friction law (empty: Coulomb x_fs, x_fk)",
           "M": "M", "N": "N", "n": "n", "transient": "transient", "x0": "x0",
           "v0": "v0 (empty: stuck)", "t0": "t0", "phase": "section phase φ"}
 

@@ -45,7 +45,8 @@ from ...analysis.orbits import continuation, periodic_orbits
 from ...analysis.orbits.residual import wrap
 from ...analysis.sections import poincare_section
 from ...core import _runner as R
-from ...core.model import Oscillator
+from ...core.friction import SHAPE_RANGE, parse_law
+from ...core.model import LAW_PARAMETERS, Oscillator
 from ...core.simulate import simulate
 from ...plots.orbits import runs
 from ...core.solution import LyapunovResult, PoincareSection, Trajectory
@@ -55,7 +56,8 @@ __all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABL
            "check_parameter", "default_window", "bifurcation_view", "raster", "orbit_view",
            "time_series_window", "parse_count", "parse_range", "plane_view", "store_fields",
            "store_plane_view", "MAX_ORBIT_PERIOD", "OrbitsView", "orbits_view",
-           "branch_lines", "special_marks", "BasinView", "basin_axes", "basin_view"]
+           "branch_lines", "special_marks", "BasinView", "basin_axes", "basin_view",
+           "point_fields"]
 
 
 @dataclass(frozen=True)
@@ -74,20 +76,32 @@ class Limits:
 
 
 LIMITS = Limits()
+LAW_CHARS = 120              # the friction field holds a law's repr
 RASTER_ROWS = 400            # y resolution of the bifurcation image (one column per value)
 SAMPLES_PER_BREAKAWAY = 100  # time-series resolution
 SHOWN_BREAKAWAYS = 20        # the time series shows the first kept breakaways
 
 #: the page's text fields, in order; start: v0 empty = stuck on the belt
-FIELDS = ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv", "n", "transient", "x0", "v0",
-          "t0", "phase")
+FIELDS = ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv", "friction", "n", "transient",
+          "x0", "v0", "t0", "phase")
 _INTS = ("M", "N", "n", "transient")
-SWEEPABLE = ("eta", "u0", "lam", "xfk", "xfs", "xv")   # float parameters for the views
+# float parameters for the views: the oscillator's and the friction law's (paths)
+SWEEPABLE = ("eta", "u0", "lam", "xfk", "xfs", "xv",
+             *sorted({f"friction.{n}" for names in LAW_PARAMETERS.values() for n in names}))
+
+
+def point_fields(osc: Oscillator) -> dict:
+    """The oscillator's fields of the page (text): with a law, friction is its repr and
+    x_fs, x_fk are empty (they are the law's)."""
+    d = {k: repr(getattr(osc, k)) for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv")}
+    d["friction"] = ""
+    if osc.friction is not None:
+        d.update(xfk="", xfs="", friction=repr(osc.friction))
+    return d
 
 
 def _defaults() -> dict:
-    osc = Oscillator(eta=2.304, M=3, N=5)       # the paper's Fig. 6 system
-    d = {k: repr(getattr(osc, k)) for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv")}
+    d = point_fields(Oscillator(eta=2.304, M=3, N=5))       # the paper's Fig. 6 system
     d.update(n="200", transient="500", x0="0.0", v0="", t0="0.0", phase="0.0")
     return d
 
@@ -111,6 +125,13 @@ class Point:
         return dict(x0=self.x0, v0=self.v0, t0=self.t0)
 
     def value(self, parameter: str) -> float:
+        if parameter.startswith("friction."):
+            law = self.osc.law
+            name = parameter.split(".", 1)[1]
+            if not hasattr(law, name):
+                raise ValueError(f"parameter {parameter!r}: the {law.name} law has "
+                                 + ", ".join(f"friction.{n}" for n in LAW_PARAMETERS[law.name]))
+            return float(getattr(law, name))
         return float(getattr(self.osc, parameter))
 
     def moved(self, **changes) -> Point:
@@ -143,9 +164,11 @@ def parse_point(fields: dict) -> Point:
     missing = [f for f in FIELDS if f not in fields]
     if missing:
         raise ValueError(f"missing fields: {', '.join(missing)}")
-    num = {k: _number(k, fields[k], k in _INTS) for k in FIELDS if k != "v0"}
-    osc = Oscillator(**{k: num[k] for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs",
-                                            "xv")})
+    num = {k: _number(k, fields[k], k in _INTS, blank=k in ("xfk", "xfs"))
+           for k in FIELDS if k not in ("v0", "friction")}
+    law = _law_field(fields["friction"])
+    osc = Oscillator(friction=law, **{k: num[k] for k in ("eta", "M", "N", "u0", "lam", "xfk",
+                                                           "xfs", "xv")})
     n = R.check_count("n", num["n"], hi=LIMITS.n)
     transient = R.check_count("transient", num["transient"], lo=0, hi=LIMITS.transient)
     v0 = _number("v0", fields["v0"], False, blank=True)
@@ -154,6 +177,14 @@ def parse_point(fields: dict) -> Point:
     return Point(osc=osc, n=n, transient=transient, x0=float(num["x0"]),
                  v0=None if v0 is None else float(v0), t0=float(num["t0"]),
                  phase=num["phase"])
+
+
+def _law_field(text):
+    """The friction field: empty (Coulomb from x_fs, x_fk) or a law's repr (parse_law); with
+    a law the x_fs, x_fk fields stay empty (the Oscillator says so otherwise)."""
+    if not isinstance(text, str) or len(text) > LAW_CHARS:
+        raise ValueError(f"friction: at most {LAW_CHARS} characters of text")
+    return parse_law(text)
 
 
 def check_parameter(name: str, parameter) -> str:
@@ -192,8 +223,12 @@ def default_window(point: Point, parameter: str, width: float = 0.1) -> Window:
     v = point.value(check_parameter("parameter", parameter))
     h = width * max(abs(v), 0.5)
     lo, hi = v - h, v + h
-    floor = {"eta": 1e-3 * v, "u0": 0.0, "lam": 0.0, "xfk": 0.0, "xfs": point.osc.xfk}
+    floor = {"eta": 1e-3 * v, "u0": 0.0, "lam": 0.0, "xfk": 0.0, "xfs": point.osc.xfk,
+             "friction.vs": 1e-3 * v, "friction.shape": SHAPE_RANGE[0],
+             "friction.kinetic": 0.0, "friction.viscous": 0.0, "friction.delta": 0.0}
     lo = max(lo, floor.get(parameter, lo))
+    if parameter == "friction.shape":
+        hi = min(hi, SHAPE_RANGE[1])
     if parameter == "xfk":
         hi = min(hi, point.osc.xfs)
     if not lo < hi:                                  # xfk = xfs: widen on the free side

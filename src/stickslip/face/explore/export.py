@@ -9,6 +9,7 @@ import io
 import numpy as np
 
 from ... import plots
+from ...analysis.parameters import dimension
 from ..cli.options import dataset_attrs
 from .compute import BifurcationView, OrbitView, PlaneView
 
@@ -84,7 +85,21 @@ def png(view) -> bytes:
 
 # -- the Python snippet --------------------------------------------------------------------
 def _osc(view) -> str:
-    p = view.point.osc.params()
+    return _oscillator_line(view.point.osc.params())
+
+
+def _oscillator_line(p: dict) -> str:
+    """``osc = stickslip.Oscillator(...)`` from parameters as Oscillator.params() gives
+    them (a law as friction=<name> and friction.<field> entries: written as the law)."""
+    p = dict(p)
+    if "friction" in p:
+        name = p.pop("friction")
+        fields = {k.split(".", 1)[1]: p.pop(k) for k in list(p) if k.startswith("friction.")}
+        law = f"stickslip.friction.{name.capitalize()}(" + ", ".join(
+            f"{k}={v!r}" for k, v in fields.items()) + ")"
+        p["friction"] = law
+        return "import stickslip.friction\nosc = stickslip.Oscillator(" + ", ".join(
+            f"{k}={v}" if k == "friction" else f"{k}={v!r}" for k, v in p.items()) + ")"
     return "osc = stickslip.Oscillator(" + ", ".join(f"{k}={v!r}" for k, v in p.items()) + ")"
 
 
@@ -133,20 +148,29 @@ def _plane_snippet(view: PlaneView) -> str:
     a = view.ds.attrs
     start = ", ".join(f"{k}={(None if isinstance(a[k], str) else a[k])!r}"
                       for k in ("x0", "v0", "t0"))
-    fixed = {k: a[k] for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv")
+    fixed = {k: a[k] for k in ("eta", "M", "N", "u0", "lam", "xfk", "xfs", "xv", "friction")
              if k in a and k != ydim}
+    fixed.update({k: a[k] for k in a if k.startswith("friction.")})
     fixed[xdim] = float(xs[0])          # any value: the x axis replaces it
     fixed[ydim] = float(ys[0])
-    osc = "osc = stickslip.Oscillator(" + ", ".join(f"{k}={v!r}" for k, v in fixed.items()) + ")"
+    osc = _oscillator_line(fixed)
     return "\n".join([
         "import numpy as np", "import xarray as xr", "import stickslip", "", osc,
         f"xs = np.linspace({xs[0]!r}, {xs[-1]!r}, {len(xs)})",
         f"ys = np.linspace({ys[0]!r}, {ys[-1]!r}, {len(ys)})",
         f"# one bifurcation along {xdim} per value of {ydim}",
-        f"cols = [stickslip.bifurcation(osc.replace({ydim}=float(y)), {xdim!r}, xs, "
+        f"cols = [stickslip.bifurcation({_replaced(ydim, 'float(y)')}, {xdim!r}, xs, "
         f"n={a['n']}, transient={a['transient']}, {start}) for y in ys]",
         f"ds = xr.concat(cols, dim=xr.DataArray(ys, dims={ydim!r}, name={ydim!r}))"
-        f".transpose({xdim!r}, {ydim!r}, ...)", ""])
+        f".transpose({dimension(xdim)!r}, {ydim!r}, ...)", ""])
+
+
+def _replaced(name: str, value: str) -> str:
+    """``osc.replace(name=value)``, or ``osc.replace(**{"friction.vs": value})`` for a law
+    path (no identifier)."""
+    if name.isidentifier():
+        return f"osc.replace({name}={value})"
+    return f"osc.replace(**{{{name!r}: {value}}})"
 
 
 def _stride(view) -> list[str]:
