@@ -18,6 +18,7 @@ from .analysis.chaos import certify_chaos
 from .analysis.equilibria import find_equilibrium, stick_slip_cycle
 from .analysis.orbits import continuation, find_orbit, periodic_orbits
 from .analysis.orbits.equilibrium import cycle_grazing
+from .analysis.orbits.slip_cycle import continue_slip_cycle
 from .analysis.spectrum import lyapunov_spectrum
 from .core import (Events, LyapunovResult, MapOrbit, Oscillator, PoincareSection, Trajectory,
                    map_batch, simulate, stick_slip_map)
@@ -30,4 +31,4 @@ __all__ = ["Oscillator", "simulate", "stick_slip_map", "lyapunov", "poincare_sec
            "LyapunovResult", "PoincareSection", "periodic_orbits", "find_orbit",
            "continuation", "attractors", "AttractorMapper", "basins", "BackendUnavailable",
            "certify", "certify_chaos", "System", "Contact", "Harmonic", "lyapunov_spectrum",
-           "find_equilibrium", "stick_slip_cycle", "cycle_grazing"]
+           "find_equilibrium", "stick_slip_cycle", "cycle_grazing", "continue_slip_cycle"]
