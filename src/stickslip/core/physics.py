@@ -31,7 +31,7 @@ import numpy as np
 __all__ = ["state_dimension", "forcing_derivative", "needed_friction",
            "needed_friction_derivative", "needed_friction_along", "stick_margin",
            "breakaway_excess", "breakaway_x", "slip_at_belt_speed", "stuck_bound",
-           "is_unforced", "steady_sliding", "sliding_damping"]
+           "is_unforced", "slip_acceleration", "steady_sliding", "sliding_damping"]
 
 
 def state_dimension(osc) -> int:
@@ -119,6 +119,12 @@ def is_unforced(osc) -> bool:
     """True when F = 0 (u0 = 0, or every amplitude of a general forcing 0): the system is
     autonomous, the self-excited case (steady sliding, a stick-slip limit cycle)."""
     return not any(a != 0.0 for a in osc.harmonics()[0])
+
+
+def slip_acceleration(osc, tau: float, x: float, v: float, sig: int) -> float:
+    """x'' in a slip in direction sig at (tau, x, v): -lam v - x - sig mu(sig (v - x_v)) + F."""
+    return (-osc.lam * v - x - sig * osc.law.mu(sig * (v - osc.xv))
+            + float(osc.forcing(tau)))
 
 
 def steady_sliding(osc) -> tuple[float, int]:

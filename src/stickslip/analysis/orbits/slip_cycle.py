@@ -83,7 +83,7 @@ def _closing(osc: Oscillator, a: float, T: float):
     st, x1, v1, a11, a12, a21, a22 = E.slip_transition(osc._row, 0.0, x0, 0.0, float(sig), T)
     if st != REACHED or not (math.isfinite(x1) and math.isfinite(v1)):
         return None
-    acc = -osc.lam * v1 - x1 - sig * osc.law.mu(sig * (v1 - osc.xv))
+    acc = P.slip_acceleration(osc, T, x1, v1, sig)
     return np.array([x1 - x0, v1]), np.array([[a11, a12], [a21, a22]]), np.array([v1, acc])
 
 
