@@ -22,9 +22,15 @@ def law_mu(law):
     """mu(s) of a law object of stickslip.friction, in mpmath."""
     name = type(law).__name__
     if name == "Stribeck":
-        st, kin, vs, n, b = (mp.mpf(law.static), mp.mpf(law.kinetic), mp.mpf(law.vs),
-                             mp.mpf(law.shape), mp.mpf(law.viscous))
-        return lambda s: kin + (st - kin) * mp.exp(-(abs(s) / vs) ** n) + b * s
+        # a whole shape with the signed s: analytic through s = 0, as the series engine
+        # continues it (mpmath's Taylor series need that at a tangential start); a real
+        # shape of |s| (it has no continuation; its slips keep s >= 0)
+        st, kin, vs, b = (mp.mpf(law.static), mp.mpf(law.kinetic), mp.mpf(law.vs),
+                          mp.mpf(law.viscous))
+        n, p = int(law.shape), mp.mpf(law.shape)
+        if n == law.shape:
+            return lambda s: kin + (st - kin) * mp.exp(-(s / vs) ** n) + b * s
+        return lambda s: kin + (st - kin) * mp.exp(-(abs(s) / vs) ** p) + b * s
     if name == "Rational":
         st, de = mp.mpf(law.static), mp.mpf(law.delta)
         return lambda s: st / (1 + de * s)

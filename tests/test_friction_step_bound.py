@@ -6,6 +6,7 @@ and below 1e-13 for the laws analytic on the step)."""
 import mpmath as mp
 import numpy as np
 import pytest
+from friction_reference import law_mu
 
 import stickslip as ss
 from stickslip._kernels.layout import AMP, HEAD, NH, OM, PSI, STRIDE
@@ -31,28 +32,13 @@ def _random_case(rng):
     return osc, rng.uniform(0, 20), rng.uniform(-2, 2), v, sig
 
 
-def _analytic_mu(law):
-    """The law in mpmath as the series engine continues it through s = 0 within a step
-    (whole Stribeck shapes: (s/vs)^n of the signed s; Rational as written).  A real shape
-    has no such continuation, but there a finite bound needs s > 0 on the whole step."""
-    if law.name == "rational":
-        st, de = mp.mpf(law.static), mp.mpf(law.delta)
-        return lambda s: st / (1 + de * s)
-    st, kin, vs, b = (mp.mpf(law.static), mp.mpf(law.kinetic), mp.mpf(law.vs),
-                      mp.mpf(law.viscous))
-    n = int(law.shape)
-    whole = n == law.shape
-    p = mp.mpf(law.shape)
-    return lambda s: kin + (st - kin) * mp.exp(-((s / vs) ** n if whole else abs(s / vs) ** p)) + b * s
-
-
 def _reference(osc, t, x, v, sig, h):
     """(x, v) at t + h by mpmath.odefun at 30 digits, the row's forcing taken as exact."""
     mp.mp.dps = 30
     prm = osc.row
     harm = [(mp.mpf(float(prm[o + AMP])), mp.mpf(float(prm[o + OM])), mp.mpf(float(prm[o + PSI])))
             for o in (HEAD + STRIDE * k for k in range(int(prm[NH])))]
-    lam, xv, mu = mp.mpf(osc.lam), mp.mpf(osc.xv), _analytic_mu(osc.law)
+    lam, xv, mu = mp.mpf(osc.lam), mp.mpf(osc.xv), law_mu(osc.law)
     F = lambda tt: sum((a * mp.cos(om * tt + p) for a, om, p in harm), mp.mpf(0))  # noqa: E731
     sol = mp.odefun(lambda tt, y: [y[1], -lam * y[1] - y[0] - sig * mu(sig * (y[1] - xv))
                                    + F(tt)], mp.mpf(t), [mp.mpf(x), mp.mpf(v)])
