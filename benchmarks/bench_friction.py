@@ -7,12 +7,14 @@ The self-excited block on a belt (u0 = 0, lam = 0.05, x_v = 0.3, Stribeck(1, 0.5
   * solve_ivp (DOP853, rtol 1e-12, atol 1e-13) per cycle, slip and stick both by
     solve_ivp with terminal events (w = 0 in slip, |G| = mu(0) in stick: ``ivp_cycles``),
     and its cycle period's difference from the engine's (same accuracy, side by side);
-  * the Coulomb engine per cycle on Coulomb(static=1, kinetic=0.5), same oscillator.
+  * the Coulomb engine per cycle on Coulomb(static=1, kinetic=0.5), same oscillator;
+  * the same law as a Custom law (DOP853 slip) and a Stribeck law of shape 1.5.
 Best of repeats (the machine is shared).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -27,7 +29,7 @@ import stickslip as ss                          # noqa: E402
 import numpy as np                              # noqa: E402
 from scipy.integrate import solve_ivp           # noqa: E402
 
-from stickslip.friction import Coulomb, Stribeck  # noqa: E402
+from stickslip.friction import Coulomb, Custom, Stribeck  # noqa: E402
 
 BASE = dict(u0=0.0, lam=0.05, xv=0.3)
 CYCLES = 2000
@@ -90,6 +92,14 @@ def main():
     print(f"  ratio      engine / solve_ivp = 1/{i / e:.0f}")
     print(f"Coulomb engine, same oscillator: {c * 1e6:.1f} us/cycle; "
           f"Stribeck / Coulomb = {e / c:.1f}")
+    # the same law as a Custom law (DOP853 slips) and a real shape (power recurrence)
+    custom = ss.Oscillator(friction=Custom(lambda s: 0.5 + 0.5 * math.exp(-s / 0.5),
+                                           lambda s: -math.exp(-s / 0.5)), **BASE)
+    u, period_c = per_cycle(custom)
+    r, _ = per_cycle(ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.5, shape=1.5), **BASE))
+    print(f"Custom law (the same Stribeck law, DOP853 slip): {u * 1e6:.1f} us/cycle "
+          f"(period differs by {abs(period_c - period):.1e}); Stribeck shape 1.5 "
+          f"(power recurrence): {r * 1e6:.1f} us/cycle")
 
 
 if __name__ == "__main__":

@@ -61,6 +61,16 @@ def test_custom_law_matches_the_series_engine_on_the_same_law(custom, builtin, k
     assert np.max(np.abs(ma.derivative - mb.derivative)) <= 1e-10 * np.max(np.abs(mb.derivative))
 
 
+def test_custom_dense_samples_match_the_series_engine():
+    """Samples (dt) ask states at segment starts too (a zero-length slip: the step there
+    must still have a length, else x'' = h f / h divides by zero)."""
+    a = ss.simulate(ss.Oscillator(friction=Custom(rational_mu, rational_dmu), **KW), 40.0,
+                    dt=0.01)
+    b = ss.simulate(ss.Oscillator(friction=Rational(1.2, 0.8), **KW), 40.0, dt=0.01)
+    assert a.stop_reason is None and len(a.t) == len(b.t) == 4001
+    assert np.max(np.abs(a.x - b.x)) <= 1e-11 and np.max(np.abs(a.v - b.v)) <= 1e-11
+
+
 def test_custom_law_event_times_match_mpmath():
     osc = ss.Oscillator(friction=Custom(wavy_mu, wavy_dmu), u0=0.7, eta=0.8, lam=0.1, xv=0.3)
     ev = ss.simulate(osc, t_end=40.0).events

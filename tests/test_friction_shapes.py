@@ -78,3 +78,16 @@ def test_real_shape_map_derivative_against_finite_differences(shape):
 def test_shapes_outside_the_range_are_refused_naming_shape(shape):
     with pytest.raises(ValueError, match=r"shape must be a finite real number in \[1, 16\]"):
         Stribeck(1.0, 0.5, 0.5, shape=shape)
+
+
+def test_shape_near_one_after_a_reversal_runs_through():
+    """Shape 1.0069 from a reversal (s ~ t, u^p at rounding level): the frozen start holds
+    u above the rounding level of s, else the step does not move v and the run hits the
+    step limit (the fuzz campaign's case 774, seed 21); checked by the fuzz checker."""
+    from test_friction_law import check_run
+    osc = ss.Oscillator(eta=1.8965052747698554, M=2, N=7, u0=1.8120896788925116,
+                        lam=0.47560206505212993, xv=1.747291643352459,
+                        friction=Stribeck(0.3732260244751169, 0.20272475342944596,
+                                          0.5352801206278296, shape=1.0069005852159458,
+                                          viscous=0.22713533354241228))
+    check_run(osc, -3.1479196560785816, 0.8908162480313142, 2.0994676948259072, 20.0)

@@ -125,12 +125,17 @@ def law_terms(prm, c, k):
 
 
 @njit(cache=True, _nrt=False)
-def frozen_level(prm, p, drop):
-    """U_f = (TOL mu(0) / drop)^(1/p): while u = s/vs <= U_f, the term drop (1 - e^{-u^p})
-    that a frozen step leaves out of mu is at most TOL mu(0) (inf when drop = 0: exact)."""
+def frozen_level(prm, c, p, drop):
+    """U_f = max((TOL mu(0) / drop)^(1/p), U_r): while u = s/vs <= U_f, the term
+    drop (1 - e^{-u^p}) that a frozen step leaves out of mu is at most TOL mu(0), or
+    drop U_r^p where U_r = 256 EPS (|v| + |x_v|) / vs is the rounding level of u itself
+    (s = sig (v - x_v) is known no better: for p near 1 the first bound is below it, and a
+    frozen step would not move v).  That force acts for a time ~ U_r vs / |s'|, so the
+    state's error stays ~ U_r^2: far below rounding.  inf when drop = 0 (exact)."""
     if drop <= 0.0:
         return math.inf
-    return (TOL * max(prm[XFS], 1e-300) / drop) ** (1.0 / p)
+    u_r = 256.0 * EPS * (abs(get(c, at(V, 0))) + abs(prm[XV])) / prm[LP1]
+    return max((TOL * max(prm[XFS], 1e-300) / drop) ** (1.0 / p), u_r)
 
 
 @njit(cache=True, _nrt=False)
@@ -150,7 +155,7 @@ def power_terms(prm, c, k, p, drop):
     """
     u = get(c, at(U1, 0))
     if k == 0:
-        frozen = u <= 0.25 * frozen_level(prm, p, drop)
+        frozen = u <= 0.25 * frozen_level(prm, c, p, drop)
         put(c, at(FROZEN, 0), 1.0 if frozen else 0.0)
     if get(c, at(FROZEN, 0)) != 0.0:
         put(c, at(ZP, k), 0.0)
@@ -171,7 +176,7 @@ def frozen_step(prm, c, h):
     """h halved until the majorant U(h) = |u_0| + sum_{k>=1} |u_k| h^k of u on the step is
     at most U_f (``power_terms``): the frozen law is then within TOL mu(0) on the step."""
     p = prm[LP2]
-    uf = frozen_level(prm, p, prm[XFS] - prm[LP0])
+    uf = frozen_level(prm, c, p, prm[XFS] - prm[LP0])
     for it in range(200):
         big = 0.0
         for k in range(ORDER, 0, -1):
@@ -362,11 +367,13 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
     H = 1.0                      # the time scale of the coefficients (expand): the last step
     for step in range(max_steps):
         if custom:
+            # s_max = s (a state asked at the segment's start): a step of FIRST_STEP, read
+            # at its start only (h = 0 below), so that H > 0
             H, h_next, ok = custom_step(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, h_next,
-                                        s_max - s)
+                                        s_max - s if s_max > s else FIRST_STEP)
             if not ok:
                 return NONFINITE, s, x, v, math.nan, p1, p2, q1, q2, acc0, step, 0.0, 0.0, 0.0
-            h = 1.0                                          # the whole step, scaled
+            h = min(1.0, max(s_max - s, 0.0) / H)           # the whole step, scaled
         else:
             expand(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, H)
             h = min(step_size(prm, c) * H, s_max - s) / H   # in the scaled time
