@@ -148,7 +148,8 @@ def power_terms(prm, c, k, p, drop):
     breakaway, t^{2p} is a branch point), and no series exists.  There the step is frozen
     (flag FROZEN, decided at k = 0 while u_0 <= U_f / 4, ``frozen_level``): z = w = 0, so
     mu = mu(0) + b s, and ``frozen_step`` keeps u <= U_f on the step, so the force left out
-    is at most TOL mu(0) (the state's error is that of the series).  H' leaves out
+    is at most TOL mu(0), or its value at u's rounding level for a time of that order
+    (``frozen_level``; the state's error is that of the series).  H' leaves out
     drop p u^(p-1) / vs in mu' there: at most drop p U_f^(p-1) / vs on a time <= the frozen
     part of the slip, a relative error of H' that is ~1e-16 for p >= 2 and grows to
     ~1e-8 as p -> 1 (tests/test_friction_shapes.py checks H' against finite differences).
