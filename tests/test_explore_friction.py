@@ -74,3 +74,23 @@ def test_cli_friction_reaches_the_page(monkeypatch):
           "--kinetic", "0.5", "--vs", "0.5", "--u0", "0.3", "--M", "1", "--N", "1"])
     pt = C.parse_point(dict(C.DEFAULTS, **got))
     assert pt.osc.friction == Stribeck(1.0, 0.5, 0.5) and got["xfs"] == got["xfk"] == ""
+
+
+def test_store_of_a_law_sweep_gives_its_law_to_the_page(tmp_path):
+    osc = ss.Oscillator(friction=Stribeck(1.0, 0.5, 0.5), u0=0.3, eta=0.8, lam=0.1, xv=0.3)
+    ss.sweep(osc, {"friction.vs": np.linspace(0.4, 0.6, 3), "xv": np.linspace(0.2, 0.3, 2)},
+             n=20, transient=20, store=tmp_path / "map.zarr", progress=False)
+    from stickslip.face.explore.server import _attrs
+    fields = C.store_fields(_attrs(tmp_path / "map.zarr"), C.DEFAULTS)
+    assert C.parse_point(fields).osc.friction == Stribeck(1.0, 0.5, 0.5)    # vs: the middle
+
+
+def test_a_map_click_on_a_law_axis_rewrites_the_friction_field():
+    fields = dict(C.DEFAULTS, **dict(BASE, friction=LAW, xfk="", xfs=""))
+    for name in ("friction.vs", "friction_vs"):          # a live plane's axis, a store's
+        new = C.fields_with(fields, {name: 0.45, "xv": 0.25})
+        pt = C.parse_point(new)
+        assert pt.osc.friction == Stribeck(1.0, 0.5, 0.45) and pt.osc.xv == 0.25
+        assert pt.value(name) == 0.45
+    with pytest.raises(ValueError, match="has no friction law"):
+        C.fields_with(C.DEFAULTS, {"friction.vs": 0.45})

@@ -236,9 +236,17 @@ def step_size(prm, c):
         if not scaled_law(prm):
             h = exponent_step(c, U1 + int(prm[LP2]) - 1, h)
         else:
-            h = exponent_step(c, ZP, h)
             if get(c, at(FROZEN, 0)) != 0.0:
                 h = frozen_step(prm, c, h)
+            else:
+                # u^p has a branch point where u = 0 (the next return to belt speed, or a
+                # complex zero): its series converges only inside the largest disc where
+                # u != 0, and the terms kept do not show it (x, v feel u^p through
+                # e^{-u^p}, negligible where u^p is large, so their terms allow long steps).
+                # Keep |u - u_0| <= u_0 / 2 on the step: u^p analytic there, its series
+                # convergent beyond the step.
+                h = majorant_step(c, U1, h, 0.5 * get(c, at(U1, 0)))
+            h = exponent_step(c, ZP, h)
     return h
 
 
@@ -263,7 +271,12 @@ def exponent_step(c, z, h):
     e^{-ZCUT} = 4e-18 on the whole step (negligible in mu).  D is convex and increasing in
     h, so Newton's method from above converges to the largest allowed h from the right (stopped within 0.1 %).
     """
-    allowed = max(ZMAX, get(c, at(z, 0)) - ZCUT)
+    return majorant_step(c, z, h, max(ZMAX, get(c, at(z, 0)) - ZCUT))
+
+
+@njit(cache=True, _nrt=False)
+def majorant_step(c, z, h, allowed):
+    """h cut so that D(h) = sum_{j>=1} |z_j| h^j <= allowed (``exponent_step``)."""
     if not math.isfinite(h):
         h = 1.0
     for it in range(60):
@@ -393,7 +406,10 @@ def law_slip_search(prm, t0, x0, v0, sig, s_max, max_steps):
                 m = 0                    # it goes back at once: the root is here
         if not math.isfinite(g0):
             return NONFINITE, s, x, v, math.nan, p1, p2, q1, q2, acc0, step, 0.0, 0.0, 0.0
-        found, u = (True, 0.0) if (m == 0 and g0 <= tolg) else first_root(c, h, m, tolg)
+        # first_root walks on g(sigma)/sigma^m, whose coefficients are H^m times those in
+        # u: its allowance scales so (H = 1 for the plain series)
+        found, u = ((True, 0.0) if (m == 0 and g0 <= tolg)
+                    else first_root(c, h, m, tolg * H ** m))
         if custom and found and u > 0.0:
             H = land(prm, c, t0 + s, x, v, sig, p1, q1, p2, q2, u * H)
             u = 1.0

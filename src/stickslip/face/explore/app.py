@@ -176,9 +176,15 @@ class Explorer:
 
     def set_fields(self, **values):
         """Set some fields at once and apply them once."""
+        try:
+            new = C.fields_with(self._fields(), values)   # a law's parameter: its field
+        except ValueError as e:
+            self.message.object = str(e)
+            return
         with self.quietly():
-            for k, v in values.items():
-                self.inputs[k].value = repr(float(v))
+            for k, v in new.items():
+                if self.inputs[k].value != v:
+                    self.inputs[k].value = v
         self.apply()
 
     def mark_point(self):

@@ -57,7 +57,7 @@ __all__ = ["LIMITS", "Limits", "FIELDS", "DEFAULTS", "SWEEPABLE", "PLANE_VARIABL
            "time_series_window", "parse_count", "parse_range", "plane_view", "store_fields",
            "store_plane_view", "MAX_ORBIT_PERIOD", "OrbitsView", "orbits_view",
            "branch_lines", "special_marks", "BasinView", "basin_axes", "basin_view",
-           "point_fields"]
+           "point_fields", "fields_with"]
 
 
 @dataclass(frozen=True)
@@ -125,9 +125,11 @@ class Point:
         return dict(x0=self.x0, v0=self.v0, t0=self.t0)
 
     def value(self, parameter: str) -> float:
-        if parameter.startswith("friction."):
+        """The point's value of a parameter (a law's by its path, friction.vs, or a sweep
+        store's coordinate, friction_vs)."""
+        if parameter.startswith(("friction.", "friction_")):
             law = self.osc.law
-            name = parameter.split(".", 1)[1]
+            name = parameter[len("friction."):]
             if not hasattr(law, name):
                 raise ValueError(f"parameter {parameter!r}: the {law.name} law has "
                                  + ", ".join(f"friction.{n}" for n in LAW_PARAMETERS[law.name]))
@@ -185,6 +187,22 @@ def _law_field(text):
     if not isinstance(text, str) or len(text) > LAW_CHARS:
         raise ValueError(f"friction: at most {LAW_CHARS} characters of text")
     return parse_law(text)
+
+
+def fields_with(fields: dict, values: dict) -> dict:
+    """The page's text fields with parameter values set (a map click): a plain parameter
+    its field, a law's (``friction.vs``, or a store's coordinate ``friction_vs``) the
+    friction field's law, rewritten with that value."""
+    out = dict(fields)
+    for k, v in values.items():
+        if k.startswith(("friction.", "friction_")):
+            law = parse_law(out["friction"])
+            if law is None:
+                raise ValueError(f"{k}: the point has no friction law (Coulomb: x_fs, x_fk)")
+            out["friction"] = repr(dataclasses.replace(law, **{k[len("friction."):]: float(v)}))
+        else:
+            out[k] = repr(float(v))
+    return out
 
 
 def check_parameter(name: str, parameter) -> str:
@@ -437,8 +455,13 @@ def store_fields(attrs: dict, fields: dict) -> dict:
     """The page's fields with the fixed parameters and settings of a sweep store."""
     out = dict(fields)
     for k in FIELDS:
-        if k in attrs and k != "v0":
+        if k in attrs and k not in ("v0", "friction"):
             out[k] = repr(attrs[k])
+    if "friction" in attrs:        # a law as Oscillator.params() writes it: name, fields
+        # (a swept field as its coordinate, friction_vs: the server gives its middle value)
+        args = ", ".join(f"{k[len('friction.'):]}={v!r}" for k, v in attrs.items()
+                         if k.startswith(("friction.", "friction_")))
+        out.update(friction=f"{attrs['friction']}({args})", xfk="", xfs="")
     if "v0" in attrs:
         out["v0"] = "" if isinstance(attrs["v0"], str) else repr(attrs["v0"])
     return out
