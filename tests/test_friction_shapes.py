@@ -91,3 +91,29 @@ def test_shape_near_one_after_a_reversal_runs_through():
                                           0.5352801206278296, shape=1.0069005852159458,
                                           viscous=0.22713533354241228))
     check_run(osc, -3.1479196560785816, 0.8908162480313142, 2.0994676948259072, 20.0)
+
+
+def test_real_shape_does_not_step_past_a_return_to_belt_speed():
+    """Shape 4.39 on a sharp law (fuzz seed 22, case 744): u^p's series diverges past the
+    next zero of u; a step that went there passed the return to belt speed by.  The first
+    slip's end against the 20-digit reference."""
+    law = Stribeck(1.8556119101707809, 0.087727546134794, 0.0966535492878912,
+                   shape=4.392421205111561, viscous=0.16083395582584392)
+    osc = ss.Oscillator(eta=1.0196058123287275, u0=1.469526775040161,
+                        lam=0.05818388450845746, xv=-0.4878771441361913, friction=law)
+    t0, x0 = 24.590203749763322, -0.08751496350836341
+    ev = ss.simulate(osc, t0 + 5.0, x0=x0, t0=t0).events
+    t_ref, _, _ = rk4_slip_root(LawReference(osc), t0, x0, osc.xv, 1, t0 + 2.3, h=2e-3)
+    assert abs(float(t_ref) - ev.time[1]) <= 1e-10
+
+
+def test_real_shape_release_is_not_taken_for_a_root():
+    """Shape 1.077 released off belt speed (fuzz seed 22, case 886): after the frozen first
+    step the root walk's allowance must scale with the step (the scaled series)."""
+    from test_friction_law import check_run
+    osc = ss.Oscillator(eta=2.9924314938810603, M=3, N=1, u0=0.592091393264241,
+                        lam=2.2695883212299295, xv=0.0688970321942906,
+                        friction=Stribeck(0.16806166410620574, 0.09303500443987706,
+                                          0.16492946931052177, shape=1.076961961164147,
+                                          viscous=0.3185983220635382))
+    check_run(osc, -4.9636593430347355, 0.0, 49.04138364580027, 20.0)
