@@ -6,7 +6,8 @@ across belt speed, stick within mu(0), event conditions; G from NumPy, not the e
     PYTHONPATH=src python tests/fuzz_laws.py N SEED     # ~0.1 s a case
 
 Run for issue 21: N = 1000 (seed 7), 5000 (seed 11), 4000 (seed 12): 10^4 cases, 0 failing
-(whole shapes 1..4, no Custom laws); with real shapes and Custom laws: N = 1000 (seed 21).
+(whole shapes 1..4, no Custom laws).  With real shapes and Custom laws: N = 1000 (seed 21,
+after its fixes) and 3000 (seed 22, after its fixes): 4000 cases, 0 failing.
 """
 import sys, math, time, traceback
 sys.path.insert(0, __import__("os").path.dirname(__file__))
