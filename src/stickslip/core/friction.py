@@ -21,13 +21,17 @@ compiled engine a code and its parameters (``row_code``, ``row_params``: see
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from numbers import Real
 
-__all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES"]
+__all__ = ["FrictionLaw", "Coulomb", "Stribeck", "Rational", "Custom", "LAW_CODES",
+           "parse_law"]
 
+# the Stribeck shapes allowed (Stribeck's docstring says why)
+SHAPE_RANGE = (1.0, 16.0)
 # law codes of the parameter row (``_kernels/layout.py: LAW``)
-LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2}
+LAW_CODES = {"coulomb": 0, "stribeck": 1, "rational": 2, "custom": 3}
 
 
 def check_real(name: str, value, lo: float = 0.0) -> float:
@@ -129,9 +133,17 @@ class Stribeck(FrictionLaw):
         The level the law falls to at large speed (without the viscous term).
     vs : float > 0
         The Stribeck speed: the width of the fall.
-    shape : float > 0
-        The exponent of the fall (1: exponential, 2: Gaussian).  The compiled engine runs
-        shape = 1, 2, 3 or 4 (whole powers keep the series of the law analytic at s = 0).
+    shape : float in [1, 16]
+        The exponent of the fall (1: exponential, 2: Gaussian), any real in ``SHAPE_RANGE``.
+        Below 1 the slope mu'(0+) = -(static - kinetic) shape s^(shape-1) / vs^shape is
+        infinite: the slip equation is not Lipschitz at belt speed, a slip from it is not
+        unique (s'' = c s^shape has s = 0 and s ~ t^(2/(1-shape)) both) and H' has no
+        variational equation, so shape < 1 is refused.  At 16 the fall is nearly a jump
+        at s = vs (from 99 % to 1 % of the drop within s / vs in [0.75, 1.1]): the series'
+        steps shrink like vs / shape, and u^shape overflows beyond s = 10^(308/shape) vs, so
+        larger shapes (a jump law) are refused too.
+        Whole shapes 1..4 take Cauchy products of u = s / vs; the others the power
+        recurrence (``_kernels/series.py: power_terms``).
     viscous : float >= 0
         The viscous coefficient b of the term b s.
     """
@@ -147,11 +159,17 @@ class Stribeck(FrictionLaw):
     def __post_init__(self):
         for f in ("static", "kinetic", "viscous"):
             object.__setattr__(self, f, check_real(f, getattr(self, f)))
-        for f in ("vs", "shape"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, Real) or not v > 0 or not math.isfinite(v):
-                raise ValueError(f"{f} must be a finite real number > 0; got {v!r}")
-            object.__setattr__(self, f, float(v))
+        v = self.vs
+        if isinstance(v, bool) or not isinstance(v, Real) or not v > 0 or not math.isfinite(v):
+            raise ValueError(f"vs must be a finite real number > 0; got {v!r}")
+        object.__setattr__(self, "vs", float(v))
+        v, (lo, hi) = self.shape, SHAPE_RANGE
+        if (isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v)
+                or not lo <= v <= hi):
+            raise ValueError(f"shape must be a finite real number in [{lo:g}, {hi:g}] (below 1 "
+                             f"the law's slope at belt speed is infinite and a slip from it is "
+                             f"not unique); got {v!r}")
+        object.__setattr__(self, "shape", float(v))
         _static_at_least_kinetic(self.static, self.kinetic)
 
     @property
@@ -168,9 +186,10 @@ class Stribeck(FrictionLaw):
                 + self.viscous * s)
 
     def dmu(self, s: float) -> float:
-        # d/ds (s/vs)^shape = shape (s/vs)^(shape - 1) / vs (at s = 0: 1/vs for shape 1)
+        # d/ds (s/vs)^shape = shape (s/vs)^(shape - 1) / vs (at s = 0: 1/vs for shape 1, 0
+        # above: 0.0 ** 0.0 is 1)
         u = s / self.vs
-        dz = self.shape * u ** (self.shape - 1.0) / self.vs if u > 0 or self.shape >= 1 else math.inf
+        dz = self.shape * u ** (self.shape - 1.0) / self.vs
         return -(self.static - self.kinetic) * dz * math.exp(-u ** self.shape) + self.viscous
 
     def row_params(self) -> tuple:
@@ -217,9 +236,11 @@ class Custom(FrictionLaw):
     float (s = |w| >= 0).  Checked when made: both compile in nopython mode and give finite
     values, mu >= 0, at the speeds ``CUSTOM_SAMPLES``.
 
-    The compiled engine has no series of an arbitrary function (it would need mu's Taylor
-    coefficients along the slip, which mu and dmu do not give), so an Oscillator refuses a
-    Custom law for now; the law's own values serve the Python side.
+    The engine integrates its slip by DOP853 with dense output (``_kernels/custom_law.py``:
+    mu and dmu give no Taylor coefficients for the series method), calling the two
+    functions through C callbacks whose addresses the parameter row holds.  A pickled law
+    compiles its functions again where it is unpickled (the addresses are this process's).
+    The CUDA backend cannot call them and refuses the law.
     """
 
     mu_function: object
@@ -230,6 +251,10 @@ class Custom(FrictionLaw):
     def __init__(self, mu, dmu):
         object.__setattr__(self, "mu_function", _compiled("mu", mu))
         object.__setattr__(self, "dmu_function", _compiled("dmu", dmu))
+        from .._kernels.user import c_callback
+        # kept on the law: the row's addresses are valid while these objects live
+        object.__setattr__(self, "_callbacks", (c_callback(self.mu_function),
+                                                c_callback(self.dmu_function)))
         for s in CUSTOM_SAMPLES:
             m = self.mu(s)
             if not math.isfinite(m) or m < 0.0:
@@ -251,9 +276,12 @@ class Custom(FrictionLaw):
         return float(self.dmu_function(float(s)))
 
     def row_params(self) -> tuple:
-        raise ValueError("friction: a Custom law cannot run in the compiled engine yet (it "
-                         "needs the law's Taylor coefficients along a slip); use Stribeck, "
-                         "Rational or Coulomb")
+        mu_cb, dmu_cb = self._callbacks
+        return (LAW_CODES["custom"], float(mu_cb.address), float(dmu_cb.address), 0.0, 0.0)
+
+    def __reduce__(self):
+        # compiled again where unpickled: the callbacks' addresses belong to this process
+        return (Custom, (self.mu_function.py_func, self.dmu_function.py_func))
 
 
 def _compiled(name, fn):
@@ -267,3 +295,37 @@ def _compiled(name, fn):
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ValueError(f"{name} must be a Numba-compilable function of one float "
                          f"(nopython mode); compiling it failed: {first}") from None
+
+
+def parse_law(text: str) -> FrictionLaw | None:
+    """A law written as its repr, e.g. ``Stribeck(static=1, kinetic=0.5, vs=0.5)`` (the name
+    in any case; numbers positional or by keyword, in the law's own order): the explorer's
+    friction field.  Empty text gives None (Coulomb from x_fs, x_fk); anything else that
+    is not such a law is a ValueError naming the field and the laws."""
+    laws = {"coulomb": Coulomb, "stribeck": Stribeck, "rational": Rational}
+    s = text.strip()
+    if not s:
+        return None
+    m = re.fullmatch(r"(\w+)\s*\((.*)\)", s)
+    if not m or m.group(1).lower() not in laws:
+        raise ValueError(f"friction must be empty (Coulomb) or a law such as "
+                         f"Stribeck(static=1, kinetic=0.5, vs=0.5) or Rational(static=1, "
+                         f"delta=0.5) (laws: {', '.join(laws)}); got {text!r}")
+    pos, kw = [], {}
+    for part in filter(None, (a.strip() for a in m.group(2).split(","))):
+        key, _, val = part.rpartition("=")
+        try:
+            num = float(val)
+        except ValueError:
+            raise ValueError(f"friction: {part!r} is not a number (write name=value or a "
+                             f"number); got {text!r}") from None
+        if key:
+            kw[key.strip()] = num
+        elif kw:
+            raise ValueError(f"friction: a number after a name=value; got {text!r}")
+        else:
+            pos.append(num)
+    try:
+        return laws[m.group(1).lower()](*pos, **kw)
+    except TypeError as e:
+        raise ValueError(f"friction: {e}; got {text!r}") from None
