@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..core.model import LAW_PARAMETERS, Oscillator
-from .paths import dimension, parse_path
+from .paths import check_values, dimension, parse_path
 
 __all__ = ["PARAMETERS", "iter_oscillators_along", "oscillators_along", "values_of"]
 
@@ -54,12 +54,7 @@ def iter_oscillators_along(osc: Oscillator, parameter, values) -> tuple[str, Ite
     if not isinstance(parameter, str):
         raise ValueError(f"parameter must be a string, one of {', '.join(PARAMETERS)} or "
                          f"'amplitudes[k]' / 'phases[k]'; got {parameter!r}")
-    arr = np.asarray(values)
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"values must be a non-empty 1-D sequence of {parameter} values; "
-                         f"got shape {arr.shape}")
-    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
-        raise ValueError(f"values of {parameter} must be finite real numbers")
+    arr = check_values(values, parameter)
     h = _harmonic(parameter)
     if h:
         return _harmonic_oscillators(osc, h[0], h[1], arr)

@@ -16,6 +16,8 @@ from __future__ import annotations
 import re
 from typing import NamedTuple
 
+import numpy as np
+
 __all__ = ["Step", "parse_path", "dimension"]
 
 _STEP = re.compile(r"([A-Za-z_]\w*)(?:\[\s*(\d+)\s*((?:,\s*\d+\s*)*)\])?")
@@ -50,3 +52,15 @@ def dimension(path: str) -> str:
     for step in parse_path(path) or ():
         out.append("_".join([step.name, *map(str, step.index)]))
     return "_".join(out) if out else str(path)
+
+
+def check_values(values, name: str) -> np.ndarray:
+    """The values of a diagram's or a sweep's axis along parameter ``name``: a non-empty
+    1-D array of finite reals (ValueError naming the parameter otherwise)."""
+    arr = np.asarray(values)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"values must be a non-empty 1-D sequence of {name} values; got "
+                         f"shape {arr.shape}")
+    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
+        raise ValueError(f"values of {name} must be finite real numbers")
+    return arr

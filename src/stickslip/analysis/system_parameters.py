@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from ..core.system import System
-from .paths import parse_path
+from .paths import check_values, parse_path
 
 __all__ = ["system_value", "system_with", "systems_along", "describe_system"]
 
@@ -116,12 +116,7 @@ def systems_along(system: System, path, values) -> list:
     diagram or a sweep); the path is checked first, then each value as ``system_with``
     checks it (a ValueError names the value's position)."""
     _where(system, path)
-    arr = np.asarray(values)
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"values must be a non-empty 1-D sequence of {path} values; got "
-                         f"shape {arr.shape}")
-    if arr.dtype.kind not in "iuf" or not np.all(np.isfinite(arr)):
-        raise ValueError(f"values of {path} must be finite real numbers")
+    arr = check_values(values, path)
     out = []
     for i, v in enumerate(arr):
         try:

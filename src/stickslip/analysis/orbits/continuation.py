@@ -28,8 +28,6 @@ import sys
 
 import numpy as np
 
-from ...core import _runner
-from ...core.model import _real
 from ..equilibria import Equilibrium
 from .curves import continue_curve
 from .equilibrium import continue_equilibrium
@@ -43,7 +41,7 @@ from .problem import (
     bound_ending,
     check_bounds,
     check_continuable,
-    first_step,
+    step_settings,
     value_of,
 )
 from .result import (
@@ -161,11 +159,8 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     parameter = check_continuable(orb.osc, parameter)
     lo, hi = check_bounds(bounds, value_of(orb.osc, parameter), parameter)
     span = hi - lo
-    ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / 20
-    ds = first_step(ds, ds_max, span, span / 200)
-    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**7)
-    max_steps = (4 * max_points if max_steps is None
-                 else _runner.check_count("max_steps", max_steps, lo=1, hi=10**8))
+    ds, ds_max, max_points, max_steps = step_settings(span, ds, ds_max, max_points,
+                                                      max_steps, per=20)
 
     problem = Problem(orb.osc, parameter, orb.period, int(orb.direction[0]))
     for b in (lo, hi):

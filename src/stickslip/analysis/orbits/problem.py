@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core import _runner
 from ...core.model import Oscillator, _real
 from ..parameters import PARAMETERS, oscillators_along, values_of
 from .find import MAX_HALVINGS, TOL, newton, orbit_of
@@ -105,6 +106,18 @@ def first_step(ds, ds_max: float, span: float, default: float) -> float:
         ds = _real("ds", ds, 0.0, span, lo_open=True,
                    rng=f"in (0, {span:g}] (at most the width of the bounds)")
     return min(ds, ds_max)
+
+
+def step_settings(span: float, ds, ds_max, max_points, max_steps, per: float):
+    """(ds, ds_max, max_points, max_steps) of a branch over a parameter range of width
+    span, each checked: ds_max defaults to span / per, the first step to a tenth of that,
+    max_steps to 4 max_points (a step may be retried shorter several times)."""
+    ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / per
+    ds = first_step(ds, ds_max, span, span / (10 * per))
+    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**7)
+    max_steps = (4 * max_points if max_steps is None
+                 else _runner.check_count("max_steps", max_steps, lo=1, hi=10**8))
+    return ds, ds_max, max_points, max_steps
 
 
 def value_of(osc: Oscillator, parameter: str) -> float:

@@ -33,15 +33,13 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..._version import __version__
-from ...core import _runner
-from ...core.model import _real
 from ...core.simulate_system import simulate_system
 from ..paths import dimension
 from ..system_parameters import system_value, system_with
 from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .fixed_point import FixedPoint
 from .kinds import End, Ending, Kind
-from .problem import bound_ending, check_bounds, first_step
+from .problem import bound_ending, check_bounds, step_settings
 from .result import SpecialPoint, end_point, make_branch
 from .search import bisect, regula_falsi
 from .system_orbit import (TOL, SystemOrbit, _orbit, _section_mapping, _section_orbit,
@@ -569,11 +567,8 @@ def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=No
     for b in (lo, hi):
         system_with(orb.system, parameter, b)         # a ValueError names the parameter
     span = hi - lo
-    ds_max = _real("ds_max", ds_max, 0.0, lo_open=True) if ds_max is not None else span / 10
-    ds = first_step(ds, ds_max, span, span / 100)
-    max_points = _runner.check_count("max_points", max_points, lo=2, hi=10**7)
-    max_steps = (4 * max_points if max_steps is None
-                 else _runner.check_count("max_steps", max_steps, lo=1, hi=10**8))
+    ds, ds_max, max_points, max_steps = step_settings(span, ds, ds_max, max_points,
+                                                      max_steps, per=10)
     branch = SystemBranch(orb, parameter, (lo, hi))
     start = Point(np.append(branch.unknowns(orb), mu0), orb)
     tracer = Tracer(Settings(ds=ds, ds_max=ds_max, ds_min=DS_MIN, grow=GROW),
