@@ -1,7 +1,15 @@
+import signal
+
 import numpy as np
 import pytest
 
 import stickslip as ss
+
+# A suite started with SIGINT ignored (nohup, a background job of a non-interactive shell)
+# passes the ignoring on to every command it starts, and Python then keeps it: the Ctrl-C
+# tests' commands would never see their signal.  A handler, unlike SIG_IGN, is not inherited.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
