@@ -229,3 +229,66 @@ def test_a_branch_reaches_a_bound_at_the_edge_of_the_parameters_range():
                    t0=end.orbit.t0)
     gap = np.abs(np.concatenate([o.q - end.orbit.q, o.v - end.orbit.v])).max()
     assert gap < 1e-10 and end.orbit.residual <= 1e-12
+
+
+def _section_jacobian_by_differences(orb, h=1e-6):
+    """The breakaway map's Jacobian on its section, by central differences of
+    breakaway_map (not the saltation product): a 2 x 2 matrix A with P'(u) T = T A, T an
+    orthonormal basis of the section's tangent (the range of the claimed Jacobian: every
+    image lies on the section, so the range is tangent to it).  The perturbed starts are
+    section points (on_section): rounding may put one a hair inside the static limit,
+    where its own breakaway would otherwise count as the first return."""
+    from stickslip.analysis.system_map import breakaway_map
+    u = np.concatenate([orb.q, orb.v])
+    T = np.linalg.svd(orb.jacobian)[0][:, :2]
+    n = len(orb.q)
+
+    def image(w):
+        st = breakaway_map(orb.system, w[:n], w[n:], 0.0, contact=0, on_section=True)
+        return np.concatenate([st.q, st.v])
+
+    JT = np.column_stack([(image(u + h * t) - image(u - h * t)) / (2 * h) for t in T.T])
+    return np.linalg.pinv(T) @ JT, JT - orb.jacobian @ T
+
+
+def _belt0(s, b0):
+    return system_with(s, "contacts[0].belt", b0)
+
+
+def test_an_unforced_cycle_loses_stability_at_a_neimark_sacker_point():
+    """TWO without forcing and damping: its self-excited stick-slip cycle (mass 0 sticks
+    once a cycle, mass 1 slips throughout), continued down in contacts[0].belt, meets a
+    real Neimark-Sacker point near 0.2706, where a complex pair of the breakaway map's
+    multipliers leaves the unit circle (the cycle's stability passes to a torus).  Checked
+    by methods independent of the continuation and of the saltation Jacobian: Newton's
+    orbit at the reported value has |m| = 1 to 1e-10 (|m| changes by ~1.2 per unit of
+    belt speed, so the point is located to ~1e-10); the map's Jacobian on the section by
+    central differences has that pair's modulus 1 to 1e-8; the solve_ivp reference closes
+    the orbit to 1e-8; and iterated from the orbit plus 1e-7 along the section, a
+    perturbation decays over 150 returns 0.005 above the point and grows 0.005 below."""
+    from ndof_reference import reference_run
+
+    from stickslip.analysis.system_map import breakaway_map
+    s = System(**{**TWO, "forcing": [], "damping": None})
+    orb = find_orbit(_belt0(s, 0.28), q0=[0.5, 0.3], section="breakaway", contact=0)
+    br = continuation(orb, "contacts[0].belt", (0.26, 0.28), ds_max=0.01, max_points=30)
+    ns = [sp for sp in br.special if sp.kind == "neimark-sacker"]
+    assert len(ns) == 1 and abs(ns[0].value - 0.2706) < 1e-3 and ns[0].error <= 1e-10
+    at = find_orbit(_belt0(s, ns[0].value), q0=ns[0].orbit.q, v0=ns[0].orbit.v,
+                    section="breakaway", contact=0)
+    pair = at.multipliers[np.abs(at.multipliers.imag) > 0.5]
+    assert len(pair) == 2 and np.abs(np.abs(pair) - 1).max() < 1e-10
+    A, miss = _section_jacobian_by_differences(at)
+    assert np.abs(miss).max() < 1e-7
+    assert np.abs(np.abs(np.linalg.eigvals(A)) - 1).max() < 1e-8
+    _, (q, v) = reference_run(at.system, at.period_time, at.q, at.v)
+    assert np.abs(np.concatenate([q - at.q, v - at.v])).max() < 1e-8
+    growth = []
+    for b0 in (ns[0].value + 0.005, ns[0].value - 0.005):
+        o = find_orbit(_belt0(s, b0), q0=at.q, v0=at.v, section="breakaway", contact=0)
+        u = np.concatenate([o.q, o.v])
+        w = u + 1e-7 * np.linalg.svd(o.jacobian)[0][:, 0]
+        st = breakaway_map(o.system, w[:2], w[2:], 0.0, contact=0, returns=150, t_max=2000.0,
+                           on_section=True)
+        growth.append(np.abs(np.concatenate([st.q, st.v]) - u).max() / 1e-7)
+    assert growth[0] < 0.6 and growth[1] > 1.6, growth
