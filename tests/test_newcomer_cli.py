@@ -380,10 +380,14 @@ def test_ctrl_c_reproduce_keeps_what_finished(tmp_path):
                                      ["poincare", "--transient-periods", str(10**9)],
                                      ["simulate", "--t-end", "1e9", "--dt", "1e6"]])
 def test_ctrl_c_one_orbit_command(tmp_path, command):
-    """A run of minutes, for its kernel a single call before issue 20: Ctrl-C must end it
-    within a second of the signal (the run is made in parts of ~0.1 s, and Python raises
-    KeyboardInterrupt between two), not after the run; nothing is written."""
-    result = interrupted([*command, "-o", "o.nc"], tmp_path, after=None, delay=5, timeout=40)
+    """A run of minutes, for its kernel a single call before issue 20: on a terminal it
+    shows its progress bar once it has run a second (the signal is sent 0.5 s after the
+    bar, so in the run, not in a start-up slowed by a loaded machine: a fixed 5 s from the
+    start once fell in the imports), and Ctrl-C must end it within a second of the signal
+    (the run is made in parts of ~0.1 s, and Python raises KeyboardInterrupt between two),
+    not after the run; the bar is cleared, and nothing is written."""
+    result = interrupted([*command, "-o", "o.nc"], tmp_path, after=b"%|", delay=0.5,
+                         timeout=40)
     assert_interrupted(result, "nothing was written", "run the same command")
     assert result[3] < 1.0, f"exit {result[3]:.2f} s after the signal"
     assert not (tmp_path / "o.nc").exists()

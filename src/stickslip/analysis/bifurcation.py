@@ -21,7 +21,6 @@ frequency changes, tau is rescaled so that phi is continuous.
 from __future__ import annotations
 
 import dataclasses
-import sys
 import warnings
 from dataclasses import dataclass
 
@@ -31,6 +30,7 @@ from ..core._engine import OMEGA, PER_HI, XV
 from .._version import __version__
 from ..core import _runner as R
 from ..core.backend import check_backend
+from ..core.bars import progress_bar
 from ..core.maps import map_batch, pack_rows, start_states
 from ..core.model import Oscillator
 from .classify import EXPONENT_TOL, PERIOD_TOL, classify_motion, detect_period
@@ -277,21 +277,8 @@ def _carry(states, old_rows, new_rows):
     return states
 
 
-class _NoBar:
-    def update(self, k):
-        pass
-
-    def close(self):
-        pass
-
-
 def _progress_bar(progress, total, per_value):
-    if progress is None:
-        progress = sys.stderr.isatty() and total * per_value > 2_000_000
-    if not progress:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, unit="value", desc="bifurcation", leave=False)
+    return progress_bar(progress, total, "value", "bifurcation", work=total * per_value)
 
 
 # -- the result ------------------------------------------------------------------------

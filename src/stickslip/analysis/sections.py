@@ -35,7 +35,9 @@ def poincare_section(osc: Oscillator, n: int, phase: float = 0.0, transient: int
     k_first = state[0] if r_sec >= state[1] else state[0] + 1
     count, status = R.in_parts(run_section_part, row, n, transient, r_sec, state, xs, vs, ms,
                                R.MAX_STEPS, R.s_cap(osc), R.event_budget(n, transient),
-                               start=SECTION_START)
+                               start=SECTION_START,
+                               progress=(n + transient, "point", "section",
+                                         lambda carry: carry[1] + transient))
     j = np.arange(count) + transient + k_first
     t = j * osc.period + r_sec
     return PoincareSection(x=xs[:count], v=vs[:count], t=t, mode=ms[:count], phase=phase,

@@ -10,6 +10,7 @@ import numpy as np
 
 from .._kernels.engine import MAX_BETWEEN, PAUSED
 from .._kernels.layout import PER_HI, PER_LO, XV, two_prod
+from .bars import NoBar, progress_bar
 from .model import Oscillator, _real
 
 # Bounds that keep every loop finite; each is reported when hit, never hidden.
@@ -39,16 +40,31 @@ def event_budget(n: int, transient: int) -> int:
     return MAX_EVENTS_PER_ITERATE * (n + transient + 1)
 
 
-def in_parts(kernel, *args, start):
+# A single-orbit run shows its bar (on a terminal) once it has run this long.
+BAR_DELAY = 1.0
+
+
+def in_parts(kernel, *args, start, progress=None):
     """kernel(*args, carry, pause) called from carry = start, each call given CHUNK_EVENTS
     events, until its status (result[1]) is not PAUSED; every call returns its carry last.
     A Ctrl-C during the run is a KeyboardInterrupt at the end of the current part.
+    progress : None, or (total, unit, desc, done): a bar over `total` units, on a
+    terminal, for a run longer than BAR_DELAY s; done(carry) is the units done so far.
     Returns the last call's results, its carry left out."""
     carry = start
-    while True:
-        *out, carry = kernel(*args, carry, CHUNK_EVENTS)
-        if out[1] != PAUSED:
-            return out
+    bar, shown = (NoBar(), None) if progress is None else \
+        (progress_bar(None, progress[0], progress[1], progress[2], delay=BAR_DELAY), 0)
+    try:
+        while True:
+            *out, carry = kernel(*args, carry, CHUNK_EVENTS)
+            if out[1] != PAUSED:
+                return out
+            if shown is not None:
+                done = min(int(progress[3](carry)), progress[0])
+                bar.update(done - shown)
+                shown = done
+    finally:
+        bar.close()
 
 
 def check_oscillator(osc) -> Oscillator:

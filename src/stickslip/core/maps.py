@@ -37,7 +37,9 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     out = [np.full(n, np.nan) for _ in range(5)]
     count, status, _, _, _ = R.in_parts(run_map_part, osc._row, n, transient, state, *out,
                                         R.MAX_STEPS, R.s_cap(osc),
-                                        R.event_budget(n, transient), start=MAP_START)
+                                        R.event_budget(n, transient), start=MAP_START,
+                                        progress=(n + transient, "breakaway", "map",
+                                                  lambda carry: carry[0]))
     t, phi, x, direction, der = (o[:count] for o in out)
     return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
                     stop_reason=stop_reason(status), final_state=state)

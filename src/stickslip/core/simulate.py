@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from . import _runner as R
+from .bars import progress_bar
 from .._kernels import engine as _eng
 from .._kernels.engine import run_trajectory
 from .model import Oscillator, _real
@@ -72,19 +74,27 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     chunks, n_total, j, status = [], 0, 0, _eng.EVENT
     cap = 4096
     carry = np.full(6, np.nan)          # values the next segment takes over (engine)
-    while n_total < max_events:      # parts of a bounded size: Ctrl-C between two
-        cap = min(cap * 2, max_events - n_total, R.CHUNK_EVENTS)
-        buf = [np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64),
-               np.empty(cap, np.int64)]
-        n, status, j = run_trajectory(row, state, carry, k_end, r_end, *buf, smp_k, smp_r,
-                                      smp_x, smp_v, j, not chunks, R.CHUNK_SAMPLES,
-                                      R.MAX_STEPS, R.s_cap(osc))
-        chunks.append([b[:n] for b in buf])
-        n_total += n
-        if n < cap and status != _eng.PAUSED:
-            break
-    else:
-        status = MAX_EVENTS
+    span = max(1, math.ceil(t_end - t0))
+    bar, shown = progress_bar(None, span, "time", "simulate", delay=R.BAR_DELAY), 0
+    try:
+        while n_total < max_events:      # parts of a bounded size: Ctrl-C between two
+            cap = min(cap * 2, max_events - n_total, R.CHUNK_EVENTS)
+            buf = [np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64),
+                   np.empty(cap, np.int64)]
+            n, status, j = run_trajectory(row, state, carry, k_end, r_end, *buf, smp_k,
+                                          smp_r, smp_x, smp_v, j, not chunks,
+                                          R.CHUNK_SAMPLES, R.MAX_STEPS, R.s_cap(osc))
+            chunks.append([b[:n] for b in buf])
+            n_total += n
+            if n < cap and status != _eng.PAUSED:
+                break
+            done = min(span, int(_eng.abs_time(state[0], state[1], row) - t0))
+            bar.update(done - shown)
+            shown = done
+        else:
+            status = MAX_EVENTS
+    finally:
+        bar.close()
 
     ev = [np.concatenate([c[i] for c in chunks]) for i in range(5)]
     kinds = np.array([EVENT_KINDS[int(c)] for c in ev[3]], dtype="<U10")

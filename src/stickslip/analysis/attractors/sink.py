@@ -4,9 +4,9 @@
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
+
+from ...core import bars
 
 __all__ = ["Labels", "progress_bar"]
 
@@ -32,19 +32,7 @@ class Labels:
         pass
 
 
-class _NoBar:
-    def update(self, k):
-        pass
-
-    def close(self):
-        pass
-
-
 def progress_bar(progress, total, per_start, what):
-    """A tqdm bar over starts (default: stderr is a terminal and > 2e6 breakaways)."""
-    if progress is None:
-        progress = sys.stderr.isatty() and total * per_start > 2_000_000
-    if not progress:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, unit="start", desc=what, leave=False)
+    """A bar over starts (``core.bars``: by default where stderr is a terminal and the
+    starts need more than LONG_WORK breakaways)."""
+    return bars.progress_bar(progress, total, "start", what, work=total * per_start)

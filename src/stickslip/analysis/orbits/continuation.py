@@ -24,10 +24,10 @@ max_steps; each end has a reason ("end" special points).
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
+from ...core.bars import progress_bar
 from ..equilibria import Equilibrium
 from .curves import continue_curve
 from .equilibrium import continue_equilibrium
@@ -185,8 +185,7 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
         specials.append(spec + [steps.end_point(pts, ending)])
         if ending.code is End.CLOSED_LOOP:
             break
-    if bar is not None:
-        bar.close()
+    bar.close()
     down, up = halves if len(halves) == 2 else (halves[0][:1], halves[0])
     points = down[::-1] + up[1:]
     s = np.concatenate([-_arclength(down)[::-1], _arclength(up)[1:]])
@@ -452,9 +451,6 @@ def _dataset(problem, points, s, special, bounds) -> Branch:
 
 
 def _progress(progress, total):
-    if progress is None:
-        progress = sys.stderr.isatty() and total > 200
-    if not progress:
-        return None
-    from tqdm.auto import tqdm
-    return tqdm(total=total, unit="point", desc="continuation", leave=False)
+    """A bar over the branch's points, by default for more than 200 (a point is ~1e4
+    breakaways of Newton's runs, so this is LONG_WORK's rule)."""
+    return progress_bar(progress, total, "point", "continuation", work=total * 10_000)
