@@ -4,7 +4,9 @@
 
 Stribeck(static=1, kinetic=0.5, vs=0.5), lam = 0.05, u0 = 0.  Top: steady sliding x* =
 mu(x_v) (solid where stable, dashed where not) with its Hopf point, and the range of x on
-the stick-slip cycle reached from rest on the belt.  Bottom: the growth rate max Re(lambda)
+the stick-slip cycle reached from rest on the belt, and the largest x of the unstable slip
+orbit that the cycle becomes past its grazing (continue_slip_cycle, down to the Hopf
+point).  Bottom: the growth rate max Re(lambda)
 of steady sliding, and the fraction of the cycle spent stuck.
 """
 
@@ -20,6 +22,11 @@ from stickslip.friction import Stribeck
 OUT = Path(__file__).resolve().parent.parent / "docs" / "figures" / "friction_xv.png"
 LAW = Stribeck(1.0, 0.5, 0.5)
 LAM = 0.05
+
+
+def find_steady(osc):
+    """x* of steady sliding at the oscillator's belt speed."""
+    return float(ss.find_equilibrium(osc).x)
 
 
 def main():
@@ -40,6 +47,10 @@ def main():
     top.fill_between(xs, [c.x_min for c, o in zip(cycles, on) if o],
                      [c.x_max for c, o in zip(cycles, on) if o], color="tab:red", alpha=0.3,
                      label="stick-slip cycle: range of x")
+    slip = ss.continue_slip_cycle(ss.cycle_grazing(osc, "xv", (2.5, 3.5)))
+    x_eq = [find_steady(osc.replace(xv=float(v))) for v in slip.xv]
+    top.plot(slip.xv, np.add(x_eq, slip.amplitude), ":", color="tab:red",
+             label="unstable slip orbit: largest x")
     top.plot([hopf.value], [hopf.orbit.x], "o", color="tab:blue",
              label=f"Hopf, x_v = {hopf.value:.10f}")
     top.set_ylabel("x")
