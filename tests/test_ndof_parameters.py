@@ -92,3 +92,52 @@ def test_bad_paths_and_values_name_the_parameter(path, value, words):
     with pytest.raises(ValueError) as e:
         system_with(System(**TWO), path, value)
     assert words in str(e.value)
+
+
+# -- a System as data: what a result's attrs["system"] holds ---------------------------------
+def test_a_system_written_as_data_is_the_same_system():
+    """to_dict -> JSON -> from_dict gives a System with the same matrices, contacts and
+    forcing to the last bit (a direction contact and forcing phases included), so its
+    motion has the same events bit for bit; a diagram's and a branch's attrs["system"]
+    rebuild the System that made them (the diagram recomputed from it is identical)."""
+    import json
+
+    from stickslip import bifurcation, continuation
+    for spec in (TWO, THREE):
+        s = System(**spec)
+        back = System.from_dict(json.loads(json.dumps(s.to_dict())))
+        for name in ("M", "K", "C", "D"):
+            np.testing.assert_array_equal(getattr(back, name), getattr(s, name))
+        assert [repr(c.friction) for c in back.contacts] == [repr(c.friction) for c in s.contacts]
+        assert back.forcing == s.forcing
+        a, b = simulate(s, 60.0), simulate(back, 60.0)
+        np.testing.assert_array_equal(a.events.time, b.events.time)
+        np.testing.assert_array_equal(a.events.contact, b.events.contact)
+    s = System(**TWO)
+    ds = bifurcation(s, "forcing[0].frequency", [1.3, 1.35], n=4, transient=5)
+    again = bifurcation(System.from_dict(json.loads(ds.attrs["system"])),
+                        "forcing[0].frequency", [1.3, 1.35], n=4, transient=5)
+    np.testing.assert_array_equal(again.q.values, ds.q.values)
+    near = stroboscopic_map(s, [0.0, 0.0], [0.3, -0.2], periods=30)
+    orb = find_orbit(s, q0=near.q, v0=near.v, periods=2)
+    br = continuation(orb, "forcing[0].frequency", (1.29, 1.31), max_points=3)
+    assert System.from_dict(json.loads(br.attrs["system"])).to_dict() == orb.system.to_dict()
+
+
+@pytest.mark.parametrize("data, words", [
+    ([1.0], "system must be a mapping"),
+    ({"mass": [1.0]}, "system: missing key 'stiffness'"),
+    ({"mass": [1.0], "stiffness": [1.0], "contact": []}, "unknown key 'contact'"),
+    ({"mass": [1.0], "stiffness": [1.0], "contacts": [{"dof": 0}]},
+     "contacts[0]: missing key 'friction'"),
+    ({"mass": [1.0], "stiffness": [1.0], "contacts": [{"dof": 0, "friction": "Cou(1)"}]},
+     "contacts[0].friction must be"),
+    ({"mass": [1.0], "stiffness": [1.0], "contacts": [{"dof": 0, "friction": "Coulomb(1, 0.5)"}],
+      "forcing": [{"dof": 0, "amplitude": 1.0}]}, "forcing[0]: missing key 'frequency'"),
+    ({"mass": [1.0], "stiffness": [-1.0], "contacts": [{"dof": 0, "friction": "Coulomb(1, 0.5)"}]},
+     "stiffness must be positive definite"),
+])
+def test_a_system_from_bad_data_names_the_key(data, words):
+    with pytest.raises(ValueError) as e:
+        System.from_dict(data)
+    assert words in str(e.value)

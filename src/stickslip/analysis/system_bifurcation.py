@@ -31,7 +31,7 @@ from .orbits.system_orbit import check_forcing
 from .paths import dimension
 from .spectrum import _period, spectrum_along
 from .system_map import breakaway_run, slip_direction
-from .system_parameters import system_value, systems_along
+from .system_parameters import describe_system, system_value, systems_along
 
 __all__ = ["system_bifurcation", "state_period", "point", "summary"]
 
@@ -218,7 +218,7 @@ def _dataset(system, parameter, dim, coord, runs, sweeps, n, transient, n_lyap, 
              "q0": "zero" if q0 is None else np.asarray(q0, float),
              "v0": "stuck on the belts" if v0 is None else np.asarray(v0, float),
              "period_tol": PERIOD_TOL, "exponent_tol": EXPONENT_TOL,
-             "stickslip_version": __version__}
+             "system": describe_system(system), "stickslip_version": __version__}
     if section == "breakaway":
         attrs["contact"] = contact
     ds = xr.Dataset({k: (d, a, at) for k, (d, a, at) in data.items()}, coords=coords,

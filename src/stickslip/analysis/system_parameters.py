@@ -127,8 +127,8 @@ def systems_along(system: System, path, values) -> list:
 
 
 def describe_system(system: System) -> str:
-    """The System as text (its matrices, contacts, forcing): the part of a store's spec
-    that says which System made it (a resumed store must have been made with the same)."""
-    return json.dumps({"M": system.M.tolist(), "K": system.K.tolist(), "C": system.C.tolist(),
-                       "contacts": [repr(c.__dict__) for c in system.contacts],
-                       "forcing": [repr(h) for h in system.forcing]})
+    """The System as JSON text (``System.to_dict``; ``System.from_dict(json.loads(text))``
+    rebuilds it): what a result's ``attrs["system"]`` holds, and the part of a store's
+    spec that says which System made it (a resumed store must have been made with the
+    same)."""
+    return json.dumps(system.to_dict())

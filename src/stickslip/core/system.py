@@ -125,6 +125,22 @@ class Contact:
         return np.array(self.direction)
 
 
+def _fields(name: str, data, required: set, optional: set) -> dict:
+    """``data`` as a dict with every required key and no key outside required | optional,
+    else a ValueError naming ``name`` and the key."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{name} must be a mapping (keys {', '.join(sorted(required | optional))});"
+                         f" got {type(data).__name__}")
+    missing = sorted(required - set(data))
+    unknown = sorted(set(data) - required - optional)
+    if missing or unknown:
+        raise ValueError(f"{name}: " + "; ".join(
+            [f"missing key {k!r}" for k in missing] + [f"unknown key {k!r} (keys: "
+                                                       f"{', '.join(sorted(required | optional))})"
+                                                       for k in unknown]))
+    return data
+
+
 def _matrix(name: str, value, n: int | None, definite: bool) -> np.ndarray:
     """A symmetric n x n matrix (a vector means its diagonal), positive definite or
     semi-definite as asked, else a ValueError naming it."""
@@ -239,6 +255,45 @@ class System:
         for h in self.forcing:
             out[h.dof] += h.amplitude * np.cos(h.frequency * t + h.phase)
         return out
+
+    def to_dict(self) -> dict:
+        """The System as plain data (JSON-ready, what a result's ``attrs["system"]`` holds):
+        M, K, C as nested lists, each contact's dof or direction, belt and friction law as
+        it prints (``core.friction.parse_law`` reads it), each harmonic's fields.  Floats
+        keep every bit (JSON writes the shortest exact repr), so ``System.from_dict`` of it
+        makes the same numbers."""
+        return {"mass": self.M.tolist(), "stiffness": self.K.tolist(),
+                "damping": self.C.tolist(),
+                "contacts": [{"dof": c.dof,
+                              "direction": None if c.direction is None else list(c.direction),
+                              "belt": c.belt, "friction": repr(c.friction)}
+                             for c in self.contacts],
+                "forcing": [{"dof": h.dof, "amplitude": h.amplitude, "frequency": h.frequency,
+                             "phase": h.phase} for h in self.forcing]}
+
+    @classmethod
+    def from_dict(cls, data) -> "System":
+        """The System of ``to_dict``'s data (or a JSON file's, written by hand): keys mass,
+        stiffness, damping (optional), contacts, forcing (optional); a contact's friction
+        is a law as it prints, e.g. "Coulomb(static=1.2, kinetic=0.8)".  A missing or
+        unknown key is a ValueError naming it."""
+        from .friction import parse_law
+        top = _fields("system", data, {"mass", "stiffness"}, {"damping", "contacts", "forcing"})
+        contacts = []
+        for i, c in enumerate(top.get("contacts") or ()):
+            c = _fields(f"contacts[{i}]", c, {"friction"}, {"dof", "direction", "belt"})
+            law = c["friction"]
+            try:
+                law = parse_law(law) if isinstance(law, str) else law
+            except ValueError as e:
+                raise ValueError(f"contacts[{i}].{e}") from None
+            contacts.append(Contact(dof=c.get("dof"), direction=c.get("direction"),
+                                    belt=c.get("belt", 0.0), friction=law))
+        forcing = [Harmonic(**_fields(f"forcing[{i}]", h, {"dof", "amplitude", "frequency"},
+                                      {"phase"}))
+                   for i, h in enumerate(top.get("forcing") or ())]
+        return cls(mass=top["mass"], stiffness=top["stiffness"], damping=top.get("damping"),
+                   contacts=contacts, forcing=forcing)
 
     def energy(self, q, v) -> np.ndarray:
         """E = v.M v / 2 + q.K q / 2 (columns of q, v are states)."""

@@ -35,7 +35,7 @@ from scipy.optimize import minimize_scalar
 from ..._version import __version__
 from ...core.simulate_system import simulate_system
 from ..paths import dimension
-from ..system_parameters import system_value, system_with
+from ..system_parameters import describe_system, system_value, system_with
 from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .fixed_point import FixedPoint
 from .kinds import End, Ending, Kind
@@ -618,5 +618,5 @@ def _branch(orb, parameter, bounds, pts, start, special):
              "map": "stroboscopic" if orb.section == "strobe" else
                     f"breakaways of contact {orb.contact}",
              "periods": orb.periods, "t0": orb.t0, "n": n,
-             "stickslip_version": __version__}
+             "system": describe_system(orb.system), "stickslip_version": __version__}
     return make_branch(data, {}, attrs, special)
