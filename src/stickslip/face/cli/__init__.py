@@ -12,13 +12,14 @@ import sys
 
 from ..._version import __version__
 from . import (attractors, certify, diagrams, explore, export, orbit, orbits, reproduce,
-               sweeps)
+               sweeps, system)
 from .options import Parser, oscillator_from, run, write_data
 
 __all__ = ["main", "build_parser", "oscillator_from", "write_data"]
 
 #: the command groups, in the order of ``stickslip --help``
-GROUPS = (orbit, diagrams, orbits, certify, attractors, reproduce, sweeps, export, explore)
+GROUPS = (orbit, system, diagrams, orbits, certify, attractors, reproduce, sweeps, export,
+          explore)
 
 
 def build_parser() -> argparse.ArgumentParser:
