@@ -3,6 +3,7 @@
     python benchmarks/bench_gpu.py                   # 10^6 points x 2000 iterates per case
     python benchmarks/bench_gpu.py --points 20000 --iterates 200     # a quick look
     python benchmarks/bench_gpu.py --write docs/gpu_run.md           # also save the table
+    python benchmarks/bench_gpu.py --ndof-only --ndof-points 20000   # the n-DOF table only
 
 Cases (M, N, eta, lam as named, other parameters eq. 22): the paper case (M=3, N=5,
 eta=2.304); lambda = 0.1; M=9, N=1; and a 1000 x 1000 (eta, u0) sweep of M=3, N=5 (the
@@ -16,6 +17,13 @@ early, e.g. permanent slip, count what they found) over the wall time of the map
 Divergence levers, each measured on its own on the sweep's rows, against the plain kernel
 in grid order: rows sorted by expected motion (``_kernels.cuda.motion_order``); persistent
 threads taking rows from a queue (``_kernels.cuda.batch_queue``); both together.
+
+n-DOF (issue 22): events/s of the n-DOF batch ``final_states(backend="cuda")`` against the
+CPU backend, same run: a 2-DOF two-contact system (the issue's, forcing 0.6) and a 3-block
+spring-block chain, ``--ndof-points`` starts on the GPU and ``--ndof-cpu-points`` on the CPU,
+each run to ``--ndof-t-end`` (the events passed over the wall time of the call, modes built
+before it; after a warm-up call that compiles), and the largest difference of the final
+states between the backends over the starts both ran.
 
 Not computed: the fraction of FP64 peak (it needs a profiler's instruction counts; the
 script prints the ncu metrics to read).  With no GPU the script says so and measures nothing.  Under numba's CUDA simulator
@@ -37,6 +45,9 @@ from stickslip._kernels.layout import AMP, HEAD, NH, PER_HI, STRIDE, XV, derive
 from stickslip.core import _runner as R
 from stickslip.core.backend import cuda_unavailable
 from stickslip.core.maps import map_batch, pack_rows
+from stickslip.core.simulate_system import final_states
+from stickslip.friction import Coulomb
+from stickslip.models import spring_block_chain
 
 PAPER = dict(eta=2.304, M=3, N=5)
 CASES = {"paper: M=3, N=5, eta=2.304": PAPER,
@@ -93,6 +104,49 @@ def rate(rows, iterates: int, backend: str, order=None, queue=False) -> tuple[fl
     return count.sum() / dt, dt
 
 
+def ndof_cases() -> dict:
+    """The n-DOF benchmark's systems (as tests/test_ndof_gpu.py's)."""
+    two = ss.System(mass=[1.0, 1.2], stiffness=[[1.5, -0.5], [-0.5, 0.8]],
+                    damping=[[0.05, 0.0], [0.0, 0.05]],
+                    contacts=[ss.Contact(dof=0, belt=1.0, friction=Coulomb(static=1.2, kinetic=0.8)),
+                              ss.Contact(dof=1, belt=1.0, friction=Coulomb(static=1.6, kinetic=0.7))],
+                    forcing=[ss.Harmonic(dof=0, amplitude=0.6, frequency=1.3)])
+    return {"2-DOF, 2 contacts, forced": two,
+            "3-block chain (leaf 0.5, driver 0.3)": spring_block_chain(3, leaf=0.5,
+                                                                       driver_speed=0.3)}
+
+
+def ndof_rate(system, points: int, t_end: float, backend: str):
+    """(events/s, seconds, result) of one final_states call over ``points`` random starts."""
+    # one generator each: the first m starts are the same for any points >= m
+    q0 = np.random.default_rng(5).uniform(-1.0, 1.0, (points, system.n))
+    v0 = np.random.default_rng(6).uniform(-1.0, 1.5, (points, system.n))
+    t = time.perf_counter()
+    fs = final_states(system, t_end, q0, v0, backend=backend)
+    dt = time.perf_counter() - t
+    return fs.events.sum() / dt, dt, fs
+
+
+def ndof_lines(points: int, cpu_points: int, t_end: float) -> list:
+    """The n-DOF table (see the module text), printed as it goes."""
+    lines = ["", f"n-DOF final_states to t = {t_end:g} from random starts (events/s):", "",
+             "| system | GPU starts | GPU events/s | GPU s | CPU starts | CPU events/s "
+             "| GPU/CPU | max abs diff of final q, v |", "|---|---|---|---|---|---|---|---|"]
+    print(*lines, sep="\n")
+    for name, system in ndof_cases().items():
+        for b in ("cuda", "cpu"):
+            ndof_rate(system, 64, 1.0, b)                 # compiles, builds the modes
+        g, gs, gfs = ndof_rate(system, points, t_end, "cuda")
+        c, _, cfs = ndof_rate(system, cpu_points, t_end, "cpu")
+        m = min(points, cpu_points)       # the same seed: the first m starts are shared
+        diff = max(np.abs(gfs.q[:m] - cfs.q[:m]).max(), np.abs(gfs.v[:m] - cfs.v[:m]).max())
+        same = np.array_equal(gfs.events[:m], cfs.events[:m])
+        lines.append(f"| {name} | {points} | {g:.3g} | {gs:.2f} | {cpu_points} | {c:.3g} | "
+                     f"{g / c:.1f} | {diff:.1e}{'' if same else ' (event counts differ)'} |")
+        print(lines[-1], flush=True)
+    return lines
+
+
 def device_name() -> str:
     from numba import cuda
     from numba.core import config
@@ -108,6 +162,10 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=1_000_000, help="GPU rows per case")
     ap.add_argument("--cpu-points", type=int, default=2_000, help="CPU rows per case")
     ap.add_argument("--iterates", type=int, default=2000, help="breakaways per row")
+    ap.add_argument("--ndof-points", type=int, default=100_000, help="n-DOF GPU starts")
+    ap.add_argument("--ndof-cpu-points", type=int, default=2_000, help="n-DOF CPU starts")
+    ap.add_argument("--ndof-t-end", type=float, default=200.0, help="n-DOF run length")
+    ap.add_argument("--ndof-only", action="store_true", help="only the n-DOF table")
     ap.add_argument("--write", help="also write the markdown table to this file")
     args = ap.parse_args(argv)
     why = cuda_unavailable()
@@ -118,6 +176,10 @@ def main(argv=None) -> int:
     import numba
     card = device_name()
     print(f"device: {card}; CPU: {numba.config.NUMBA_NUM_THREADS} threads")
+    if args.ndof_only:
+        lines = [f"GPU: {card}; CPU: {numba.config.NUMBA_NUM_THREADS} threads, same run"]
+        lines += ndof_lines(args.ndof_points, args.ndof_cpu_points, args.ndof_t_end)
+        return _write(args.write, lines)
     rate(pack_rows([ss.Oscillator(**PAPER)] * 64), 10, "cuda")      # compiles the kernel
     lines = [f"GPU: {card}; CPU: {numba.config.NUMBA_NUM_THREADS} threads, same run; "
              f"{args.iterates} iterates per row, keep=1", "",
@@ -151,8 +213,14 @@ def main(argv=None) -> int:
               "sum,smsp__sass_thread_inst_executed_op_dadd_pred_on.sum,"
               "smsp__sass_thread_inst_executed_op_dmul_pred_on.sum)"]
     print(*lines[-6:], sep="\n")
-    if args.write:
-        with open(args.write, "w") as f:
+    lines += ndof_lines(args.ndof_points, args.ndof_cpu_points, args.ndof_t_end)
+    return _write(args.write, lines)
+
+
+def _write(path, lines) -> int:
+    """The markdown table to ``path`` (None: not written)."""
+    if path:
+        with open(path, "w") as f:
             f.write("\n".join(lines) + "\n")
     return 0
 

@@ -220,6 +220,18 @@ def test_every_kernel_compiles_to_sm90(kernel_ptx):
     assert "atom.global.add" in kernel_ptx[0]["queue"]
 
 
+def test_ndof_batch_kernel_compiles_to_sm90(kernel_ptx):
+    """Issue 22: the n-DOF batch kernel (``final_states(backend="cuda")``) is one entry
+    holding the whole event loop of ``ndof_loop.run_row``: the complex exponentials of the
+    closed forms (libdevice's sin/cos reduction), the search's and the resolution's loops."""
+    text = kernel_ptx[0]["ndof"]
+    assert re.search(r"^\.target sm_90\b", text, re.M)
+    entries = re.findall(r"^\.visible \.entry (\S+)\(", text, re.M)
+    assert len(entries) == 1 and "ndof_batch" in entries[0]
+    assert "__internal_trig_reduction_slowpathd" in text
+    assert text.count("bra.uni") > 500 and text.count("setp.") > 1000
+
+
 def test_every_kernel_assembles_for_sm90(kernel_ptx, tmp_path):
     """ptxas turns the PTX into sm_90 machine code: what a GPU's driver would do at launch."""
     from cuda import pathfinder

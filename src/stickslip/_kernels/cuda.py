@@ -4,8 +4,19 @@ One source.  numba-cuda compiles every ``numba.njit`` dispatcher that a CUDA ker
 a device function, from that dispatcher's own Python source and options, and so on down the
 call tree.  ``engine.run_map_row`` and everything below it (``events``, ``closed_form``,
 ``layout``) is therefore the same code on both targets, and a change to an event bound
-reaches both.  This module adds only the batch entry point (``batch``: a thread where the
-CPU's ``run_map_batch`` has a ``prange`` iteration), its compile options and the host side.
+reaches both.  This module adds only the batch entry points (``batch``: a thread where the
+CPU's ``run_map_batch`` has a ``prange`` iteration; ``ndof_batch``, below), their compile
+options and the host side.
+
+The n-DOF batch (issue 22).  ``ndof_batch`` runs ``ndof_loop.run_row``, the function that
+runs one start in the CPU's ``ndof_loop.run_batch``, in one thread per start.  Everything
+below it is the CPU's source, written so that CUDA can compile it: no allocation (each
+row's scratch is cut by ``ndof_loop.carve`` from buffers the host allocates, one entry per
+thread), no reshape (a mode's matrix is read flat, scratch matrices are rows of matrix
+buffers), no np.dot and no np.exp of a complex (an index-order sum, and cmath.exp, which is
+what numba compiles np.exp of a complex to on the CPU).  A thread cannot return to Python
+to build a mode: the host builds every stuck set's mode first, and a row that meets one
+not built stops with ``ndof_loop.ROW_NEEDS_MODE``.
 
 Contraction.  NVVM by default fuses a*b + c into one fma, rounded once; the CPU build
 rounds the product and the sum separately.  That changes last bits throughout the event
@@ -28,6 +39,7 @@ from numba.core import config
 
 from .engine import MAX_BETWEEN, run_map_row
 from .layout import FSUM, LAM, OMEGA, XFS
+from .ndof_loop import batch_records, row_sizes, row_widths, run_row
 
 THREADS = 128          # threads per block
 # resident blocks per multiprocessor for the queue: 214-216 registers a thread (ptxas,
@@ -68,7 +80,41 @@ def batch_queue(prms, n, transient, states, out_t, out_phi, out_x, out_dir, out_
         j = cuda.atomic.add(taken, 0, 1)
 
 
-KERNELS = {"batch": (batch, SIGNATURE), "queue": (batch_queue, QUEUE_SIGNATURE)}
+NDOF_SIGNATURE = (
+    "void(float64[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], int8[:, ::1], "
+    "float64, int64, int64, "                                   # t_end, max_events, steps
+    "float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], "
+    "float64[::1], int64[::1], "                                # the system (sysa)
+    "float64[:, ::1], complex128[:, ::1], int8[:, ::1], int64[::1], int64[::1], "
+    "float64[::1], float64[::1], int64[::1], int64, "           # the mode table (tab)
+    "float64[::1], float64[:, ::1], float64[:, ::1], int64[::1], int64[::1], "  # outputs
+    "float64[:, ::1], complex128[:, ::1], int64[:, ::1], int8[:, ::1], "   # flat scratch
+    "float64[:, :, ::1], float64[:, :, ::1], int8[:, :, ::1], float64[:, :, ::1], "
+    "complex128[:, :, ::1], complex128[:, :, ::1], int64, int64)")   # matrix scratch
+NDOF_SCRATCH = (np.float64, np.complex128, np.int64, np.int8, np.float64, np.float64, np.int8,
+                np.float64, np.complex128, np.complex128)   # ndof_loop.carve's buffers
+NDOF_SCRATCH_BYTES = 1 << 30     # the n-DOF rows' scratch of one launch, at most
+
+
+def ndof_batch(t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, D, belts, static,
+               kinetic, amp, freq, phase, hdof, ftab, ctab, slot_stuck, slot_k, slot_modal,
+               slot_mu, slot_window, slot_used, nslots, tf, qf, vf, nev, stop, fb, cb, ib,
+               bb, fn, fc, bc, fm, cm, ch, cap, first):
+    """ndof_loop.run_row for row first + j in thread j, its scratch entry j of fb ... ch
+    (the arguments of ``ndof_loop.run_batch``, its tuples sysa and tab spelt out: a kernel
+    takes arrays and numbers)."""
+    j = cuda.grid(1)
+    r = first + j
+    if j < fb.shape[0] and r < q0s.shape[0]:
+        run_row(r, t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps,
+                (D, belts, static, kinetic, amp, freq, phase, hdof),
+                (ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window,
+                 slot_used, nslots, 0), tf, qf, vf, nev, stop, fb[j], cb[j], ib[j], bb[j],
+                fn[j], fc[j], bc[j], fm[j], cm[j], ch[j], cap)
+
+
+KERNELS = {"batch": (batch, SIGNATURE), "queue": (batch_queue, QUEUE_SIGNATURE),
+           "ndof": (ndof_batch, NDOF_SIGNATURE)}
 
 
 @contextlib.contextmanager
@@ -179,5 +225,39 @@ def run_map_batch(prms, n, transient, states, out_t, out_phi, out_x, out_dir, ou
     _kernel("queue" if queue else "batch")[blocks, threads](
         cuda.to_device(prms), n, transient, *dev, *rows, max_steps, s_cap, max_events,
         max_between)
+    for d, h in zip(dev, host):
+        d.copy_to_host(h)
+
+
+def run_ndof_batch(t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, tab,
+                   tf, qf, vf, nev, stop, threads=THREADS):
+    """``ndof_loop.run_batch`` on the GPU: the same arguments, the same outputs (tf, qf, vf,
+    nev, stop) filled in place; one thread per row, launched in chunks whose scratch
+    (``ndof_loop.row_sizes`` a row) stays within NDOF_SCRATCH_BYTES.  The table's
+    last-use marks are not copied back (only the CPU's table drops modes)."""
+    rows, n = q0s.shape
+    if rows == 0:
+        return
+    nc, nh = stuck0.shape[1], sysa[5].size
+    cap = batch_records(nc)
+    sizes, widths = row_sizes(n, nc, nh, cap), row_widths(n, nc, nh)
+    shapes = [(max(size, 1),) for size in sizes[:4]]
+    shapes += [(max(size, 1), w) for size, w in zip(sizes[4:], widths)]
+    per_row = sum(np.dtype(t).itemsize * int(np.prod(sh)) for t, sh in zip(NDOF_SCRATCH,
+                                                                             shapes))
+    chunk = max(1, min(rows, NDOF_SCRATCH_BYTES // per_row))
+    scratch = [cuda.device_array((chunk,) + sh, t) for t, sh in zip(NDOF_SCRATCH, shapes)]
+    c = np.ascontiguousarray
+    inputs = [cuda.to_device(c(a)) for a in (t0s, q0s, v0s, sig0, stuck0)]
+    system = [cuda.to_device(c(a)) for a in sysa]
+    table = [cuda.to_device(c(a)) for a in tab[:8]]
+    host = [tf, qf, vf, nev, stop]
+    dev = [cuda.to_device(a) for a in host]
+    threads = max(1, min(threads, chunk))
+    kernel = _kernel("ndof")
+    for first in range(0, rows, chunk):
+        kernel[(chunk + threads - 1) // threads, threads](
+            *inputs, float(t_end), int(max_events), int(max_steps), *system, *table,
+            int(tab[8]), *dev, *scratch, cap, first)
     for d, h in zip(dev, host):
         d.copy_to_host(h)

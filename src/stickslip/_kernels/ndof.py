@@ -27,6 +27,7 @@ event when no other function can vanish before h_up; it is then found by bisecti
 the secant (Illinois) to rounding.  Every loop is bounded (``max_steps``).
 """
 
+import cmath
 import math
 
 import numpy as np
@@ -39,28 +40,39 @@ STEP_LIMIT = 2  # max_steps safe steps without reaching u_max or an event
 _EPS = 2.220446049250313e-16
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _dot(x, y):
+    """sum_i x_i y_i, summed in index order: one sum for the CPU and CUDA, which has no
+    np.dot.  (The CPU's BLAS dot gave the same bits below 16 terms, i.e. modes with fewer
+    than 8 free coordinates; from 16 on it sums in another order.)"""
+    s = 0.0
+    for i in range(x.size):
+        s += x[i] * y[i]
+    return s
+
+
 @njit(cache=True, _nrt=False)
-def _matmul(X, Y, out):
-    """out = X Y (square m x m; out distinct from X and Y)."""
-    m = X.shape[0]
+def _matmul(X, Y, out, m):
+    """out = X Y (m x m, each stored flat row-major; out distinct from X and Y)."""
     for i in range(m):
         for j in range(m):
             s = 0.0
             for r in range(m):
-                s += X[i, r] * Y[r, j]
-            out[i, j] = s
+                s += X[i * m + r] * Y[r * m + j]
+            out[i * m + j] = s
 
 
 @njit(cache=True, _nrt=False)
 def expm_times(A, u, c0, out, wk):
     """out = e^{A u} c0 (Taylor series of e^{A u / 2^k} to rounding, squared k times);
-    wk: scratch of at least 3 m^2 floats (nothing is allocated)."""
-    m = A.shape[0]
+    A: m x m stored flat row-major (m = c0.size; flat, as the mode table holds it: CUDA
+    has no reshape); wk: scratch of at least 3 m^2 floats (nothing is allocated)."""
+    m = c0.size
     nrm = 0.0
     for i in range(m):
         row = 0.0
         for j in range(m):
-            row += abs(A[i, j])
+            row += abs(A[i * m + j])
         nrm = max(nrm, row)
     k = 0
     x = nrm * abs(u)
@@ -68,34 +80,32 @@ def expm_times(A, u, c0, out, wk):
         x *= 0.5
         k += 1
     h = u / 2.0 ** k
-    E = wk[:m * m].reshape((m, m))
-    T = wk[m * m:2 * m * m].reshape((m, m))
-    W = wk[2 * m * m:3 * m * m].reshape((m, m))
+    E = wk[:m * m]
+    T = wk[m * m:2 * m * m]
+    W = wk[2 * m * m:3 * m * m]
     for i in range(m):
         for j in range(m):
-            E[i, j] = 1.0 if i == j else 0.0
-            T[i, j] = E[i, j]
+            E[i * m + j] = 1.0 if i == j else 0.0
+            T[i * m + j] = E[i * m + j]
     for term in range(1, 30):
-        _matmul(T, A, W)
+        _matmul(T, A, W, m)
         tmax = 0.0
         emax = 0.0
-        for i in range(m):
-            for j in range(m):
-                T[i, j] = W[i, j] * (h / term)
-                E[i, j] += T[i, j]
-                tmax = max(tmax, abs(T[i, j]))
-                emax = max(emax, abs(E[i, j]))
+        for ij in range(m * m):
+            T[ij] = W[ij] * (h / term)
+            E[ij] += T[ij]
+            tmax = max(tmax, abs(T[ij]))
+            emax = max(emax, abs(E[ij]))
         if tmax <= 1e-18 * emax:
             break
     for _ in range(k):
-        _matmul(E, E, W)
-        for i in range(m):
-            for j in range(m):
-                E[i, j] = W[i, j]
+        _matmul(E, E, W, m)
+        for ij in range(m * m):
+            E[ij] = W[ij]
     for i in range(m):
         s = 0.0
         for j in range(m):
-            s += E[i, j] * c0[j]
+            s += E[i * m + j] * c0[j]
         out[i] = s
 
 
@@ -110,7 +120,7 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
             if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
                 e[j] = e[j - 1].conjugate()
             else:
-                e[j] = np.exp(lam[j] * u)
+                e[j] = cmath.exp(lam[j] * u)
         for i in range(i0, i1):
             s0 = 0.0
             s1 = 0.0
@@ -123,10 +133,10 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
     else:
         expm_times(A, u, c0, z, wk)
         for i in range(i0, i1):
-            g[i] = np.dot(L[i], z)
-            g1[i] = np.dot(LA[i], z)
+            g[i] = _dot(L[i], z)
+            g1[i] = _dot(LA[i], z)
     for h in range(w.size):
-        eh[h] = np.exp(1j * w[h] * u)
+        eh[h] = cmath.exp(1j * w[h] * u)
     for i in range(i0, i1):
         s0 = p[i] + l[i] * u
         s1 = l[i]
@@ -154,7 +164,7 @@ def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
             for i in range(nf):
                 b[i] += abs(acoef[i, j]) * r2
     else:
-        zn = math.sqrt(np.dot(z, z)) * math.exp(mu * window)
+        zn = math.sqrt(_dot(z, z)) * math.exp(mu * window)
         for i in range(nf):
             b[i] += LA2n[i] * zn
 

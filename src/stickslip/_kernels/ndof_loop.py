@@ -20,7 +20,17 @@ state always describes the start of a segment search, so a resumed run repeats t
 arithmetic as an uninterrupted one: its results are bit-identical.  Every loop is bounded:
 ``max_steps`` safe steps per search (``ndof.search``), 60 grazing restarts, a mode
 resolution of at most ``MAX_RESOLVE`` candidate modes.
+
+Batches.  ``run_batch`` runs ``run_row`` for each start (``prange``); the GPU runs the same
+``run_row`` in one thread per start (``_kernels/cuda.py``): one source.  ``run_row`` never
+returns to Python, so a row that meets a stuck set without a slot stops (``ROW_NEEDS_MODE``)
+and a batch's caller builds every mode first.  It allocates nothing: its scratch is cut by
+``carve`` from flat and matrix buffers (``row_sizes``, ``row_widths``), as CUDA can neither
+allocate nor reshape (so a mode's matrix A is read flat, and a complex exponential is
+cmath.exp: numba compiles np.exp of a complex to the same code on the CPU).
 """
+
+import cmath
 
 import numpy as np
 from numba import njit, prange
@@ -34,6 +44,8 @@ GROW = 2          # the event or segment records are full
 STOP_NONE = 0     # ran to t_end
 STOP_STEPS = 1    # "step limit"
 STOP_EVENTS = 2   # "max_events reached"
+ROW_NEEDS_MODE = -1   # a batch row that met a mode without a slot: not done
+ROW_SHORT = -2        # a batch row given less scratch than ``row_sizes``: not run
 
 KIND_STICK = 0    # "slip-stick"
 KIND_RELEASE = 1  # "stick-slip"
@@ -117,14 +129,6 @@ def mode_sizes(n, nc, nh):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _matrix(buf, at, r, c):
-    """buf[at:at + r c] as an r x c matrix; a matrix with no entries is given as 1 x 1 (one
-    unused entry: numba's reshape divides by the dimensions), never read."""
-    r1, c1 = max(r, 1), max(c, 1)
-    return buf[at:at + r1 * c1].reshape((r1, c1))
-
-
-@njit(cache=True, _nrt=False, inline="always")
 def _copy(dst, src):
     """dst[:] = src, element by element (a slice assignment may allocate a temporary)."""
     for i in range(src.size):
@@ -168,7 +172,7 @@ def segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t0, q0, v0, sigma, D, kine
             f -= fr[fo[O_KY] + i * k + j] * s0[j]
         Fc[i] = f
     for h in range(nh):
-        Fhs[h] = amp[h] * np.exp(1j * (phase[h] + freq[h] * t0))
+        Fhs[h] = amp[h] * cmath.exp(1j * (phase[h] + freq[h] * t0))
     for r in range(m2):
         s = fr[fo[O_P1] + r]
         for j in range(n):
@@ -210,15 +214,14 @@ def _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk):
         for r in range(m2):
             s = 0.0
             for j in range(m2):
-                s += (cr[co[C_V] + r * m2 + j] * (av[j] * np.exp(cr[co[C_LAM] + j] * u))).real
+                s += (cr[co[C_V] + r * m2 + j] * (av[j] * cmath.exp(cr[co[C_LAM] + j] * u))).real
             z[r] = s
     else:
-        A = _matrix(fr, fo[O_A], m2, m2)
-        expm_times(A, u, c0[:m2], z[:m2], wk)
+        expm_times(fr[fo[O_A]:fo[O_A] + m2 * m2], u, c0[:m2], z[:m2], wk)
     for r in range(m2):
         s = p0[r] + fr[fo[O_P1] + r] * u
         for h in range(nh):
-            s += (cr[co[C_RC] + h * m2 + r] * (Fhs[h] * np.exp(1j * freq[h] * u))).real
+            s += (cr[co[C_RC] + h * m2 + r] * (Fhs[h] * cmath.exp(1j * freq[h] * u))).real
         z[r] += s
 
 
@@ -457,9 +460,9 @@ def _segment_work(n, nc, nh):
 def _function_work(n, nc, nh):
     """Scratch of the switching functions and of one event's bookkeeping."""
     nfmax, m2max = 2 * nc, 2 * n
-    return (np.empty(nfmax * m2max, np.complex128),
-            np.empty(nfmax * max(nh, 1), np.complex128),
-            np.empty(nfmax * m2max), np.empty(nfmax * m2max), np.empty(nfmax),
+    return (np.empty((nfmax, m2max), np.complex128),
+            np.empty((nfmax, max(nh, 1)), np.complex128),
+            np.empty((nfmax, m2max)), np.empty((nfmax, m2max)), np.empty(nfmax),
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.empty(nfmax, np.int64),
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.zeros(nc, np.int8),
             np.zeros(nc, np.int8), np.zeros(nc), np.empty(nc, np.int8), np.empty(nc),
@@ -516,14 +519,14 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
         segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp,
                      freq, phase, c0, av, p0, Fc, Fhs, s0)
         nf = nc + k
-        acoef = _matrix(acoef_b, 0, nf, nl)
-        P = _matrix(P_b, 0, nf, nh)
-        L = _matrix(L_b, 0, nf, m2)
-        LA = _matrix(LA_b, 0, nf, m2)
+        acoef = acoef_b[:nf, :nl]        # the mode's blocks of the scratch (no reshape:
+        P = P_b[:nf, :nh]                # CUDA has none)
+        L = L_b[:nf, :m2]
+        LA = LA_b[:nf, :m2]
         functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sig, static, belts, modal, c0, av,
                   p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s)
         lam = cr[co[C_LAM]:co[C_LAM] + nl]
-        A = _matrix(fr, fo[O_A], m2, m2)
+        A = fr[fo[O_A]:fo[O_A] + m2 * m2]          # flat: ndof.expm_times
         c0m = c0[:m2]
         status, u, i, _ = search(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf], l[:nf], P,
                                  freq, modal, A, L, LA, LA2n[:nf], slot_mu[slot],
@@ -618,43 +621,221 @@ def run_batch(t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, t
               vf, nev, stop):
     """Many runs of one system at once (``prange`` over the rows of starts), each to t_end
     or a stop, with every mode it meets already in the table: the state reached (tf, qf,
-    vf), the events passed (nev) and the stop code (stop; -1: a mode without a slot was
-    met, the row is not done).  The records are scratch here (reset when full)."""
+    vf), the events passed (nev) and the stop code (stop; ROW_NEEDS_MODE: a mode without a
+    slot was met, the row is not done).  Each row runs ``run_row`` on scratch of its own."""
     rows, n = q0s.shape
     nc = stuck0.shape[1]
     nh = sysa[5].size
-    cap = max(64, 2 * nc + 2)
+    cap = batch_records(nc)
+    sizes = row_sizes(n, nc, nh, cap)
+    w = row_widths(n, nc, nh)
     for r in prange(rows):
-        fst = np.array([t0s[r], 0.0])
-        ist = np.zeros(7, np.int64)
-        qs, vs = q0s[r].copy(), v0s[r].copy()
-        sig, stuck = sig0[r].copy(), stuck0[r].copy()
-        fresh = np.zeros(nc, np.int8)
-        need = np.zeros(nc, np.int8)
-        evs = (np.empty(cap), np.empty(cap, np.int8), np.empty(cap, np.int64),
-               np.empty((cap, n)), np.empty((cap, n)))
-        segs = (np.empty(cap), np.empty((cap, nc), np.int8), np.empty((cap, n)),
-                np.empty((cap, n)), np.empty((cap, nc)), np.empty(cap, np.int64),
-                np.empty(cap), np.empty(cap, np.int64), np.empty(cap))
-        cur, work = _segment_work(n, nc, nh), _segment_work(n, nc, nh)
-        fwork, swork = _function_work(n, nc, nh), search_work(2 * nc, 2 * n, 2 * n, nh)
-        total = 0
-        while True:
-            status = _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events - total,
-                           max_steps, sysa, tab, need, evs, segs, cur, work, fwork, swork)
-            if status != GROW:
-                break
-            total += ist[I_NEV]
-            ist[I_NEV] = 0
-            ist[I_NSEG] = 0
-        nev[r] = total + ist[I_NEV]
-        if status == NEED_MODE:
-            stop[r] = -1
-            continue
-        stop[r] = ist[I_STOP]
-        tf[r] = t_end if ist[I_STOP] == STOP_NONE else fst[F_T]
-        _state_in_segment(fst[F_T], qs, vs, sig, stuck, tf[r], sysa, tab, cur, swork[9],
-                          qf[r], vf[r])
+        run_row(r, t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, tab, tf,
+                qf, vf, nev, stop, np.empty(sizes[0]), np.empty(sizes[1], np.complex128),
+                np.empty(sizes[2], np.int64), np.empty(sizes[3], np.int8),
+                np.empty((sizes[4], w[0])), np.empty((sizes[5], w[1])),
+                np.empty((sizes[6], w[2]), np.int8), np.empty((sizes[7], w[3])),
+                np.empty((sizes[8], w[4]), np.complex128),
+                np.empty((sizes[9], w[5]), np.complex128), cap)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def batch_records(nc):
+    """Event and segment records a batch row keeps (scratch: reset when full); at least one
+    event's worth (nc events and a segment)."""
+    return max(64, 2 * nc + 2)
+
+
+@njit(cache=True, _nrt=False)
+def run_row(r, t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, tab, tf,
+            qf, vf, nev, stop, fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, cap):
+    """Row r of a batch (``run_batch``'s outputs for that row): the event loop from the
+    start r, with its records of ``cap`` entries reset each time they are full.  fb ... ch:
+    the row's scratch (``carve``: at least ``row_sizes`` long, ``row_widths`` wide).
+    Allocates nothing, and never returns to Python: the CPU batch (a row per prange
+    iteration) and the GPU batch (a row per thread, ``_kernels/cuda.ndof_batch``) run it."""
+    n, nc = q0s.shape[1], stuck0.shape[1]
+    nh = sysa[5].size
+    (fst, ist, qs, vs, sig, stuck, fresh, need, evs, segs, cur, work, fwork, swork,
+     used) = carve(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap)
+    if not _fits(used, fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh):
+        stop[r] = ROW_SHORT         # a caller's error (scratch below row_sizes): not run
+        return
+    fst[F_T] = t0s[r]
+    fst[F_USTART] = 0.0
+    for i in range(ist.size):
+        ist[i] = 0
+    _copy(qs, q0s[r])
+    _copy(vs, v0s[r])
+    _copy(sig, sig0[r])
+    _copy(stuck, stuck0[r])
+    stick, release, rdir = fwork[12], fwork[13], fwork[14]
+    for c in range(nc):
+        fresh[c] = 0
+        need[c] = 0
+        stick[c] = 0          # read for every contact at each event: start all clear
+        release[c] = 0
+        rdir[c] = 0.0
+    total = 0
+    while True:
+        status = _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events - total,
+                       max_steps, sysa, tab, need, evs, segs, cur, work, fwork, swork)
+        if status != GROW:
+            break
+        total += ist[I_NEV]
+        ist[I_NEV] = 0
+        ist[I_NSEG] = 0
+    nev[r] = total + ist[I_NEV]
+    if status == NEED_MODE:
+        stop[r] = ROW_NEEDS_MODE
+        return
+    stop[r] = ist[I_STOP]
+    tf[r] = t_end if ist[I_STOP] == STOP_NONE else fst[F_T]
+    _state_in_segment(fst[F_T], qs, vs, sig, stuck, tf[r], sysa, tab, cur, swork[9], qf[r],
+                      vf[r])
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def row_widths(n, nc, nh):
+    """The widths of a batch row's six matrix buffers (``carve``): fn, fc, bc, fm, cm, ch."""
+    return n, max(nc, 1), max(nc, 1), 2 * n, 2 * n, max(nh, 1)
+
+
+@njit(cache=True)
+def row_sizes(n, nc, nh, cap):
+    """A batch row's scratch (``carve``): the lengths of fb, cb, ib, bb and the rows of fn,
+    fc, bc, fm, cm, ch, counted by cutting buffers of one entry (one layout, stated once)."""
+    w = row_widths(n, nc, nh)
+    return _count(np.zeros(1), np.zeros(1, np.complex128), np.zeros(1, np.int64),
+                  np.zeros(1, np.int8), np.zeros((1, w[0])), np.zeros((1, w[1])),
+                  np.zeros((1, w[2]), np.int8), np.zeros((1, w[3])),
+                  np.zeros((1, w[4]), np.complex128), np.zeros((1, w[5]), np.complex128),
+                  n, nc, nh, cap)
+
+
+@njit(cache=True, _nrt=False)
+def _count(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap):
+    """``carve``'s places used (only numbers leave this function: views made without
+    reference counting must not reach code that counts references)."""
+    return carve(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap)[-1]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _fits(used, fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh):
+    """Whether the places ``carve`` used lie within the buffers, of ``row_widths``."""
+    w = row_widths(n, nc, nh)
+    return (used[0] <= fb.size and used[1] <= cb.size and used[2] <= ib.size
+            and used[3] <= bb.size and used[4] <= fn.shape[0] and used[5] <= fc.shape[0]
+            and used[6] <= bc.shape[0] and used[7] <= fm.shape[0] and used[8] <= cm.shape[0]
+            and used[9] <= ch.shape[0] and fn.shape[1] == w[0] and fc.shape[1] == w[1]
+            and bc.shape[1] == w[2] and fm.shape[1] == w[3] and cm.shape[1] == w[4]
+            and ch.shape[1] == w[5])
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _cut(buf, at, size):
+    """buf[at:at + size] (rows of a matrix buffer) and the next free place (a short buffer
+    gives a short view: ``carve`` is then only counting, ``_count``)."""
+    return buf[at:at + size], at + size
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _carve_segment_work(fb, cb, ib, bb, fc, bc, f, c, i, b, rc, rb, n, nc, nh):
+    """``_segment_work``'s arrays cut from the places f, c, i, b, rc, rb on (``carve``)."""
+    m2 = 2 * n
+    stk, i = _cut(ib, i, nc)
+    stk_of, i = _cut(ib, i, nc)
+    c0, f = _cut(fb, f, m2)
+    av, c = _cut(cb, c, m2)
+    p0, f = _cut(fb, f, m2)
+    Fc, f = _cut(fb, f, n)
+    Fhs, c = _cut(cb, c, nh)
+    s0, f = _cut(fb, f, nc)
+    z, f = _cut(fb, f, m2)
+    out, f = _cut(fb, f, n + nc)
+    scratch, f = _cut(fb, f, n)
+    seen_st, rb = _cut(bc, rb, MAX_RESOLVE)
+    seen_sg, rc = _cut(fc, rc, MAX_RESOLVE)
+    fo, i = _cut(ib, i, 21)
+    co, i = _cut(ib, i, 7)
+    return ((stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo,
+             co), f, c, i, b, rc, rb)
+
+
+@njit(cache=True, _nrt=False)
+def carve(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap):
+    """One batch row's arrays cut from its scratch: flat fb (float), cb (complex), ib
+    (int64), bb (int8), and matrices (rows of ``row_widths``' widths) fn (n), fc (nc), bc
+    (int8, nc), fm (2n), cm (complex, 2n), ch (complex, nh): the loop state (fst, ist, qs,
+    vs, sig, stuck, fresh, need), records of cap entries (evs, segs) and the work tuples
+    (cur, work: ``_segment_work``; fwork: ``_function_work``; swork: ``ndof.search_work``),
+    each as those allocate it; last, the places used in each buffer.  Matrices are whole
+    rows of a matrix buffer, never reshaped (CUDA has no reshape)."""
+    m2, nf = 2 * n, 2 * nc
+    f = c = i = b = 0
+    rn = rc = rb = rm = rcm = rch = 0
+    fst, f = _cut(fb, f, 2)
+    ist, i = _cut(ib, i, 7)
+    qs, f = _cut(fb, f, n)
+    vs, f = _cut(fb, f, n)
+    sig, f = _cut(fb, f, nc)
+    stuck, b = _cut(bb, b, nc)
+    fresh, b = _cut(bb, b, nc)
+    need, b = _cut(bb, b, nc)
+    ev_t, f = _cut(fb, f, cap)
+    ev_kind, b = _cut(bb, b, cap)
+    ev_c, i = _cut(ib, i, cap)
+    ev_q, rn = _cut(fn, rn, cap)
+    ev_v, rn = _cut(fn, rn, cap)
+    sg_t, f = _cut(fb, f, cap)
+    sg_stuck, rb = _cut(bc, rb, cap)
+    sg_q, rn = _cut(fn, rn, cap)
+    sg_v, rn = _cut(fn, rn, cap)
+    sg_sig, rc = _cut(fc, rc, cap)
+    sl_k, i = _cut(ib, i, cap)
+    sl_u, f = _cut(fb, f, cap)
+    sl_i, i = _cut(ib, i, cap)
+    sl_g1, f = _cut(fb, f, cap)
+    cur, f, c, i, b, rc, rb = _carve_segment_work(fb, cb, ib, bb, fc, bc, f, c, i, b, rc,
+                                                  rb, n, nc, nh)
+    work, f, c, i, b, rc, rb = _carve_segment_work(fb, cb, ib, bb, fc, bc, f, c, i, b, rc,
+                                                   rb, n, nc, nh)
+    acoef_b, rcm = _cut(cm, rcm, nf)             # fwork: ``_function_work``
+    P_b, rch = _cut(ch, rch, nf)
+    L_b, rm = _cut(fm, rm, nf)
+    LA_b, rm = _cut(fm, rm, nf)
+    p, f = _cut(fb, f, nf)
+    l, f = _cut(fb, f, nf)
+    LA2n, f = _cut(fb, f, nf)
+    scale, f = _cut(fb, f, nf)
+    lab_c, i = _cut(ib, i, nf)
+    lab_s, f = _cut(fb, f, nf)
+    g, f = _cut(fb, f, nf)
+    g1, f = _cut(fb, f, nf)
+    stick, b = _cut(bb, b, nc)
+    release, b = _cut(bb, b, nc)
+    rdir, f = _cut(fb, f, nc)
+    ns, b = _cut(bb, b, nc)
+    nsig, f = _cut(fb, f, nc)
+    q, f = _cut(fb, f, n)
+    v, f = _cut(fb, f, n)
+    zw, f = _cut(fb, f, m2)                     # swork: ``search_work(nf, m2, m2, nh)``
+    gw, f = _cut(fb, f, nf)
+    g1w, f = _cut(fb, f, nf)
+    bw, f = _cut(fb, f, nf)
+    hsw, f = _cut(fb, f, nf)
+    glw, f = _cut(fb, f, nf)
+    gl1w, f = _cut(fb, f, nf)
+    e, c = _cut(cb, c, m2)
+    eh, c = _cut(cb, c, nh)
+    wk, f = _cut(fb, f, 3 * m2 * m2)
+    return (fst, ist, qs, vs, sig, stuck, fresh, need,
+            (ev_t, ev_kind, ev_c, ev_q, ev_v),
+            (sg_t, sg_stuck, sg_q, sg_v, sg_sig, sl_k, sl_u, sl_i, sl_g1),
+            cur, work,
+            (acoef_b, P_b, L_b, LA_b, p, l, LA2n, scale, lab_c, lab_s, g, g1, stick,
+             release, rdir, ns, nsig, q, v),
+            (zw, gw, g1w, bw, hsw, glw, gl1w, e, eh, wk), (f, c, i, b, rn, rc, rb, rm, rcm, rch))
 
 
 @njit(cache=True, _nrt=False)

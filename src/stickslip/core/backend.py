@@ -49,3 +49,10 @@ def run_map_batch_cuda(*args) -> None:
     """``_kernels.engine.run_map_batch``'s arguments, run on the GPU (checked backend)."""
     from .._kernels import cuda          # imports numba-cuda: only when asked for
     cuda.run_map_batch(*args)
+
+
+def run_ndof_batch_cuda(*args) -> None:
+    """``_kernels.ndof_loop.run_batch``'s arguments (the n-DOF ``final_states`` batch), run
+    on the GPU (checked backend)."""
+    from .._kernels import cuda          # imports numba-cuda: only when asked for
+    cuda.run_ndof_batch(*args)

@@ -26,9 +26,10 @@ from functools import cached_property
 import numpy as np
 
 from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
-                                   REL_TOL, STOP_EVENTS, STOP_NONE, STOP_STEPS, find_slot,
-                                   run_batch, run_loop)
+                                   REL_TOL, ROW_NEEDS_MODE, STOP_EVENTS, STOP_NONE,
+                                   STOP_STEPS, find_slot, run_batch, run_loop)
 from ._mode_table import contact_rows, table_of
+from .backend import check_backend, run_ndof_batch_cuda
 from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
 from .model import _real
@@ -360,13 +361,16 @@ class SystemFinals(_ShortRepr):
 BATCH_CONTACTS = 8      # final_states builds all 2^k modes first: k at most this
 
 
-def final_states(system, t_end, q0, v0=None, t0=0.0,
-                 max_events: int = 1_000_000) -> SystemFinals:
+def final_states(system, t_end, q0, v0=None, t0=0.0, max_events: int = 1_000_000,
+                 backend: str = "cpu") -> SystemFinals:
     """The state at t_end of ``system`` from each of many starts, the runs in parallel
     (``_kernels/ndof_loop.run_batch``): the batch form of ``simulate(system, t_end, q0=q0[i],
     v0=v0[i], t0=t0)``'s ``final`` (the same events and stops; the states agree to
     rounding).  q0 : (rows, n) start positions; v0 : (rows, n) or None (each start stuck on
     the belts).  Every stuck set's mode is built first, so at most BATCH_CONTACTS contacts.
+    backend : "cpu" (all cores) or "cuda" (one GPU thread per start, the same kernel source:
+    ``core.backend``; no fallback).  A start that meets a mode that could not be built
+    (a resonant one) is run again by ``simulate``, which names the mode's error.
     """
     system = as_system(system)
     n, nc = system.n, len(system.contacts)
@@ -378,6 +382,29 @@ def final_states(system, t_end, q0, v0=None, t0=0.0,
     if t_end < t0:
         raise ValueError(f"t_end must be >= t0; got t_end={t_end!r} < t0={t0!r}")
     max_events = check_count("max_events", max_events)
+    backend = check_backend(backend)
+    qs, vs = _starts(system, q0, v0)
+    mode0 = [_start_mode(system, v) for v in vs]
+    stuck0 = np.array([m[0] for m in mode0], np.int8)
+    sig0 = np.array([m[1] for m in mode0])
+    table = _all_modes(system)
+    rows = len(qs)
+    tf, qf, vf = np.empty(rows), np.empty((rows, n)), np.empty((rows, n))
+    nev, stop = np.empty(rows, np.int64), np.empty(rows, np.int64)
+    run = run_batch if backend == "cpu" else run_ndof_batch_cuda
+    run(np.full(rows, t0), qs, vs, sig0, stuck0, t_end, max_events, MAX_STEPS,
+        _system_arrays(system), table.arrays(0), tf, qf, vf, nev, stop)
+    assert np.all(stop >= ROW_NEEDS_MODE), "a batch row was given too little scratch"
+    for r in np.flatnonzero(stop == ROW_NEEDS_MODE):   # a mode not built: it raises here
+        tr = simulate_system(system, t_end, qs[r], vs[r], t0, max_events=max_events)
+        tf[r], qf[r], vf[r] = tr.final[0], tr.final[1], tr.final[2]
+        nev[r], stop[r] = len(tr.events), STOP_NONE
+    return SystemFinals(t=tf, q=qf, v=vf, events=nev, stop_reason=[STOPS[c] for c in stop])
+
+
+def _starts(system, q0, v0) -> tuple:
+    """final_states' starts, checked: q0 and v0 as (rows, n) arrays."""
+    n = system.n
     q0 = np.array(q0, dtype=float)
     if q0.ndim != 2 or q0.shape[1] != n or q0.shape[0] == 0:
         raise ValueError(f"q0 must be an array of shape (rows, {n}) (one start per row); "
@@ -387,29 +414,23 @@ def final_states(system, t_end, q0, v0=None, t0=0.0,
                          f"{np.shape(v0)}")
     starts = [_start(system, q, None if v0 is None else v)
               for q, v in zip(q0, [None] * len(q0) if v0 is None else v0)]
-    qs = np.array([q for q, _ in starts])
-    vs = np.array([v for _, v in starts])
-    mode0 = [_start_mode(system, v) for v in vs]
-    stuck0 = np.array([m[0] for m in mode0], np.int8)
-    sig0 = np.array([m[1] for m in mode0])
+    return np.array([q for q, _ in starts]), np.array([v for _, v in starts])
+
+
+def _all_modes(system):
+    """The system's mode table with every stuck set's mode built (a batch, on the CPU or a
+    GPU, cannot return to Python to build one); a mode that cannot be built (resonant) is
+    left out: a row that meets it stops with ROW_NEEDS_MODE."""
+    nc = len(system.contacts)
     table, modes = table_of(system), ModeCache(system, source=shared_modes(system))
     for mask in range(2 ** nc):
         need = np.array([(mask >> c) & 1 for c in range(nc)], np.int8)
         if find_slot(need, table.stuck, table.nslots) < 0:
             try:
                 table.add(need, modes)
-            except ValueError:            # a resonant mode: met only by the rows below
+            except ValueError:            # a resonant mode: met only by the rows above
                 pass
-    rows = len(qs)
-    tf, qf, vf = np.empty(rows), np.empty((rows, n)), np.empty((rows, n))
-    nev, stop = np.empty(rows, np.int64), np.empty(rows, np.int64)
-    run_batch(np.full(rows, t0), qs, vs, sig0, stuck0, t_end, max_events, MAX_STEPS,
-              _system_arrays(system), table.arrays(0), tf, qf, vf, nev, stop)
-    for r in np.flatnonzero(stop < 0):    # met a mode not built: one by one (it raises)
-        tr = simulate_system(system, t_end, qs[r], vs[r], t0, max_events=max_events)
-        tf[r], qf[r], vf[r] = tr.final[0], tr.final[1], tr.final[2]
-        nev[r], stop[r] = len(tr.events), STOP_NONE
-    return SystemFinals(t=tf, q=qf, v=vf, events=nev, stop_reason=[STOPS[c] for c in stop])
+    return table
 
 
 def as_system(model) -> System:
