@@ -53,7 +53,7 @@ def forced_response(prm, t):
     return q[0], q[1], q[2], q[3], q[4], q[5]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def forced_terms(prm, t):
     """Steady response of the standard harmonics and the full forcing at t.
 

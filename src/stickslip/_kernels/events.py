@@ -329,7 +329,7 @@ def slip_curvature(prm, sig, v, acc, f1):
     return gpp, gpp - ROUND * (abs(lam_acc) + abs(v) + abs(f1))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def slip_look(prm, t0, sig, X, V, c0, s0, s, u, cov, b3, b4, tol):
     """Evaluate the slip at the look-ahead point s + u and try to prove g > 0 up to it.
 
