@@ -208,7 +208,7 @@ def slip_state(prm, t0, sig, X, V, c0, s0, s):
     return q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def slip_eval(prm, t0, sig, X, V, c0, s0, s):
     """Slip state at t0 + s.
 
@@ -268,7 +268,7 @@ def needed_friction(prm, t, x):
     return q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def stick_eval(prm, t, x):
     """(G, G', F, F', F'', F''', xp, vp, cf, sf): G = -lam x_v - x + F(t) is the friction
     force that holds the mass on the belt (eq. 14); G' = -x_v + F'(t) while stuck; the steady
