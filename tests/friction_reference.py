@@ -89,6 +89,27 @@ class LawReference:
             prev = t
         return None
 
+    def event_time(self, ev, i, h=None):
+        """The 20-digit time of the event that ends segment i of the events ev, from the
+        engine's own start of that segment: the slip's first root of w (by ``slip_root``,
+        mpmath's Taylor series, or by ``rk4_slip_root`` with step h where h is given) or
+        the stick's breakaway; None where none was found."""
+        if ev.mode[i] == 0:
+            return self.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
+        args = (ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]), ev.time[i + 1])
+        return self.slip_root(*args)[0] if h is None else rk4_slip_root(self, *args, h=h)[0]
+
+    def check_event_times(self, ev, segments, tol=1e-10, h=None):
+        """Assert that the first ``segments`` segments of ev end within tol of their
+        20-digit event times (``event_time``); the set of the segments' kinds."""
+        kinds = set()
+        for i in range(segments):
+            t_ref = self.event_time(ev, i, h)
+            assert t_ref is not None, (i, ev.kind[i])
+            assert abs(float(t_ref) - ev.time[i + 1]) <= tol, (i, ev.kind[i], float(t_ref))
+            kinds.add(str(ev.kind[i]))
+        return kinds
+
 
 def reference_run(osc, t_end):
     """Events of a run from rest on the belt at t = 0, x = 0: slips by solve_ivp (DOP853,

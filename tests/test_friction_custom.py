@@ -77,16 +77,7 @@ def test_custom_law_event_times_match_mpmath():
     assert len(ev) >= 6
     ref = LawReference(osc, mu=lambda s: (mp.mpf(1) / 2 + mp.exp(-3 * s) * mp.cos(s) / 2
                                           + mp.mpf("0.05") * s))
-    kinds = set()
-    for i in range(5):
-        if ev.mode[i] != 0:
-            t_ref, _ = ref.slip_root(ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]),
-                                     ev.time[i + 1])
-        else:
-            t_ref = ref.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
-        assert t_ref is not None, (i, ev.kind[i])
-        assert abs(float(t_ref) - ev.time[i + 1]) <= 1e-10, (i, ev.kind[i], float(t_ref))
-        kinds.add(str(ev.kind[i]))
+    kinds = ref.check_event_times(ev, 5)
     assert {"stick-slip", "slip-stick"} <= kinds
 
 

@@ -39,16 +39,8 @@ def test_event_times_match_mpmath(name):
     ev = ss.simulate(osc, t_end=25.0).events
     assert len(ev) >= 5
     ref = LawReference(osc)
-    kinds = set()
-    for i in range(min(len(ev) - 1, 7)):        # 7 segments: mpmath takes ~3 s a segment
-        if ev.mode[i] != 0:
-            t_ref, _ = ref.slip_root(ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]),
-                                     ev.time[i + 1])
-        else:
-            t_ref = ref.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
-        assert t_ref is not None, (i, ev.kind[i])
-        assert abs(float(t_ref) - ev.time[i + 1]) <= 1e-10, (i, ev.kind[i], float(t_ref))
-        kinds.add(ev.kind[i])
+    # 7 segments: mpmath takes ~3 s a segment
+    kinds = ref.check_event_times(ev, min(len(ev) - 1, 7))
     assert "stick-slip" in kinds      # the tangential start of a continuous law was met
 
 

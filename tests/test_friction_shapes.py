@@ -32,16 +32,7 @@ def test_real_shape_event_times_match_20_digit_reference(name):
     ev = ss.simulate(osc, t_end=40.0).events
     assert len(ev) >= 4
     ref = LawReference(osc)
-    kinds = set()
-    for i in range(3):
-        if ev.mode[i] != 0:
-            t_ref, _, _ = rk4_slip_root(ref, ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]),
-                                        ev.time[i + 1], h=5e-4)
-        else:
-            t_ref = ref.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
-        assert t_ref is not None, (i, ev.kind[i])
-        assert abs(float(t_ref) - ev.time[i + 1]) <= 1e-10, (i, ev.kind[i], float(t_ref))
-        kinds.add(str(ev.kind[i]))
+    kinds = ref.check_event_times(ev, 3, h=5e-4)
     assert "stick-slip" in kinds            # a frozen start from belt speed was met
 
 
