@@ -117,14 +117,16 @@ def reference_run(osc, t_end):
     lam, xv, mu0 = osc.lam, osc.xv, osc.xfs
     law = osc.law
     F = osc.forcing
-    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + float(F(t))
+    # G(t) on a stick from (t0, x0), vectorised in t as F is (the bracketing grid at once)
+    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + F(t)
     t, x, mode, events = 0.0, 0.0, 0, []
     while t < t_end and len(events) < 400:
         if mode == 0:
             grid = np.linspace(t, t + 60.0, 60001)
-            g = np.abs([G(s, t, x) for s in grid]) - mu0
+            g = np.abs(G(grid, t, x)) - mu0
             i = int(np.argmax(g[1:] >= 0)) + 1
-            tb = brentq(lambda s: abs(G(s, t, x)) - mu0, grid[i - 1], grid[i], xtol=1e-15)
+            tb = brentq(lambda s: abs(float(G(s, t, x))) - mu0, grid[i - 1], grid[i],
+                        xtol=1e-15)
             mode = 1 if G(tb, t, x) > 0 else -1
             x, t = x + xv * (tb - t), tb
             events.append(("stick-slip", t))
@@ -138,7 +140,7 @@ def reference_run(osc, t_end):
         sol = solve_ivp(rhs, (t, t + 200.0), [x, xv], method="DOP853", rtol=1e-12,
                         atol=1e-13, events=ev, first_step=1e-6)
         t, x = float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
-        Gs = G(t, t, x)
+        Gs = float(G(t, t, x))
         if abs(Gs) <= mu0:
             mode = 0
             events.append(("slip-stick", t))
