@@ -41,3 +41,23 @@ def _dask_scheduler(sys):
         return None
     import dask
     return dask.config.get("scheduler", None)
+
+
+@pytest.fixture(scope="session")
+def quick_reproduction(tmp_path_factory):
+    """``stickslip reproduce --quick`` run once for the session (test_reproduce's figures
+    and report, test_reproduce_orbits' studies and proofs: the same run, computed once):
+    (the output folder, the Reproduction that the command's reproduce() returned)."""
+    import stickslip.face.reproduce as package
+    from stickslip.face.cli import main
+    out = tmp_path_factory.mktemp("repro")
+    real, returned = package.reproduce, []
+
+    def recording(*args, **kwargs):
+        returned.append(real(*args, **kwargs))
+        return returned[-1]
+    with pytest.MonkeyPatch.context() as mp:     # the command imports reproduce when run
+        mp.setattr(package, "reproduce", recording)
+        assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    (rep,) = returned
+    return out, rep

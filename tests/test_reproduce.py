@@ -8,7 +8,6 @@ import pytest
 import xarray as xr
 
 from stickslip.face.reproduce import report as rp
-from stickslip.face.cli import main
 from stickslip.face.reproduce import DIAGRAMS
 
 FIGURES = ["3a", "3b", "3c", "3d", "3e", "3f", "4a", "4b", "5", "6a", "6b", "7a", "7b", "7c",
@@ -16,10 +15,9 @@ FIGURES = ["3a", "3b", "3c", "3d", "3e", "3f", "4a", "4b", "5", "6a", "6b", "7a"
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro")
-    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
-    return out
+def quick(quick_reproduction):
+    """The folder of `stickslip reproduce --quick` (conftest: one run for the session)."""
+    return quick_reproduction[0]
 
 
 def test_every_figure_and_its_data(quick):

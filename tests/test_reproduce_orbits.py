@@ -22,9 +22,10 @@ LOOP = Oscillator(M=1, N=3, eta=2.45)
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("orbits")
-    rep = reproduce(out, quick=True, only=STUDIES, progress=False)
+def run(quick_reproduction):
+    """`stickslip reproduce --quick` (conftest: one run for the session, test_reproduce's
+    too), which runs every study of STUDIES: (folder, Reproduction, report)."""
+    out, rep = quick_reproduction
     return out, rep, (out / "report.md").read_text()
 
 
