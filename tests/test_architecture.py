@@ -268,9 +268,19 @@ def test_the_layer_test_sees_imports():
 
 def test_every_module_imports_alone():
     """Each module imports in a fresh interpreter state (sys.modules purged of stickslip
-    between modules), so none relies on another having been imported first."""
+    between modules), so none relies on another having been imported first.  Every module
+    is executed again on each import; only its bytecode, compiled from its source once, is
+    kept between the imports (without .pyc files, PYTHONDONTWRITEBYTECODE, compiling the
+    package's sources again for each of its modules was two thirds of the test's time)."""
     names = [m for m in PACKAGE if not m.endswith("__main__")]
-    code = ("import importlib, sys\n"
+    code = ("import importlib, importlib.machinery as mach, sys\n"
+            "compiled, get_code = {}, mach.SourceFileLoader.get_code\n"
+            "def once(self, fullname):\n"
+            "    path = self.get_filename(fullname)\n"
+            "    if path not in compiled:\n"
+            "        compiled[path] = get_code(self, fullname)\n"
+            "    return compiled[path]\n"
+            "mach.SourceFileLoader.get_code = once\n"
             f"for name in {names!r}:\n"
             "    for k in [k for k in sys.modules if k.split('.')[0] == 'stickslip']:\n"
             "        del sys.modules[k]\n"
