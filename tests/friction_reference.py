@@ -13,6 +13,7 @@ that follows is the package-independent closed form x = x0 + x_v s with the brea
 import mpmath as mp
 import numpy as np
 from scipy.integrate import solve_ivp
+from reference import float_forcing
 from scipy.optimize import brentq
 
 DPS = 20
@@ -116,7 +117,7 @@ def reference_run(osc, t_end):
     rtol 1e-12) with terminal events on w = 0, sticks in closed form with brentq."""
     lam, xv, mu0 = osc.lam, osc.xv, osc.xfs
     law = osc.law
-    F = osc.forcing
+    F, F1 = osc.forcing, float_forcing(osc)        # vectorised; float(F(t)) bit for bit
     # G(t) on a stick from (t0, x0), vectorised in t as F is (the bracketing grid at once)
     G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + F(t)
     t, x, mode, events = 0.0, 0.0, 0, []
@@ -134,7 +135,7 @@ def reference_run(osc, t_end):
         sig = mode
 
         def rhs(s, y):
-            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + float(F(s))]
+            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + F1(s)]
         ev = lambda s, y: y[1] - xv
         ev.terminal, ev.direction = True, -sig
         sol = solve_ivp(rhs, (t, t + 200.0), [x, xv], method="DOP853", rtol=1e-12,

@@ -36,6 +36,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mpmath
+import numpy as np
 
 DPS = 40
 SLIP_STICK, STICK_SLIP, REVERSAL = "slip-stick", "stick-slip", "reversal"
@@ -285,3 +286,18 @@ class Reference:
                 return ev.t, ev.mode, tuple(kinds)
             t, x, v, mode = ev.t, ev.x, ev.v, ev.mode
         raise ValueError("reference: no breakaway within max_events events")
+
+
+def float_forcing(osc):
+    """F(t) of the oscillator as a float, for the double-precision references' right-hand
+    sides: the sum of ``osc.forcing``, term for term and so bit for bit, with the harmonics
+    read once (``osc.forcing`` merges them again at every call: half of a solve_ivp run)."""
+    amps, mults, phases = osc.harmonics()
+    terms = [(a, n * osc.omega, p) for a, n, p in zip(amps, mults, phases)]
+
+    def F(t):
+        f = 0.0
+        for a, om, p in terms:
+            f += a * np.cos(om * t + p)
+        return float(f)
+    return F

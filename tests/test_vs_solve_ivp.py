@@ -13,6 +13,7 @@ printed (pytest -s).
 
 import numpy as np
 import pytest
+from reference import float_forcing
 from scipy.integrate import solve_ivp
 
 import stickslip as ss
@@ -24,8 +25,7 @@ RTOL, ATOL = 1e-12, 1e-13
 
 def ivp_trajectory(osc, t_end, x0=0.0, t0=0.0):
     """Events (t, x, kind, mode) and per-segment dense outputs of eq. (6), started stuck."""
-    def F(tt):
-        return float(osc.forcing(tt))
+    F = float_forcing(osc)       # float(osc.forcing(tt)), bit for bit
     lam, xfk, xfs, xv = osc.lam, osc.xfk, osc.xfs, osc.xv
     t, x, v, mode = t0, x0, xv, 0
     events, segments = [], []
