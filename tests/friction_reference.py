@@ -13,6 +13,7 @@ that follows is the package-independent closed form x = x0 + x_v s with the brea
 import mpmath as mp
 import numpy as np
 from scipy.integrate import solve_ivp
+from reference import float_forcing
 from scipy.optimize import brentq
 
 DPS = 20
@@ -89,21 +90,44 @@ class LawReference:
             prev = t
         return None
 
+    def event_time(self, ev, i, h=None):
+        """The 20-digit time of the event that ends segment i of the events ev, from the
+        engine's own start of that segment: the slip's first root of w (by ``slip_root``,
+        mpmath's Taylor series, or by ``rk4_slip_root`` with step h where h is given) or
+        the stick's breakaway; None where none was found."""
+        if ev.mode[i] == 0:
+            return self.breakaway(ev.time[i], ev.x[i], ev.time[i + 1])
+        args = (ev.time[i], ev.x[i], ev.v[i], int(ev.mode[i]), ev.time[i + 1])
+        return self.slip_root(*args)[0] if h is None else rk4_slip_root(self, *args, h=h)[0]
+
+    def check_event_times(self, ev, segments, tol=1e-10, h=None):
+        """Assert that the first ``segments`` segments of ev end within tol of their
+        20-digit event times (``event_time``); the set of the segments' kinds."""
+        kinds = set()
+        for i in range(segments):
+            t_ref = self.event_time(ev, i, h)
+            assert t_ref is not None, (i, ev.kind[i])
+            assert abs(float(t_ref) - ev.time[i + 1]) <= tol, (i, ev.kind[i], float(t_ref))
+            kinds.add(str(ev.kind[i]))
+        return kinds
+
 
 def reference_run(osc, t_end):
     """Events of a run from rest on the belt at t = 0, x = 0: slips by solve_ivp (DOP853,
     rtol 1e-12) with terminal events on w = 0, sticks in closed form with brentq."""
     lam, xv, mu0 = osc.lam, osc.xv, osc.xfs
     law = osc.law
-    F = osc.forcing
-    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + float(F(t))
+    F, F1 = osc.forcing, float_forcing(osc)        # vectorised; float(F(t)) bit for bit
+    # G(t) on a stick from (t0, x0), vectorised in t as F is (the bracketing grid at once)
+    G = lambda t, t0, x0: -lam * xv - (x0 + xv * (t - t0)) + F(t)
     t, x, mode, events = 0.0, 0.0, 0, []
     while t < t_end and len(events) < 400:
         if mode == 0:
             grid = np.linspace(t, t + 60.0, 60001)
-            g = np.abs([G(s, t, x) for s in grid]) - mu0
+            g = np.abs(G(grid, t, x)) - mu0
             i = int(np.argmax(g[1:] >= 0)) + 1
-            tb = brentq(lambda s: abs(G(s, t, x)) - mu0, grid[i - 1], grid[i], xtol=1e-15)
+            tb = brentq(lambda s: abs(float(G(s, t, x))) - mu0, grid[i - 1], grid[i],
+                        xtol=1e-15)
             mode = 1 if G(tb, t, x) > 0 else -1
             x, t = x + xv * (tb - t), tb
             events.append(("stick-slip", t))
@@ -111,13 +135,13 @@ def reference_run(osc, t_end):
         sig = mode
 
         def rhs(s, y):
-            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + float(F(s))]
+            return [y[1], -lam * y[1] - y[0] - sig * law.mu(sig * (y[1] - xv)) + F1(s)]
         ev = lambda s, y: y[1] - xv
         ev.terminal, ev.direction = True, -sig
         sol = solve_ivp(rhs, (t, t + 200.0), [x, xv], method="DOP853", rtol=1e-12,
                         atol=1e-13, events=ev, first_step=1e-6)
         t, x = float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
-        Gs = G(t, t, x)
+        Gs = float(G(t, t, x))
         if abs(Gs) <= mu0:
             mode = 0
             events.append(("slip-stick", t))
