@@ -1,0 +1,61 @@
+"""The n-DOF search's curvature bound b_i >= |g_i''| (``_kernels.ndof.curvature_bounds``),
+the premise of "no event is stepped over", against g'' computed independently: SciPy's
+matrix exponential on the safe path, the modal sum on the modal path, sampled over the
+whole step window."""
+
+import numpy as np
+from scipy.linalg import expm
+
+from stickslip._kernels.ndof import curvature_bounds
+
+RNG = np.random.default_rng(5)
+EMPTY_C = np.zeros((3, 0), np.complex128)
+
+
+def _safe_case():
+    """A first-order matrix with a repeated eigenvalue (a Jordan block: the safe path's
+    reason to exist), a start c0, three rows L and the bound's constants as the mode table
+    makes them: ||L_i A^2||, mu = max(0, log 2-norm of A), window 1 / ||A||."""
+    J = np.array([[-0.1, 1.0, 0, 0], [0, -0.1, 0, 0], [0, 0, -0.3, 2.0], [0, 0, -2.0, -0.3]])
+    S = RNG.normal(size=(4, 4))
+    A = S @ J @ np.linalg.inv(S)
+    L = RNG.normal(size=(3, 4))
+    c0 = RNG.normal(size=4)
+    LA2n = np.linalg.norm(L @ A @ A, axis=1)
+    mu = max(0.0, float(np.linalg.eigvalsh(0.5 * (A + A.T)).max()))
+    return A, L, c0, LA2n, mu, 1.0 / np.linalg.norm(A, 2)
+
+
+def test_safe_path_bound_holds_over_its_window():
+    """On the safe path g_i'' = L_i A^2 e^{A u} c0: the bound at u covers |g_i''| on
+    [u, u + window] (sampled, from scipy.linalg.expm), and it is not vacuous (it is within
+    a factor 100 of the largest sample: a bound that dropped the e^{A u} c0 term would be
+    0 here, with no harmonics)."""
+    A, L, c0, LA2n, mu, window = _safe_case()
+    for u in (0.0, 0.7, 3.0):
+        z = expm(A * u) @ c0
+        b = np.empty(3)
+        curvature_bounds(u, np.zeros(0, np.complex128), EMPTY_C, EMPTY_C, np.zeros(0), False,
+                         LA2n, mu, window, z, b)
+        s = np.linspace(0.0, window, 201)
+        g2 = np.array([L @ A @ A @ expm(A * (u + x)) @ c0 for x in s])
+        assert np.all(np.abs(g2) <= b * (1 + 1e-12)), (u, np.abs(g2).max(0), b)
+        assert np.all(b <= 100 * np.abs(g2).max(0))
+
+
+def test_modal_path_bound_holds_over_its_window():
+    """On the modal path with harmonics, g_i'' = Re sum_j a_ij lam_j^2 e^{lam_j u} - Re
+    sum_h P_ih w_h^2 e^{i w_h u}: covered by the bound at u over the window."""
+    lam = np.array([-0.05 + 1.3j, -0.05 - 1.3j, -0.4 + 0.2j, -0.4 - 0.2j])
+    a = RNG.normal(size=(3, 2)) + 1j * RNG.normal(size=(3, 2))
+    acoef = np.column_stack([a[:, 0], a[:, 0].conj(), a[:, 1], a[:, 1].conj()])
+    P = RNG.normal(size=(3, 2)) + 1j * RNG.normal(size=(3, 2))
+    w = np.array([0.9, 2.1])
+    window = 2.0
+    for u in (0.0, 1.5, 6.0):
+        b = np.empty(3)
+        curvature_bounds(u, lam, acoef, P, w, True, np.zeros(3), 0.0, window, np.zeros(4), b)
+        s = u + np.linspace(0.0, window, 401)
+        g2 = (np.einsum("ij,j,jk->ik", acoef, lam ** 2, np.exp(np.outer(lam, s)))
+              - np.einsum("ih,h,hk->ik", P, w ** 2, np.exp(1j * np.outer(w, s)))).real
+        assert np.all(np.abs(g2).max(1) <= b * (1 + 1e-12)), (u, np.abs(g2).max(1), b)
