@@ -271,13 +271,19 @@ def test_contraction_is_off(kernel_ptx):
     assert "fma" not in plain and "mul.rn.f64" in plain and "add.rn.f64" in plain
 
 
-def test_cuda_without_gpu_raises_and_never_falls_back():
+def no_gpu_reason() -> str:
+    """Why backend="cuda" cannot run here, as the error should say it (a test of the no-GPU
+    error is skipped where a CUDA GPU is present: the error cannot be seen there)."""
     if not HAVE_NUMBA_CUDA:
-        why = "numba-cuda is not installed"
-    else:
-        why = cuda_unavailable()
-        if why is None:
-            pytest.skip("a CUDA GPU is present: the no-GPU error cannot be seen here")
+        return "numba-cuda is not installed"
+    why = cuda_unavailable()
+    if why is None:
+        pytest.skip("a CUDA GPU is present: the no-GPU error cannot be seen here")
+    return why
+
+
+def test_cuda_without_gpu_raises_and_never_falls_back():
+    why = no_gpu_reason()
     oscs = regimes()[:2]
     states = start_states(oscs)
     before = states.copy()

@@ -20,6 +20,7 @@ import sys
 
 import numpy as np
 import pytest
+from test_gpu import no_gpu_reason
 from test_ndof import TWO
 
 from stickslip import System
@@ -106,12 +107,7 @@ def test_real_gpu_matches_cpu():
 
 
 def test_cuda_without_gpu_raises_and_computes_nothing(monkeypatch):
-    if not HAVE_NUMBA_CUDA:
-        why = "numba-cuda is not installed"
-    else:
-        why = cuda_unavailable()
-        if why is None:
-            pytest.skip("a CUDA GPU is present: the no-GPU error cannot be seen here")
+    why = no_gpu_reason()
     from stickslip.core import simulate_system as S
     built = []
     monkeypatch.setattr(S, "_all_modes", lambda s: built.append(s))
