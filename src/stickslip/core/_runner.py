@@ -52,17 +52,15 @@ def in_parts(kernel, *args, start, progress=None):
     terminal, for a run longer than BAR_DELAY s; done(carry) is the units done so far.
     Returns the last call's results, its carry left out."""
     carry = start
-    bar, shown = (NoBar(), None) if progress is None else \
-        (progress_bar(None, progress[0], progress[1], progress[2], delay=BAR_DELAY), 0)
+    bar = NoBar() if progress is None else \
+        progress_bar(None, progress[0], progress[1], progress[2], delay=BAR_DELAY)
     try:
         while True:
             *out, carry = kernel(*args, carry, CHUNK_EVENTS)
             if out[1] != PAUSED:
                 return out
-            if shown is not None:
-                done = min(int(progress[3](carry)), progress[0])
-                bar.update(done - shown)
-                shown = done
+            if progress is not None:
+                bar.update(min(int(progress[3](carry)), progress[0]) - bar.n)
     finally:
         bar.close()
 

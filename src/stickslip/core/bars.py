@@ -15,7 +15,9 @@ LONG_WORK = 2_000_000
 
 
 class NoBar:
-    """The bar of a run that shows none."""
+    """The bar of a run that shows none (``n``: the units done, as tqdm's)."""
+
+    n = 0
 
     def update(self, k=1):
         pass

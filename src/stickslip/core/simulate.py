@@ -75,7 +75,7 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     cap = 4096
     carry = np.full(6, np.nan)          # values the next segment takes over (engine)
     span = max(1, math.ceil(t_end - t0))
-    bar, shown = progress_bar(None, span, "time", "simulate", delay=R.BAR_DELAY), 0
+    bar = progress_bar(None, span, "time", "simulate", delay=R.BAR_DELAY)
     try:
         while n_total < max_events:      # parts of a bounded size: Ctrl-C between two
             cap = min(cap * 2, max_events - n_total, R.CHUNK_EVENTS)
@@ -88,9 +88,7 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
             n_total += n
             if n < cap and status != _eng.PAUSED:
                 break
-            done = min(span, int(_eng.abs_time(state[0], state[1], row) - t0))
-            bar.update(done - shown)
-            shown = done
+            bar.update(min(span, int(_eng.abs_time(state[0], state[1], row) - t0)) - bar.n)
         else:
             status = MAX_EVENTS
     finally:
