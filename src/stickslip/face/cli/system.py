@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from ... import plots
+from ...analysis.system_parameters import describe_system
 from ...core.system import System
 from .options import add_output_options, finish, nothing_written_yet, subcommand
 
@@ -59,7 +60,7 @@ def cmd_system(args):
                      "event_contact": ("event", ev.contact.astype(np.int32))},
                     coords={"t": tr.t, "dof": np.arange(s.n)},
                     attrs={"title": "stickslip system: the exact motion of an n-DOF System",
-                           "system": json.dumps(s.to_dict()), "t_end": args.t_end,
+                           "system": describe_system(s), "t_end": args.t_end,
                            "dt": args.dt, "q0": np.asarray(q0, float),
                            "v0": "stuck on the belts" if v0 is None else np.asarray(v0, float),
                            "stop_reason": tr.stop_reason or ""})
