@@ -394,7 +394,8 @@ def final_states(system, t_end, q0, v0=None, t0=0.0, max_events: int = 1_000_000
     run = run_batch if backend == "cpu" else run_ndof_batch_cuda
     run(np.full(rows, t0), qs, vs, sig0, stuck0, t_end, max_events, MAX_STEPS,
         _system_arrays(system), table.arrays(0), tf, qf, vf, nev, stop)
-    assert np.all(stop >= ROW_NEEDS_MODE), "a batch row was given too little scratch"
+    if np.any(stop < ROW_NEEDS_MODE):       # not an assert: it must hold under python -O
+        raise RuntimeError("final_states: a batch row was given too little scratch (a bug)")
     for r in np.flatnonzero(stop == ROW_NEEDS_MODE):   # a mode not built: it raises here
         tr = simulate_system(system, t_end, qs[r], vs[r], t0, max_events=max_events)
         tf[r], qf[r], vf[r] = tr.final[0], tr.final[1], tr.final[2]
@@ -428,8 +429,8 @@ def _all_modes(system):
         if find_slot(need, table.stuck, table.nslots) < 0:
             try:
                 table.add(need, modes)
-            except ValueError:            # a resonant mode: met only by the rows above
-                pass
+            except ValueError:            # a resonant mode: the rows that meet it stop
+                pass                      # with ROW_NEEDS_MODE and are rerun by simulate
     return table
 
 
