@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..core.maps import stick_slip_map
+from ..core.maps import map_orbit
 from ..core.model import Oscillator
 from ..core.solution import LyapunovResult
 
@@ -23,7 +23,7 @@ def lyapunov(osc: Oscillator, n: int = 10_000, transient: int = 500, x0=0.0, v0=
     iterate of H; ``flow_exponent`` = A / <tau_{n+1} - tau_n> is the largest exponent of the
     flow per unit time (the other two are 0 and -inf, lost in the reduction to H).
     """
-    orbit = stick_slip_map(osc, n, transient, x0, v0, t0)
+    orbit = map_orbit(osc, n, transient, x0, v0, t0, "lyapunov")
     der = orbit.derivative
     ok = np.isfinite(der)
     logs = np.log(np.abs(der[ok]))

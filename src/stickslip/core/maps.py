@@ -30,6 +30,12 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     is the first breakaway strictly after t0.  orbit.derivative[i] = H'(phi_i) is analytic:
     the linear flow's transition matrix between events times the saltation of each switch.
     """
+    return map_orbit(osc, n, transient, x0, v0, t0, "map")
+
+
+def map_orbit(osc: Oscillator, n: int, transient: int, x0, v0, t0, what: str) -> MapOrbit:
+    """:func:`stick_slip_map` for a caller that names the work on its progress bar (`what`,
+    e.g. "lyapunov": the user asked for an exponent, not for a map)."""
     osc = R.check_oscillator(osc)
     n = R.check_count("n", n, hi=R.MAX_POINTS)
     transient = R.check_count("transient", transient, lo=0)
@@ -38,7 +44,7 @@ def stick_slip_map(osc: Oscillator, n: int, transient: int = 500, x0=0.0, v0=Non
     count, status, _, _, _ = R.in_parts(run_map_part, osc._row, n, transient, state, *out,
                                         R.MAX_STEPS, R.s_cap(osc),
                                         R.event_budget(n, transient), start=MAP_START,
-                                        progress=(n + transient, "breakaway", "map",
+                                        progress=(n + transient, "breakaway", what,
                                                   lambda carry: carry[0]))
     t, phi, x, direction, der = (o[:count] for o in out)
     return MapOrbit(t=t, phi=phi, x=x, direction=direction.astype(np.int8), derivative=der,
