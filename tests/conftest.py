@@ -1,9 +1,19 @@
+import os
 import signal
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_limits
 
 import stickslip as ss
+
+# One BLAS thread, here and in every command a test starts.  The library's matrices are tiny
+# (n <= 20), so a second thread only adds OpenBLAS's spin-waiting, which on a loaded 2-core
+# machine competes with the work: the n-DOF continuation tests took 86 s with the default
+# 2 threads at load 4, 31 s with one.  (numpy is already imported by pytest's plugins when
+# this file runs, hence threadpoolctl here and the variable for the subprocesses.)
+os.environ["OPENBLAS_NUM_THREADS"] = "1"
+threadpool_limits(1, user_api="blas")
 
 # A suite started with SIGINT ignored (nohup, a background job of a non-interactive shell)
 # passes the ignoring on to every command it starts, and Python then keeps it: the Ctrl-C

@@ -273,7 +273,20 @@ def test_every_module_imports_alone():
     kept between the imports (without .pyc files, PYTHONDONTWRITEBYTECODE, compiling the
     package's sources again for each of its modules was two thirds of the test's time)."""
     names = [m for m in PACKAGE if not m.endswith("__main__")]
-    code = ("import importlib, importlib.machinery as mach, sys\n"
+    # two interpreters, each with every other module: the imports are CPU-bound, and CI
+    # has two cores
+    runs = [subprocess.Popen([sys.executable, "-c", _imports_alone(names[i::2])],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for i in range(2)]
+    for run in runs:
+        stdout, stderr = run.communicate(timeout=300)
+        assert run.returncode == 0, stderr[-3000:]
+        assert stdout.startswith("ok")
+
+
+def _imports_alone(names: list[str]) -> str:
+    """A script that imports each of `names` with sys.modules purged of stickslip first."""
+    return ("import importlib, importlib.machinery as mach, sys\n"
             "compiled, get_code = {}, mach.SourceFileLoader.get_code\n"
             "def once(self, fullname):\n"
             "    path = self.get_filename(fullname)\n"
@@ -286,10 +299,6 @@ def test_every_module_imports_alone():
             "        del sys.modules[k]\n"
             "    importlib.import_module(name)\n"
             "print('ok', len(" + repr(names) + "))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=300)
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert out.stdout.startswith("ok")
 
 
 def private_imports(module: str, package: str) -> list[str]:
