@@ -14,7 +14,7 @@ Stepping by h_safe can never jump over a root, two close roots included, and a t
 (grazing) is either reached (g falls below the rounding level with g' <= 0) or passed
 (g' turns positive).  b comes from the closed form, never from a sampling step: the global
 bound B of |g''| (``closed_form.slip_bounds``; F'' bound during stick) or, on a window of
-length w, b = B3 w/3 - g''(s) with B3 a bound of |g'''| (``window_step``): near a root the
+length w, b = B3 w - g''(s) with B3 a bound of |g'''| (``window_step``): near a root the
 step then converges like Newton's method with the true curvature.
 
 Fewer evaluations per event come from three proofs that need no extra evaluation:
@@ -69,8 +69,6 @@ GROW = 2.0
 LOOK = 1.5
 # look-ahead from a slip start: this many times the (half-bound) leaving step
 LEAVE = 3.0
-# 1/3 rounded up (the next double above it): b3 w THIRD is never below b3 w / 3
-THIRD = 0.33333333333333337
 
 
 @njit(cache=True, inline="always")
@@ -88,24 +86,20 @@ def safe_step(g, gp, b):
 def window_step(g, gp, gpp, b2, b3, wnd):
     """A safe step that uses the curvature at the point itself, within a window wnd.
 
-    With |g'''| <= b3, g''(s + t) >= gpp - b3 t, and Taylor's theorem with the integral
-    remainder, g(s + u) = g + gp u + int_0^u (u - t) g''(s + t) dt, gives
-    g(s + u) >= g + gp u + gpp u^2/2 - b3 u^3/6 >= g + gp u - (b3 wnd/3 - gpp) u^2/2 on
-    [0, wnd] (u^3 <= wnd u^2): the quadratic lower bound holds on the window with
-    b = b3 wnd/3 - gpp when that is below the global bound b2 of |g''|.  (g'' bounded by its
-    least value gpp - b3 wnd on the whole window gives b3 wnd - gpp: three times the cubic
-    term; issue 23.)  Near a root b -> max(-g'', 0): the step converges like
+    With |g'''| <= b3, g''(s + u) >= gpp - b3 u >= gpp - b3 wnd on [0, wnd], so the
+    quadratic lower bound holds on the window with b = b3 wnd - gpp when that is below the
+    global bound b2 of |g''|.  Near a root b -> max(-g'', 0): the step converges like
     Newton's method with the true curvature, not its global bound.  gpp must already carry
     its rounding allowance (lowered by it).
     """
-    b = b3 * THIRD * wnd - gpp
+    b = b3 * wnd - gpp
     if b < b2:
         return min(safe_step(g, gp, max(b, 0.0)), wnd)
     return safe_step(g, gp, b2)
 
 
 @njit(cache=True, inline="always")
-def look_ahead(g, gp, gpp, g3, h):
+def look_ahead(g, gp, gpp, h):
     """Where to look beyond the safe step h: LOOK h, or the root of the Taylor model
     g + gp u + gpp u^2/2 where it comes first; 0 where that root is within h (the safe step
     lands close to it anyway).  Only a guess: nothing is trusted before ``back_reach``.
@@ -117,30 +111,21 @@ def look_ahead(g, gp, gpp, g3, h):
         return 0.0
     disc = max(gp * gp - 2.0 * gpp * g, 0.0)
     if gp < 0.0:
-        r = 2.0 * g / (-gp + math.sqrt(disc))
-    else:
-        r = (gp + math.sqrt(disc)) / -gpp    # gp >= 0: the model turns down, gpp < 0
-    # one Newton step on the cubic model (g''' = g3 at the point): the quadratic model is 0
-    # at r, the cubic g3 r^3/6
-    den = gp + r * (gpp + 0.5 * g3 * r)
-    if den < 0.0:
-        r2 = r - g3 * r * r * r / (6.0 * den)
-        if r2 > 0.0:
-            return r2
-    return r
+        return 2.0 * g / (-gp + math.sqrt(disc))
+    return (gp + math.sqrt(disc)) / -gpp     # gp >= 0: the model turns down, gpp < 0
 
 
 @njit(cache=True, inline="always")
 def back_reach(g, gp, gpp, b2, b3, w, tol):
     """What g, g', g'' at a look-ahead point p prove about [p - w, p] (bounds as in window_step).
 
-    Looking back from p, g(p - u) >= L(u) = g - gp u - b u^2/2, b = min(b3 w/3 - gpp, b2).
+    Looking back from p, g(p - u) >= L(u) = g - gp u - b u^2/2, b = min(b3 w - gpp, b2).
     L is concave, so L(w) > tol (above the rounding level) proves L > 0 on [0, w] when
     g > 0.  Returns -1 when nothing is proved, else the smaller root u1 of L clipped to 0:
     0 means g > 0 on [p - w, p) (a g within rounding of 0 is a root at p), u1 > 0 that
     g > 0 on [p - w, p - u1) and the first root after p - w lies in [p - u1, p] (p overshot).
     """
-    b = max(min(b3 * THIRD * w - gpp, b2), 0.0)
+    b = max(min(b3 * w - gpp, b2), 0.0)
     a = -gp
     if g + w * (a - 0.5 * b * w) <= tol:
         # a root at p to rounding, with a stretch before it too short for g to change
@@ -448,8 +433,7 @@ def slip_search(prm, t0, x0, v0, sig, s_max, max_steps, fwd):
             # from both ends (the bounds at s hold on [s, s + cap]); the step with the fast
             # harmonic bounded apart proves [s, s + hs): the longer proof is kept, and no
             # look-ahead is tried where it reaches p
-            # g''' = sig x'''' from the equation of motion: x'''' = -lam x''' - x'' + F''
-            u = look_ahead(g, gp, gpp, sig * (-prm[LAM] * sig * gpp0 - acc) + sig * f2, h)
+            u = look_ahead(g, gp, gpp, h)
             hs = slip_split_step(prm, sig, g, gp, b3, cf, sf, tol)
             h = max(h, min(hs, cap))
             if u > h and u <= cap and s + u < s_max:
@@ -497,7 +481,6 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
     xfs = prm[XFS]
     per = prm[PER_HI]
     b = prm[F2SUM]
-    c3w = prm[F3SUM] * THIRD     # the window curvature bound F3SUM w/3 (``window_step``)
     extra = 0
     if math.isnan(fwd[2]):
         G, G1, f0, f1, f2, f3, xp, vp, cf, sf = stick_eval(prm, t0, x0)
@@ -554,7 +537,7 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
         else:
             # curvatures -F'' of dp and +F'' of dm bounded on the window as in window_step
             # (|F'''| <= F3SUM), the global bound b where that is smaller
-            bw = c3w * wnd + ROUND * b
+            bw = prm[F3SUM] * wnd + ROUND * b
             if bw - abs(f2) < b:
                 h = min(pair_step(dp, -G1, max(min(bw + f2, b), 0.0),
                                   dm, G1, max(min(bw - f2, b), 0.0)), wnd)
@@ -570,7 +553,7 @@ def stick_search(prm, t0, x0, s_max, max_steps, fwd):
                         step + extra, carry_breakaway(prm, ds, xp, vp, f0, f1, f2, f3))
             # look ahead as in slip_search, both thresholds proved from both ends, and the
             # longer proof of the step with the fast harmonic bounded apart kept
-            u = min(look_ahead(dp, -G1, -f2, -f3, h), look_ahead(dm, G1, f2, f3, h))
+            u = min(look_ahead(dp, -G1, -f2, h), look_ahead(dm, G1, f2, h))
             h = max(h, stick_split_step(prm, dp, dm, G1, cf, sf, tol))
             if u > h and s + u < s_max and (xv != 0.0 or u <= per):
                 xq = x0 + xv * (s + u)
