@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core._runner import check_count
+from ..core.blas import one_blas_thread
 from ..core.model import _real
 from ..core.simulate_system import as_system, simulate_system
 from ..core.solution import _ShortRepr
@@ -72,6 +73,7 @@ def lyapunov_spectrum(system, n: int = 1000, transient: int = 100, q0=None, v0=N
                           period=T, n=len(running), stop_reason=tr.stop_reason)
 
 
+@one_blas_thread
 def spectrum_along(tr, t_from: float, cuts) -> tuple:
     """(exponents, errors, running estimates) of the run ``tr`` over [t_from, cuts[-1]]
     (or its end, if it stopped earlier), unsorted: Benettin's QR after every factor of

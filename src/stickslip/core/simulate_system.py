@@ -32,6 +32,7 @@ from ._mode_table import contact_rows, table_of
 from .backend import check_backend, run_ndof_batch_cuda
 from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
+from .blas import one_blas_thread
 from .model import _real
 from .solution import _ShortRepr
 from .system import System
@@ -308,6 +309,7 @@ def _start(system: System, q0, v0):
     return q0, v0
 
 
+@one_blas_thread
 def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
                     max_events: int = 1_000_000, transient=0.0) -> SystemTrajectory:
     """The exact motion of ``system`` from t0 to t_end (see ``stickslip.simulate``).
@@ -361,6 +363,7 @@ class SystemFinals(_ShortRepr):
 BATCH_CONTACTS = 8      # final_states builds all 2^k modes first: k at most this
 
 
+@one_blas_thread
 def final_states(system, t_end, q0, v0=None, t0=0.0, max_events: int = 1_000_000,
                  backend: str = "cpu") -> SystemFinals:
     """The state at t_end of ``system`` from each of many starts, the runs in parallel

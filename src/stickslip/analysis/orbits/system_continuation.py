@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..._version import __version__
+from ...core.blas import one_blas_thread
 from ...core.simulate_system import simulate_system
 from ..paths import dimension
 from ..system_parameters import describe_system, system_value, system_with
@@ -554,6 +555,7 @@ DETECTORS = (Segments(), Multipliers())
 
 
 # -- the public entry -------------------------------------------------------------------
+@one_blas_thread
 def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=None,
                     max_points: int = 2000, max_steps=None):
     """The branch of the System orbit ``orb`` (either section) along ``parameter``

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...core._runner import check_count
+from ...core.blas import one_blas_thread
 from ...core.model import _real
 from ...core.simulate_system import _start, simulate_system
 from ...core.system import System
@@ -107,6 +108,7 @@ def _strobe(system, T, t0, periods):
     return mapping
 
 
+@one_blas_thread
 def find_system_orbit(system: System, q0=None, v0=None, t0=0.0, periods: int = 1,
                       max_iter: int = MAX_NEWTON) -> SystemOrbit:
     """The period-k orbit of P through the start (q0, v0) at t0 (defaults as ``simulate``:
@@ -285,6 +287,7 @@ def _section_mapping(system, contact, periods, forced, T):
     return mapping
 
 
+@one_blas_thread
 def find_section_orbit(system: System, q0=None, v0=None, t0=0.0, periods: int = 1,
                        contact: int = 0, max_iter: int = MAX_NEWTON) -> SystemOrbit:
     """The orbit with ``periods`` breakaways of ``contact`` per cycle, as a fixed point of
