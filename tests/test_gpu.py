@@ -197,49 +197,45 @@ def _nvvm_missing():
     return None
 
 
-@pytest.fixture(scope="module")
-def kernel_ptx():
+def compile_ptx(name: str, contraction: bool = False) -> str:
+    """sm_90 PTX of the kernel `name` of _kernels/cuda.KERNELS (skips where numba-cuda or
+    NVVM is missing), compiled once per process: each costs 5-30 s, and a test file asks
+    only for those it checks, so that the pytest workers share the compiling out."""
     if not HAVE_NUMBA_CUDA:
         pytest.skip("numba-cuda is not installed (pip install -e '.[ptx]')")
     why = _nvvm_missing()
     if why:
         pytest.skip(why + " (pip install -e '.[ptx]' brings nvidia-nvvm)")
-    from stickslip._kernels import cuda
-    return {name: cuda.ptx((9, 0), kernel=name) for name in cuda.KERNELS}, \
-        cuda.ptx((9, 0), contraction=True)
+    if (name, contraction) not in _PTX:
+        from stickslip._kernels import cuda
+        _PTX[name, contraction] = cuda.ptx((9, 0), contraction=contraction, kernel=name)
+    return _PTX[name, contraction]
 
 
-def test_every_kernel_compiles_to_sm90(kernel_ptx):
+_PTX: dict = {}
+
+
+def test_every_kernel_compiles_to_sm90():
     from stickslip._kernels.cuda import KERNELS
-    for name, text in kernel_ptx[0].items():
+    for name in ("batch", "queue"):             # the n-DOF kernel: tests/test_ndof_gpu.py
+        text = compile_ptx(name)
         assert re.search(r"^\.target sm_90\b", text, re.M)
         entries = re.findall(r"^\.visible \.entry (\S+)\(", text, re.M)
         assert len(entries) == 1 and KERNELS[name][0].__name__ in entries[0]
         # the whole event search is in it: its closed forms call sin/cos, it has the loops
         assert text.count("fma.rn.f64") > 100 and text.count("bra.uni") > 100
-    assert "atom.global.add" in kernel_ptx[0]["queue"]
+    assert "atom.global.add" in compile_ptx("queue")
+    assert set(KERNELS) == {"batch", "queue", "ndof"}     # a new kernel gets its own test
 
 
-def test_ndof_batch_kernel_compiles_to_sm90(kernel_ptx):
-    """Issue 22: the n-DOF batch kernel (``final_states(backend="cuda")``) is one entry
-    holding the whole event loop of ``ndof_loop.run_row``: the complex exponentials of the
-    closed forms (libdevice's sin/cos reduction), the search's and the resolution's loops."""
-    text = kernel_ptx[0]["ndof"]
-    assert re.search(r"^\.target sm_90\b", text, re.M)
-    entries = re.findall(r"^\.visible \.entry (\S+)\(", text, re.M)
-    assert len(entries) == 1 and "ndof_batch" in entries[0]
-    assert "__internal_trig_reduction_slowpathd" in text
-    assert text.count("bra.uni") > 500 and text.count("setp.") > 1000
-
-
-def test_every_kernel_assembles_for_sm90(kernel_ptx, tmp_path):
+def test_every_kernel_assembles_for_sm90(tmp_path):
     """ptxas turns the PTX into sm_90 machine code: what a GPU's driver would do at launch."""
     from cuda import pathfinder
     ptxas = pathfinder.find_nvidia_binary_utility("ptxas")
     if ptxas is None:
         pytest.skip("ptxas not found (pip install -e '.[ptx]' brings nvidia-cuda-nvcc)")
     for name in ("batch",):       # the queue kernel is the same code: spare CI the seconds
-        (tmp_path / "k.ptx").write_text(kernel_ptx[0][name])
+        (tmp_path / "k.ptx").write_text(compile_ptx(name))
         run = subprocess.run([ptxas, "-arch=sm_90", "-v", str(tmp_path / "k.ptx"), "-o",
                               str(tmp_path / "k.cubin")], capture_output=True, text=True,
                              timeout=300)
@@ -253,13 +249,13 @@ def test_every_kernel_assembles_for_sm90(kernel_ptx, tmp_path):
               re.findall(r"\d+ bytes spill stores", run.stderr)[0])
 
 
-def test_contraction_is_off(kernel_ptx):
+def test_contraction_is_off():
     """With -fma=0 the source's own a*b + c stay two roundings: only libdevice's (sin, cos,
     exp: fma by design) remain, so there are fewer than with NVVM's default."""
     from numba import cuda as nc
 
     from stickslip._kernels import cuda
-    off, on = kernel_ptx[0]["batch"], kernel_ptx[1]
+    off, on = compile_ptx("batch"), compile_ptx("batch", contraction=True)
     assert off.count("fma.rn.f64") < on.count("fma.rn.f64")
 
     def axpy(a, b, c):

@@ -10,17 +10,19 @@
 * no GPU: backend="cuda" raises, naming why, and computes nothing;
 * on a GPU (skipped here): the GPU against the CPU over many starts.
 
-The compilation of the kernel to PTX is tested with the other kernels' (tests/test_gpu.py).
+* PTX: the kernel compiles for sm_90 (here, not beside the 1-DOF kernels in tests/test_gpu.py:
+  the two compilations then run in different pytest workers).
 """
 
 import importlib.util
 import os
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from test_gpu import no_gpu_reason
+from test_gpu import compile_ptx, no_gpu_reason
 from test_ndof import TWO
 
 from stickslip import System
@@ -150,3 +152,15 @@ def test_a_row_that_meets_an_unbuilt_mode_is_not_answered_by_the_kernel():
 
 if __name__ == "__main__":
     _simulate(sys.argv[1])
+
+
+def test_ndof_batch_kernel_compiles_to_sm90():
+    """The n-DOF batch kernel (``final_states(backend="cuda")``) is one entry holding the
+    whole event loop of ``ndof_loop.run_row``: the complex exponentials of the closed forms
+    (libdevice's sin/cos reduction), the search's and the resolution's loops."""
+    text = compile_ptx("ndof")
+    assert re.search(r"^\.target sm_90\b", text, re.M)
+    entries = re.findall(r"^\.visible \.entry (\S+)\(", text, re.M)
+    assert len(entries) == 1 and "ndof_batch" in entries[0]
+    assert "__internal_trig_reduction_slowpathd" in text
+    assert text.count("bra.uni") > 500 and text.count("setp.") > 1000

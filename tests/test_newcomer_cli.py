@@ -205,11 +205,12 @@ def test_unreachable_scheduler_fails_fast(tmp_path):
     with socket.socket() as s:               # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    t0 = time.perf_counter()
-    one_error(cli(["sweep", "--grid", "eta=1:2:2", "--scheduler", f"tcp://127.0.0.1:{port}"],
-                  cwd=tmp_path, timeout=25), "cannot connect to a Dask scheduler",
-              "dask scheduler")
-    assert time.perf_counter() - t0 < 20                    # not distributed's 30 s
+    # timed inside the process (clis), so that a loaded machine's slow interpreter start
+    # does not count: the command gives up after its own 5 s, not distributed's 30 s
+    (result,) = clis([["sweep", "--grid", "eta=1:2:2", "--scheduler",
+                       f"tcp://127.0.0.1:{port}"]], cwd=tmp_path, timeout=60)
+    one_error(result, "cannot connect to a Dask scheduler", "dask scheduler")
+    assert result[3] < 20, f"gave up after {result[3]:.1f} s"
 
 
 def test_malformed_scheduler_address(tmp_path, monkeypatch, capsys):
