@@ -6,10 +6,22 @@ whole step window."""
 import numpy as np
 from scipy.linalg import expm
 
-from stickslip._kernels.ndof import curvature_bounds
+from stickslip._kernels.ndof import curvature_bounds, curvature_constants
 
 RNG = np.random.default_rng(5)
 EMPTY_C = np.zeros((3, 0), np.complex128)
+
+
+def bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z):
+    """b of the kernel's curvature_bounds at u, its per-segment constants taken as the
+    event loop takes them (curvature_constants per function, |lam_j|^2)."""
+    nf, nl = acoef.shape
+    absA, bP = np.empty((nf, nl)), np.empty(nf)
+    for i in range(nf):
+        curvature_constants(i, acoef, P, w, nl, absA, bP, 0.0)
+    b = np.empty(nf)
+    curvature_bounds(u, lam, np.abs(lam) ** 2, absA, bP, modal, LA2n, mu, window, z, b)
+    return b
 
 
 def _safe_case():
@@ -34,9 +46,8 @@ def test_safe_path_bound_holds_over_its_window():
     A, L, c0, LA2n, mu, window = _safe_case()
     for u in (0.0, 0.7, 3.0):
         z = expm(A * u) @ c0
-        b = np.empty(3)
-        curvature_bounds(u, np.zeros(0, np.complex128), EMPTY_C, EMPTY_C, np.zeros(0), False,
-                         LA2n, mu, window, z, b)
+        b = bounds(u, np.zeros(0, np.complex128), EMPTY_C, EMPTY_C, np.zeros(0), False,
+                   LA2n, mu, window, z)
         s = np.linspace(0.0, window, 201)
         g2 = np.array([L @ A @ A @ expm(A * (u + x)) @ c0 for x in s])
         assert np.all(np.abs(g2) <= b * (1 + 1e-12)), (u, np.abs(g2).max(0), b)
@@ -53,8 +64,7 @@ def test_modal_path_bound_holds_over_its_window():
     w = np.array([0.9, 2.1])
     window = 2.0
     for u in (0.0, 1.5, 6.0):
-        b = np.empty(3)
-        curvature_bounds(u, lam, acoef, P, w, True, np.zeros(3), 0.0, window, np.zeros(4), b)
+        b = bounds(u, lam, acoef, P, w, True, np.zeros(3), 0.0, window, np.zeros(4))
         s = u + np.linspace(0.0, window, 401)
         g2 = (np.einsum("ij,j,jk->ik", acoef, lam ** 2, np.exp(np.outer(lam, s)))
               - np.einsum("ih,h,hk->ik", P, w ** 2, np.exp(1j * np.outer(w, s)))).real

@@ -110,17 +110,36 @@ def expm_times(A, u, c0, out, wk):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def cexp(x):
+    """e^x for complex x (cmath.exp: CUDA has no complex np.exp), with e^0 = 1 without a
+    call (the same value: exp(0) cos(0) = 1, exp(0) sin(0) = 0); every segment's closed
+    form is taken at u = 0 once."""
+    if x == 0:
+        return 1.0 + 0.0j
+    return cmath.exp(x)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def exponentials(u, lam, w, e, eh):
+    """e_j = e^{lam_j u} (lam: the modal path's eigenvalues, or none) and eh_h = e^{i w_h u}.
+    e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a conjugate is the conjugate),
+    taken so for each conjugate pair."""
+    for j in range(lam.size):
+        if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
+            e[j] = e[j - 1].conjugate()
+        else:
+            e[j] = cexp(lam[j] * u)
+    for h in range(w.size):
+        eh[h] = cexp(1j * w[h] * u)
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i0, i1):
     """g_i(u) and g_i'(u) for the functions i0 <= i < i1; z = e^{A u} c0 on the safe path.
-    e, eh: scratch for e^{lam_j u} and e^{i w_h u} (sizes lam, w), wk for ``expm_times``:
-    nothing is allocated.  e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a
-    conjugate is the conjugate), taken so for each conjugate pair."""
+    e, eh: ``exponentials`` at u (sizes lam, w, filled here: the state at an event reads
+    them), wk: scratch for ``expm_times``: nothing is allocated."""
+    exponentials(u, lam if modal else lam[:0], w, e, eh)
     if modal:
-        for j in range(lam.size):
-            if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
-                e[j] = e[j - 1].conjugate()
-            else:
-                e[j] = cmath.exp(lam[j] * u)
         for i in range(i0, i1):
             s0 = 0.0
             s1 = 0.0
@@ -135,8 +154,6 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
         for i in range(i0, i1):
             g[i] = _dot(L[i], z)
             g1[i] = _dot(LA[i], z)
-    for h in range(w.size):
-        eh[h] = cmath.exp(1j * w[h] * u)
     for i in range(i0, i1):
         s0 = p[i] + l[i] * u
         s1 = l[i]
@@ -149,24 +166,45 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
-    """b_i >= |g_i''| on [u, u + window] (see the module text)."""
+def curvature_bounds(u, lam, lam2, absA, bP, modal, LA2n, mu, window, z, b):
+    """b_i >= |g_i''| on [u, u + window] (see the module text), from the segment's
+    constants (``curvature_constants``): bP_i = sum_h |P_ih| w_h^2, absA_ij = |a_ij|,
+    lam2_j = |lam_j|^2 (modal path); a conjugate pair shares its growth factor (the same
+    real part).  The safe path adds ||L_i A^2|| e^{mu window} |e^{A u} c0| (z)."""
     nf = b.size
     for i in range(nf):
-        s = 0.0
-        for h in range(w.size):
-            s += abs(P[i, h]) * w[h] * w[h]
-        b[i] = s
+        b[i] = bP[i]
     if modal:
+        grow = 1.0
         for j in range(lam.size):
-            grow = math.exp(lam[j].real * (u + window) if lam[j].real > 0 else lam[j].real * u)
-            r2 = abs(lam[j]) ** 2 * grow
+            if j == 0 or lam[j].real != lam[j - 1].real:
+                x = lam[j].real * (u + window) if lam[j].real > 0 else lam[j].real * u
+                grow = 1.0 if x == 0.0 else math.exp(x)
+            r2 = lam2[j] * grow
             for i in range(nf):
-                b[i] += abs(acoef[i, j]) * r2
+                b[i] += absA[i, j] * r2
     else:
         zn = math.sqrt(_dot(z, z)) * math.exp(mu * window)
         for i in range(nf):
             b[i] += LA2n[i] * zn
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def curvature_constants(i, acoef, P, w, nl, absA, bP, sc):
+    """Function i's constants of ``curvature_bounds`` (absA_ij = |a_ij| for j < nl, bP_i),
+    taken once per segment, not at every safe step; returns sc + sum_h |P_ih| + sum_j
+    |a_ij| (added in that order: the function's scale)."""
+    bp = 0.0
+    for h in range(w.size):
+        ap = abs(P[i, h])
+        sc += ap
+        bp += ap * w[h] * w[h]
+    bP[i] = bp
+    for j in range(nl):
+        aa = abs(acoef[i, j])
+        absA[i, j] = aa
+        sc += aa
+    return sc
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -205,13 +243,15 @@ def search_work(nf, nz, nl, nh):
 
 @njit(cache=True, _nrt=False)
 def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu, window,
-           c0, max_steps, work):
+           c0, curv, max_steps, work):
     """The first zero in (u_start, u_max] of the non-negative switching functions.
 
     Returns (status, u, index, steps).  At u_start a function with g <= 0 counts only if it
     is not moving away from zero (g' <= 0): a contact that has just switched starts at 0.
+    curv = (lam2, absA, bP): the segment's constants of ``curvature_bounds``.
     ``work``: ``search_work``'s arrays (at least as long as asked; the first p.size used).
     """
+    lam2, absA, bP = curv
     nf = p.size
     zw, gw, g1w, bw, hsw, glw, gl1w, e, eh, wk = work
     z = zw[:c0.size]
@@ -224,7 +264,7 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
     u = u_start
     for step in range(max_steps):
         evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, 0, nf)
-        curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b)
+        curvature_bounds(u, lam, lam2, absA, bP, modal, LA2n, mu, window, z, b)
         tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
         h = min(u_max - u, window)
         first = -1

@@ -35,7 +35,8 @@ import cmath
 import numpy as np
 from numba import njit, prange
 
-from .ndof import FOUND, NO_EVENT, evaluate, expm_times, search, search_work
+from .ndof import (FOUND, NO_EVENT, curvature_constants, evaluate, expm_times, exponentials,
+                   search, search_work)
 
 DONE = 0          # the run ended (its stop code is in ist[I_STOP])
 NEED_MODE = 1     # the stuck set ``need`` has no slot in the table
@@ -205,31 +206,48 @@ def segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t0, q0, v0, sigma, D, kine
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk):
-    """z(u) = e^{A u} c0 + p0 + p1 u + Re sum_h Rc_h Fhs_h e^{i w_h u} (2m)."""
+def _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, e, eh, wk):
+    """z(u) = e^{A u} c0 + p0 + p1 u + Re sum_h Rc_h Fhs_h e^{i w_h u} (2m); e, eh: scratch
+    for the ``exponentials`` at u."""
     m2 = 2 * (n - k)
     if m2 == 0:
         return
+    exponentials(u, cr[co[C_LAM]:co[C_LAM] + (m2 if modal else 0)], freq, e, eh)
+    if not modal:
+        expm_times(fr[fo[O_A]:fo[O_A] + m2 * m2], u, c0[:m2], z[:m2], wk)
+    _z_of(fr, cr, fo, co, n, k, modal, u, nh, av, p0, Fhs, e, eh, z)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _z_of(fr, cr, fo, co, n, k, modal, u, nh, av, p0, Fhs, e, eh, z):
+    """``_z_at`` from the ``exponentials`` e, eh at u, z holding e^{A u} c0 on the safe
+    path (as ``evaluate`` leaves them: the state at an event reuses its last evaluation)."""
+    m2 = 2 * (n - k)
     if modal:
         for r in range(m2):
             s = 0.0
             for j in range(m2):
-                s += (cr[co[C_V] + r * m2 + j] * (av[j] * cmath.exp(cr[co[C_LAM] + j] * u))).real
+                s += (cr[co[C_V] + r * m2 + j] * (av[j] * e[j])).real
             z[r] = s
-    else:
-        expm_times(fr[fo[O_A]:fo[O_A] + m2 * m2], u, c0[:m2], z[:m2], wk)
     for r in range(m2):
         s = p0[r] + fr[fo[O_P1] + r] * u
         for h in range(nh):
-            s += (cr[co[C_RC] + h * m2 + r] * (Fhs[h] * cmath.exp(1j * freq[h] * u))).real
+            s += (cr[co[C_RC] + h * m2 + r] * (Fhs[h] * eh[h])).real
         z[r] += s
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v, wk):
-    """q, v at u after the segment's start: q = Z r + Y (s0 + b_S u), v = Z r' + Y b_S."""
+def state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v, e, eh,
+             wk):
+    """q, v at u after the segment's start (``state_of`` of ``_z_at``)."""
+    _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, e, eh, wk)
+    state_of(fr, fo, n, k, u, s0, z, q, v)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def state_of(fr, fo, n, k, u, s0, z, q, v):
+    """q, v from z(u): q = Z r + Y (s0 + b_S u), v = Z r' + Y b_S."""
     m = n - k
-    _z_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, Fhs, z, wk)
     for i in range(n):
         sq = fr[fo[O_YB] + i] * u
         for j in range(k):
@@ -244,11 +262,11 @@ def state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q
 
 @njit(cache=True, _nrt=False, inline="always")
 def accel_forces_at0(fr, cr, fo, co, n, k, modal, freq, F0, hdof, nh, c0, av, p0, Fc, Fhs,
-                     z, out, wk):
+                     z, out, e, eh, wk):
     """The outputs q'' (n) and phi_S (k) at the segment's start: Lt z(0) + Jt F(0), with
     F(0) = Fc + Re Fhs_h at each harmonic's coordinate (F0: scratch, n)."""
     m2 = 2 * (n - k)
-    _z_at(fr, cr, fo, co, n, k, modal, 0.0, freq, nh, c0, av, p0, Fhs, z, wk)
+    _z_at(fr, cr, fo, co, n, k, modal, 0.0, freq, nh, c0, av, p0, Fhs, z, e, eh, wk)
     for j in range(n):
         F0[j] = Fc[j]
     for h in range(nh):
@@ -264,13 +282,18 @@ def accel_forces_at0(fr, cr, fo, co, n, k, modal, freq, F0, hdof, nh, c0, av, p0
 
 @njit(cache=True, _nrt=False, inline="always")
 def functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sigma, static, belts, modal, c0, av,
-              p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s):
+              p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s, freq, curv):
     """The segment's switching functions g >= 0, in the order of ``switching_rows`` of
     ``core/simulate_system.py``: per contact, stuck (place j in the stuck list): g = mu_s
     -+ phi_j (two functions, sign -1 then +1); slipping: g = sigma_c (d_c . q' - b_c).
-    Fills the arrays of ``search`` (rows of the functions) and each one's scale."""
+    Fills the arrays of ``search`` (rows of the functions; curv = (lam2, absA, bP), the
+    constants of its curvature bounds) and each one's scale.  (At most 30 arguments here
+    and at every inlined call: CPython passes more as *args, which numba cannot inline.)"""
+    lam2, absA, bP = curv
     m2 = 2 * (n - k)
     nl = m2 if modal else 0
+    for r in range(nl):
+        lam2[r] = abs(cr[co[C_LAM] + r]) ** 2
     i = 0
     for c in range(nc):
         base = fr[fo[O_FEXT] + c]
@@ -291,13 +314,11 @@ def functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sigma, static, belts, modal,
             lab_c[i] = c
             p[i] = sg * base + const
             l[i] = sg * fr[fo[O_FP1] + c]
-            sc = abs(p[i])
             for h in range(nh):
                 P[i, h] = sg * (cr[co[C_FH] + c * nh + h] * Fhs[h])
-                sc += abs(P[i, h])
             for r in range(nl):
                 acoef[i, r] = sg * (cr[co[C_FLV] + c * m2 + r] * av[r])
-                sc += abs(acoef[i, r])
+            sc = curvature_constants(i, acoef, P, freq, nl, absA, bP, abs(p[i]))
             for r in range(m2):
                 L[i, r] = sg * fr[fo[O_FL_L] + c * m2 + r]
                 LA[i, r] = sg * fr[fo[O_FL_A] + c * m2 + r]
@@ -354,12 +375,15 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
              wk):
     """The consistent mode (ns, nsig) at (t, q, v) after the contacts ``stick`` reached belt
     speed and ``release`` (slip direction rdir) their static limits: the rules of
-    ``core/simulate_system.py``'s module text.  Returns NEED_MODE (``need`` the stuck set
-    without a slot; nothing changed) or DONE."""
+    ``core/simulate_system.py``'s module text.  Returns (NEED_MODE, False) (``need`` the
+    stuck set without a slot; nothing changed) or (DONE, ready): ready, the closed form of
+    the segment that starts here in the mode (ns, nsig) is in ``work`` (``segment_core``'s
+    arrays c0, av, p0, Fc, Fhs, s0), as the next segment's set-up would compute it."""
     D, belts, static, kinetic, amp, freq, phase, hdof = sysa
     ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window, slot_used, nslots, \
         clock = tab
-    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = work
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co, e,
+     eh) = work
     n, nc, nh = q.size, stuck.size, freq.size
     for c in range(nc):
         ns[c] = 1 if (stuck[c] or stick[c]) and not release[c] else 0
@@ -372,7 +396,7 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
         slot = find_slot(ns, slot_stuck, nslots)
         if slot < 0:
             _copy(need, ns)
-            return NEED_MODE
+            return NEED_MODE, False
         slot_used[slot] = clock
         k = _stuck_list(ns, stk, stk_of)
         modal = slot_modal[slot] != 0
@@ -381,19 +405,19 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
         segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, q, v, nsig, D, kinetic, amp,
                      freq, phase, c0, av, p0, Fc, Fhs, s0)
         accel_forces_at0(fr, cr, fo, co, n, k, modal, freq, scratch, hdof, nh, c0, av, p0,
-                         Fc, Fhs, z, out, wk)
+                         Fc, Fhs, z, out, e, eh, wk)
         again = False
-        for e in range(nseen):
+        for r in range(nseen):
             same = True
             for c in range(nc):
-                if seen_st[e, c] != ns[c] or seen_sg[e, c] != nsig[c]:
+                if seen_st[r, c] != ns[c] or seen_sg[r, c] != nsig[c]:
                     same = False
                     break
             if same:
                 again = True
                 break
         if again:
-            break
+            return DONE, True
         _copy(seen_st[nseen], ns)
         _copy(seen_sg[nseen], nsig)
         nseen += 1
@@ -425,11 +449,11 @@ def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, n
                 ns[c] = 1
                 back = True
         if not back:
-            break
+            return DONE, True
         for c in range(nc):
             if ns[c]:
                 nsig[c] = 0.0
-    return DONE
+    return DONE, False
 
 
 @njit(cache=True)
@@ -453,7 +477,8 @@ def _segment_work(n, nc, nh):
             np.empty(m2max, np.complex128), np.empty(m2max), np.empty(n),
             np.empty(nh, np.complex128), np.empty(nc), np.empty(m2max), np.empty(n + nc),
             np.empty(n), np.empty((MAX_RESOLVE, nc), np.int8), np.empty((MAX_RESOLVE, nc)),
-            np.empty(21, np.int64), np.empty(7, np.int64))
+            np.empty(21, np.int64), np.empty(7, np.int64), np.empty(m2max, np.complex128),
+            np.empty(nh, np.complex128))
 
 
 @njit(cache=True)
@@ -466,7 +491,8 @@ def _function_work(n, nc, nh):
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.empty(nfmax, np.int64),
             np.empty(nfmax), np.empty(nfmax), np.empty(nfmax), np.zeros(nc, np.int8),
             np.zeros(nc, np.int8), np.zeros(nc), np.empty(nc, np.int8), np.empty(nc),
-            np.empty(n), np.empty(n))
+            np.empty(n), np.empty(n), np.empty(m2max), np.empty((nfmax, m2max)),
+            np.empty(nfmax))
 
 
 @njit(cache=True, _nrt=False)
@@ -479,18 +505,22 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
     ev_t, ev_kind, ev_c, ev_q, ev_v = evs
     sg_t = segs[0]
     n, nc, nh = qs.size, stuck.size, freq.size
-    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = cur
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co, e,
+     eh) = cur
     (acoef_b, P_b, L_b, LA_b, p, l, LA2n, scale, lab_c, lab_s, g, g1, stick, release, rdir,
-     ns, nsig, q, v) = fwork
+     ns, nsig, q, v, lam2, absA_b, bP) = fwork
     wk = swork[9]
     cap_ev, cap_sg = ev_t.size, sg_t.size
+    ready = False       # the current segment's set-up is in cur (carried from _resolve)
     if ist[I_PHASE] == 0:
         if ist[I_NEV] + nc > cap_ev or ist[I_NSEG] + 1 > cap_sg:
             return GROW
-        st = _resolve(fst[F_T], qs, vs, stuck, sig, stick, release, rdir, sysa, tab, work,
-                      ns, nsig, need, wk)
+        st, ready = _resolve(fst[F_T], qs, vs, stuck, sig, stick, release, rdir, sysa, tab,
+                             work, ns, nsig, need, wk)
         if st == NEED_MODE:
             return NEED_MODE
+        if ready:
+            _carry(work, cur)
         ist[I_NEV] += _record(fst[F_T], qs, vs, stuck, sig, ns, nsig, True, ev_t, ev_kind,
                               ev_c, ev_q, ev_v, ist[I_NEV])
         _append_segment(segs, ist[I_NSEG], fst[F_T], ns, qs, vs, nsig, -1, 0.0, -1, 0.0)
@@ -516,21 +546,25 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
         nl = m2 if modal else 0
         mode_offsets(n, nc, nh, k, fo, co)
         fr, cr = ftab[slot], ctab[slot]
-        segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp,
-                     freq, phase, c0, av, p0, Fc, Fhs, s0)
+        if not ready:
+            segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic,
+                         amp, freq, phase, c0, av, p0, Fc, Fhs, s0)
+        ready = False
         nf = nc + k
         acoef = acoef_b[:nf, :nl]        # the mode's blocks of the scratch (no reshape:
-        P = P_b[:nf, :nh]                # CUDA has none)
+        absA = absA_b[:nf, :nl]          # CUDA has none)
+        P = P_b[:nf, :nh]
         L = L_b[:nf, :m2]
         LA = LA_b[:nf, :m2]
+        curv = (lam2, absA, bP[:nf])
         functions(fr, cr, fo, co, n, nc, nh, k, stk_of, sig, static, belts, modal, c0, av,
-                  p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s)
+                  p0, Fc, Fhs, acoef, p, l, P, L, LA, LA2n, scale, lab_c, lab_s, freq, curv)
         lam = cr[co[C_LAM]:co[C_LAM] + nl]
         A = fr[fo[O_A]:fo[O_A] + m2 * m2]          # flat: ndof.expm_times
         c0m = c0[:m2]
         status, u, i, _ = search(t, fst[F_USTART], t_end - t, lam, acoef, p[:nf], l[:nf], P,
                                  freq, modal, A, L, LA, LA2n[:nf], slot_mu[slot],
-                                 slot_window[slot], c0m, max_steps, swork)
+                                 slot_window[slot], c0m, curv, max_steps, swork)
         if status == NO_EVENT:          # to t_end: the state stays the last segment's start
             break
         if status != FOUND:
@@ -538,11 +572,13 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
             fst[F_T] = t + u
             return DONE
         t_ev = t + u
-        state_at(fr, cr, fo, co, n, k, modal, u, freq, nh, c0, av, p0, s0, Fhs, z, q, v, wk)
         gg = g[:nf]
         gg1 = g1[:nf]
         evaluate(u, lam, acoef, p[:nf], l[:nf], P, freq, modal, A, L, LA, c0m, z[:m2], gg,
                  gg1, swork[7], swork[8], wk, 0, nf)
+        # the state at the event from that evaluation's exponentials (and e^{A u} c0)
+        _z_of(fr, cr, fo, co, n, k, modal, u, nh, av, p0, Fhs, swork[7], swork[8], z)
+        state_of(fr, fo, n, k, u, s0, z, q, v)
         # functions at zero and not moving away switch together with i; a slip just
         # released that leaves its belt tangentially is not a stick (_tangential_starts)
         for c in range(nc):
@@ -561,8 +597,8 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
                 rdir[lab_c[j]] = lab_s[j]
         tab_now = (ftab, ctab, slot_stuck, slot_k, slot_modal, slot_mu, slot_window,
                    slot_used, nslots, ist[I_CLOCK])
-        st = _resolve(t_ev, q, v, stuck, sig, stick, release, rdir, sysa, tab_now, work,
-                      ns, nsig, need, wk)
+        st, ready = _resolve(t_ev, q, v, stuck, sig, stick, release, rdir, sysa, tab_now,
+                             work, ns, nsig, need, wk)
         if st == NEED_MODE:
             return NEED_MODE
         same = True
@@ -577,8 +613,11 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
                 fst[F_T] = t_ev
                 return DONE
             fst[F_USTART] = u + 2.0 ** ist[I_GRAZES] * 4e-16 * (1.0 + abs(t_ev))
+            ready = False       # work holds a segment from t_ev; this one starts at t
             continue
         ist[I_GRAZES] = 0
+        if ready:       # the next segment starts at (t_ev, q, v) in (ns, nsig): set up
+            _carry(work, cur)
         n_before = ist[I_NEV]
         ist[I_NEV] += _record(t_ev, q, v, stuck, sig, ns, nsig, False, ev_t, ev_kind, ev_c,
                               ev_q, ev_v, n_before)
@@ -597,6 +636,17 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
             ist[I_STOP] = STOP_EVENTS
             return DONE
     return DONE
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _carry(work, cur):
+    """The segment set-up of ``_resolve`` (in work) becomes the current one (cur)."""
+    _copy(cur[2], work[2])      # c0
+    _copy(cur[3], work[3])      # av
+    _copy(cur[4], work[4])      # p0
+    _copy(cur[5], work[5])      # Fc
+    _copy(cur[6], work[6])      # Fhs
+    _copy(cur[7], work[7])      # s0
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -758,8 +808,10 @@ def _carve_segment_work(fb, cb, ib, bb, fc, bc, f, c, i, b, rc, rb, n, nc, nh):
     seen_sg, rc = _cut(fc, rc, MAX_RESOLVE)
     fo, i = _cut(ib, i, 21)
     co, i = _cut(ib, i, 7)
+    e, c = _cut(cb, c, m2)
+    eh, c = _cut(cb, c, nh)
     return ((stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo,
-             co), f, c, i, b, rc, rb)
+             co, e, eh), f, c, i, b, rc, rb)
 
 
 @njit(cache=True, _nrt=False)
@@ -819,6 +871,9 @@ def carve(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap):
     nsig, f = _cut(fb, f, nc)
     q, f = _cut(fb, f, n)
     v, f = _cut(fb, f, n)
+    lam2, f = _cut(fb, f, m2)
+    absA_b, rm = _cut(fm, rm, nf)
+    bP, f = _cut(fb, f, nf)
     zw, f = _cut(fb, f, m2)                     # swork: ``search_work(nf, m2, m2, nh)``
     gw, f = _cut(fb, f, nf)
     g1w, f = _cut(fb, f, nf)
@@ -834,7 +889,7 @@ def carve(fb, cb, ib, bb, fn, fc, bc, fm, cm, ch, n, nc, nh, cap):
             (sg_t, sg_stuck, sg_q, sg_v, sg_sig, sl_k, sl_u, sl_i, sl_g1),
             cur, work,
             (acoef_b, P_b, L_b, LA_b, p, l, LA2n, scale, lab_c, lab_s, g, g1, stick,
-             release, rdir, ns, nsig, q, v),
+             release, rdir, ns, nsig, q, v, lam2, absA_b, bP),
             (zw, gw, g1w, bw, hsw, glw, gl1w, e, eh, wk), (f, c, i, b, rn, rc, rb, rm, rcm, rch))
 
 
@@ -843,7 +898,8 @@ def _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, cur, wk, q, v):
     """q, v at t_at of the segment that starts at (t, qs, vs) in the mode (stuck, sig)."""
     D, belts, static, kinetic, amp, freq, phase, hdof = sysa
     ftab, ctab, slot_stuck = tab[0], tab[1], tab[2]
-    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co) = cur
+    (stk, stk_of, c0, av, p0, Fc, Fhs, s0, z, out, scratch, seen_st, seen_sg, fo, co, e,
+     eh) = cur
     n, nc, nh = qs.size, stuck.size, freq.size
     slot = find_slot(stuck, slot_stuck, tab[8])
     k = _stuck_list(stuck, stk, stk_of)
@@ -853,4 +909,4 @@ def _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, cur, wk, q, v):
     segment_core(fr, cr, fo, co, n, nc, nh, k, modal, t, qs, vs, sig, D, kinetic, amp, freq,
                  phase, c0, av, p0, Fc, Fhs, s0)
     state_at(fr, cr, fo, co, n, k, modal, t_at - t, freq, nh, c0, av, p0, s0, Fhs, z, q, v,
-             wk)
+             e, eh, wk)
