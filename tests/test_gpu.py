@@ -229,7 +229,9 @@ def test_ndof_batch_kernel_compiles_to_sm90(kernel_ptx):
     entries = re.findall(r"^\.visible \.entry (\S+)\(", text, re.M)
     assert len(entries) == 1 and "ndof_batch" in entries[0]
     assert "__internal_trig_reduction_slowpathd" in text
-    assert text.count("bra.uni") > 500 and text.count("setp.") > 1000
+    # the loops' branches and comparisons (after _locate's Newton from the search's point:
+    # 472 and 1997; 500 and 1000 before, when _locate evaluated the bracket's two ends)
+    assert text.count("bra.uni") > 300 and text.count("setp.") > 1000
 
 
 def test_every_kernel_assembles_for_sm90(kernel_ptx, tmp_path):

@@ -23,8 +23,9 @@ h_safe = 2 g / (-g' + sqrt(g'^2 + 2 b g)).  The bound b is rigorous:
 
 A root is bracketed once the upper quadratic g + g' h + b h^2 / 2 reaches zero at h_up:
 g decreases on [0, h_up] (g' + b h < 0 there), so its zero there is unique and is the first
-event when no other function can vanish before h_up; it is then found by bisection with
-the secant (Illinois) to rounding.  Every loop is bounded (``max_steps``).
+event when no other function can vanish before h_up; it is then found by Newton steps
+kept inside the bracket, to rounding (``_locate``: the last step is proved by the curvature
+bound, not evaluated).  Every loop is bounded (``max_steps``).
 """
 
 import cmath
@@ -286,10 +287,9 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
                     ok = False
                     break
             if ok:
-                lo_u = u + hs[i]
-                hi_u = u + up
-                return FOUND, _locate(i, lo_u, hi_u, t0, lam, acoef, p, l, P, w, modal, A,
-                                      L, LA, c0, z, gl, gl1, e, eh, wk), i, step
+                return FOUND, _locate(i, u, g[i], g1[i], u + hs[i], u + up, b[i],
+                                      -(g1[i] + b[i] * up), t0, lam, acoef, p, l, P, w,
+                                      modal, A, L, LA, c0, z, gl, gl1, e, eh, wk), i, step
         if first < 0 and h >= u_max - u:
             return NO_EVENT, u_max, -1, step
         u += h
@@ -297,42 +297,49 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
 
 
 @njit(cache=True, _nrt=False)
-def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh,
-            wk):
-    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi); g_i decreases there) to
-    rounding, only g_i evaluated: Newton steps from the last point (each evaluation gives
-    g_i' too), kept inside the bracket (a secant, then the midpoint, where a step leaves
-    it), until the bracket or the step is below the time resolution."""
-    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-             i + 1)
-    glo = g[i]
-    x, gx, g1x = lo, glo, g1[i]
-    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-             i + 1)
-    ghi = g[i]
-    if glo <= 0.0:
-        return lo
-    if ghi >= 0.0:
-        return hi
+def _locate(i, x, gx, g1x, lo, hi, b, m1, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z,
+            g, g1, e, eh, wk):
+    """The unique zero of g_i in [lo, hi] to rounding, only g_i evaluated.
+
+    The bracket is proven, not evaluated (the module text): g_i(lo) >= 0 by the safe step's
+    lower quadratic, g_i(hi) <= 0 by the upper one, both from the search's point x < lo
+    (g_i(x) = gx, g_i'(x) = g1x < 0), and on [x, hi] |g_i''| <= b and g_i' <= -m1 < 0 (m1:
+    minus the upper quadratic's slope at hi).  Newton steps start from x: the first lands
+    in [lo, hi] (x + gx / |g1x| lies between the two quadratics' roots).  After a Newton
+    step d from an evaluated point, Taylor's theorem gives |g_i(x + d)| <= b d^2 / 2, so the
+    zero is within b d^2 / (2 m1) of x + d: once that (or d itself) is below the time
+    resolution, x + d is returned without evaluating it.  Otherwise each evaluation narrows
+    the bracket by its sign; a step that leaves the bracket becomes a secant between
+    evaluated ends, or the midpoint while an end is unevaluated.
+    """
+    glo, ghi = 0.0, 0.0
+    has_lo, has_hi = False, False
     for _ in range(200):
         res = 2.0 * _EPS * (abs(t0) + hi)
         if hi - lo <= res:
             break
-        xn = x - gx / g1x if g1x < 0.0 else lo
+        if g1x < 0.0:
+            d = -gx / g1x
+            xn = x + d
+            if abs(d) <= res or (lo <= xn <= hi and b * d * d <= res * m1):
+                return min(max(xn, lo), hi)       # the zero to rounding (see above)
+        else:
+            xn = lo
         if not (lo < xn < hi):
-            xn = (lo * ghi - hi * glo) / (ghi - glo)
-            if not (lo < xn < hi):
-                xn = 0.5 * (lo + hi)
+            xn = 0.5 * (lo + hi)
+            if has_lo and has_hi:
+                xs = (lo * ghi - hi * glo) / (ghi - glo)
+                if lo < xs < hi:
+                    xn = xs
         evaluate(xn, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
                  i + 1)
-        step = abs(xn - x)
         x, gx, g1x = xn, g[i], g1[i]
         if gx > 0.0:
-            lo, glo = x, gx
+            lo, glo, has_lo = x, gx, True
         elif gx < 0.0:
-            hi, ghi = x, gx
+            hi, ghi, has_hi = x, gx, True
         else:
             return x
-        if step <= res:
-            break
-    return hi if -ghi < glo else lo
+    if has_lo and has_hi:
+        return hi if -ghi < glo else lo
+    return hi if has_hi else lo
