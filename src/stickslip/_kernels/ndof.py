@@ -242,7 +242,7 @@ def search_work(nf, nz, nl, nh):
             np.empty(nh, np.complex128), np.empty(3 * nz * nz))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu, window,
            c0, curv, max_steps, work):
     """The first zero in (u_start, u_max] of the non-negative switching functions.
@@ -296,7 +296,7 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
     return STEP_LIMIT, u, -1, max_steps
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _locate(i, x, gx, g1x, lo, hi, b, m1, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z,
             g, g1, e, eh, wk):
     """The unique zero of g_i in [lo, hi] to rounding, only g_i evaluated.

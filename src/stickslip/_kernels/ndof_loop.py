@@ -370,7 +370,7 @@ def _record(t, q, v, stuck, sigma, ns, nsig, only_release, ev_t, ev_kind, ev_c, 
     return cnt
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _resolve(t, q, v, stuck, sigma, stick, release, rdir, sysa, tab, work, ns, nsig, need,
              wk):
     """The consistent mode (ns, nsig) at (t, q, v) after the contacts ``stick`` reached belt
