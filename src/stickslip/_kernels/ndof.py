@@ -121,6 +121,14 @@ def cexp(x):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def cis(y):
+    """e^{i y} for real y: cmath.exp(i y) without its exp(0) (the same bits: numba's
+    cmath.exp(x + i y) is exp(x) cos y + i exp(x) sin y, here with x = 0, and i w u has
+    the imaginary part w u exactly); one exp call fewer per harmonic and evaluation."""
+    return complex(math.cos(y), math.sin(y))
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def exponentials(u, lam, w, e, eh):
     """e_j = e^{lam_j u} (lam: the modal path's eigenvalues, or none) and eh_h = e^{i w_h u}.
     e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a conjugate is the conjugate),
@@ -131,7 +139,7 @@ def exponentials(u, lam, w, e, eh):
         else:
             e[j] = cexp(lam[j] * u)
     for h in range(w.size):
-        eh[h] = cexp(1j * w[h] * u)
+        eh[h] = cis(w[h] * u)
 
 
 @njit(cache=True, _nrt=False, inline="always")
