@@ -23,8 +23,9 @@ h_safe = 2 g / (-g' + sqrt(g'^2 + 2 b g)).  The bound b is rigorous:
 
 A root is bracketed once the upper quadratic g + g' h + b h^2 / 2 reaches zero at h_up:
 g decreases on [0, h_up] (g' + b h < 0 there), so its zero there is unique and is the first
-event when no other function can vanish before h_up; it is then found by bisection with
-the secant (Illinois) to rounding.  Every loop is bounded (``max_steps``).
+event when no other function can vanish before h_up; it is then found by Newton steps
+kept inside the bracket, to rounding (``_locate``: the last step is proved by the curvature
+bound, not evaluated).  Every loop is bounded (``max_steps``).
 """
 
 import cmath
@@ -110,17 +111,44 @@ def expm_times(A, u, c0, out, wk):
 
 
 @njit(cache=True, _nrt=False, inline="always")
+def cexp(x):
+    """e^x for complex x (cmath.exp: CUDA has no complex np.exp), with e^0 = 1 without a
+    call (the same value: exp(0) cos(0) = 1, exp(0) sin(0) = 0); every segment's closed
+    form is taken at u = 0 once."""
+    if x == 0:
+        return 1.0 + 0.0j
+    return cmath.exp(x)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def cis(y):
+    """e^{i y} for real y: cmath.exp(i y) without its exp(0) (the same bits: numba's
+    cmath.exp(x + i y) is exp(x) cos y + i exp(x) sin y, here with x = 0, and i w u has
+    the imaginary part w u exactly); one exp call fewer per harmonic and evaluation."""
+    return complex(math.cos(y), math.sin(y))
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def exponentials(u, lam, w, e, eh):
+    """e_j = e^{lam_j u} (lam: the modal path's eigenvalues, or none) and eh_h = e^{i w_h u}.
+    e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a conjugate is the conjugate),
+    taken so for each conjugate pair."""
+    for j in range(lam.size):
+        if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
+            e[j] = e[j - 1].conjugate()
+        else:
+            e[j] = cexp(lam[j] * u)
+    for h in range(w.size):
+        eh[h] = cis(w[h] * u)
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i0, i1):
     """g_i(u) and g_i'(u) for the functions i0 <= i < i1; z = e^{A u} c0 on the safe path.
-    e, eh: scratch for e^{lam_j u} and e^{i w_h u} (sizes lam, w), wk for ``expm_times``:
-    nothing is allocated.  e^{conj(lam) u} is conj(e^{lam u}) (the same bits: exp of a
-    conjugate is the conjugate), taken so for each conjugate pair."""
+    e, eh: ``exponentials`` at u (sizes lam, w, filled here: the state at an event reads
+    them), wk: scratch for ``expm_times``: nothing is allocated."""
+    exponentials(u, lam if modal else lam[:0], w, e, eh)
     if modal:
-        for j in range(lam.size):
-            if j > 0 and lam[j].real == lam[j - 1].real and lam[j].imag == -lam[j - 1].imag:
-                e[j] = e[j - 1].conjugate()
-            else:
-                e[j] = cmath.exp(lam[j] * u)
         for i in range(i0, i1):
             s0 = 0.0
             s1 = 0.0
@@ -135,8 +163,6 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
         for i in range(i0, i1):
             g[i] = _dot(L[i], z)
             g1[i] = _dot(LA[i], z)
-    for h in range(w.size):
-        eh[h] = cmath.exp(1j * w[h] * u)
     for i in range(i0, i1):
         s0 = p[i] + l[i] * u
         s1 = l[i]
@@ -149,24 +175,45 @@ def evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b):
-    """b_i >= |g_i''| on [u, u + window] (see the module text)."""
+def curvature_bounds(u, lam, lam2, absA, bP, modal, LA2n, mu, window, z, b):
+    """b_i >= |g_i''| on [u, u + window] (see the module text), from the segment's
+    constants (``curvature_constants``): bP_i = sum_h |P_ih| w_h^2, absA_ij = |a_ij|,
+    lam2_j = |lam_j|^2 (modal path); a conjugate pair shares its growth factor (the same
+    real part).  The safe path adds ||L_i A^2|| e^{mu window} |e^{A u} c0| (z)."""
     nf = b.size
     for i in range(nf):
-        s = 0.0
-        for h in range(w.size):
-            s += abs(P[i, h]) * w[h] * w[h]
-        b[i] = s
+        b[i] = bP[i]
     if modal:
+        grow = 1.0
         for j in range(lam.size):
-            grow = math.exp(lam[j].real * (u + window) if lam[j].real > 0 else lam[j].real * u)
-            r2 = abs(lam[j]) ** 2 * grow
+            if j == 0 or lam[j].real != lam[j - 1].real:
+                x = lam[j].real * (u + window) if lam[j].real > 0 else lam[j].real * u
+                grow = 1.0 if x == 0.0 else math.exp(x)
+            r2 = lam2[j] * grow
             for i in range(nf):
-                b[i] += abs(acoef[i, j]) * r2
+                b[i] += absA[i, j] * r2
     else:
         zn = math.sqrt(_dot(z, z)) * math.exp(mu * window)
         for i in range(nf):
             b[i] += LA2n[i] * zn
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def curvature_constants(i, acoef, P, w, nl, absA, bP, sc):
+    """Function i's constants of ``curvature_bounds`` (absA_ij = |a_ij| for j < nl, bP_i),
+    taken once per segment, not at every safe step; returns sc + sum_h |P_ih| + sum_j
+    |a_ij| (added in that order: the function's scale)."""
+    bp = 0.0
+    for h in range(w.size):
+        ap = abs(P[i, h])
+        sc += ap
+        bp += ap * w[h] * w[h]
+    bP[i] = bp
+    for j in range(nl):
+        aa = abs(acoef[i, j])
+        absA[i, j] = aa
+        sc += aa
+    return sc
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -203,15 +250,17 @@ def search_work(nf, nz, nl, nh):
             np.empty(nh, np.complex128), np.empty(3 * nz * nz))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu, window,
-           c0, max_steps, work):
+           c0, curv, max_steps, work):
     """The first zero in (u_start, u_max] of the non-negative switching functions.
 
     Returns (status, u, index, steps).  At u_start a function with g <= 0 counts only if it
     is not moving away from zero (g' <= 0): a contact that has just switched starts at 0.
+    curv = (lam2, absA, bP): the segment's constants of ``curvature_bounds``.
     ``work``: ``search_work``'s arrays (at least as long as asked; the first p.size used).
     """
+    lam2, absA, bP = curv
     nf = p.size
     zw, gw, g1w, bw, hsw, glw, gl1w, e, eh, wk = work
     z = zw[:c0.size]
@@ -224,7 +273,7 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
     u = u_start
     for step in range(max_steps):
         evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, 0, nf)
-        curvature_bounds(u, lam, acoef, P, w, modal, LA2n, mu, window, z, b)
+        curvature_bounds(u, lam, lam2, absA, bP, modal, LA2n, mu, window, z, b)
         tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
         h = min(u_max - u, window)
         first = -1
@@ -246,53 +295,59 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
                     ok = False
                     break
             if ok:
-                lo_u = u + hs[i]
-                hi_u = u + up
-                return FOUND, _locate(i, lo_u, hi_u, t0, lam, acoef, p, l, P, w, modal, A,
-                                      L, LA, c0, z, gl, gl1, e, eh, wk), i, step
+                return FOUND, _locate(i, u, g[i], g1[i], u + hs[i], u + up, b[i],
+                                      -(g1[i] + b[i] * up), t0, lam, acoef, p, l, P, w,
+                                      modal, A, L, LA, c0, z, gl, gl1, e, eh, wk), i, step
         if first < 0 and h >= u_max - u:
             return NO_EVENT, u_max, -1, step
         u += h
     return STEP_LIMIT, u, -1, max_steps
 
 
-@njit(cache=True, _nrt=False)
-def _locate(i, lo, hi, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh,
-            wk):
-    """The unique zero of g_i in [lo, hi] (g_i(lo) >= 0 >= g_i(hi); g_i decreases there) to
-    rounding, only g_i evaluated: Newton steps from the last point (each evaluation gives
-    g_i' too), kept inside the bracket (a secant, then the midpoint, where a step leaves
-    it), until the bracket or the step is below the time resolution."""
-    evaluate(lo, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-             i + 1)
-    glo = g[i]
-    x, gx, g1x = lo, glo, g1[i]
-    evaluate(hi, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
-             i + 1)
-    ghi = g[i]
-    if glo <= 0.0:
-        return lo
-    if ghi >= 0.0:
-        return hi
+@njit(cache=True, _nrt=False, inline="always")
+def _locate(i, x, gx, g1x, lo, hi, b, m1, t0, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z,
+            g, g1, e, eh, wk):
+    """The unique zero of g_i in [lo, hi] to rounding, only g_i evaluated.
+
+    The bracket is proven, not evaluated (the module text): g_i(lo) >= 0 by the safe step's
+    lower quadratic, g_i(hi) <= 0 by the upper one, both from the search's point x < lo
+    (g_i(x) = gx, g_i'(x) = g1x < 0), and on [x, hi] |g_i''| <= b and g_i' <= -m1 < 0 (m1:
+    minus the upper quadratic's slope at hi).  Newton steps start from x: the first lands
+    in [lo, hi] (x + gx / |g1x| lies between the two quadratics' roots).  After a Newton
+    step d from an evaluated point, Taylor's theorem gives |g_i(x + d)| <= b d^2 / 2, so the
+    zero is within b d^2 / (2 m1) of x + d: once that (or d itself) is below the time
+    resolution, x + d is returned without evaluating it.  Otherwise each evaluation narrows
+    the bracket by its sign; a step that leaves the bracket becomes a secant between
+    evaluated ends, or the midpoint while an end is unevaluated.
+    """
+    glo, ghi = 0.0, 0.0
+    has_lo, has_hi = False, False
     for _ in range(200):
         res = 2.0 * _EPS * (abs(t0) + hi)
         if hi - lo <= res:
             break
-        xn = x - gx / g1x if g1x < 0.0 else lo
+        if g1x < 0.0:
+            d = -gx / g1x
+            xn = x + d
+            if abs(d) <= res or (lo <= xn <= hi and b * d * d <= res * m1):
+                return min(max(xn, lo), hi)       # the zero to rounding (see above)
+        else:
+            xn = lo
         if not (lo < xn < hi):
-            xn = (lo * ghi - hi * glo) / (ghi - glo)
-            if not (lo < xn < hi):
-                xn = 0.5 * (lo + hi)
+            xn = 0.5 * (lo + hi)
+            if has_lo and has_hi:
+                xs = (lo * ghi - hi * glo) / (ghi - glo)
+                if lo < xs < hi:
+                    xn = xs
         evaluate(xn, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, i,
                  i + 1)
-        step = abs(xn - x)
         x, gx, g1x = xn, g[i], g1[i]
         if gx > 0.0:
-            lo, glo = x, gx
+            lo, glo, has_lo = x, gx, True
         elif gx < 0.0:
-            hi, ghi = x, gx
+            hi, ghi, has_hi = x, gx, True
         else:
             return x
-        if step <= res:
-            break
-    return hi if -ghi < glo else lo
+    if has_lo and has_hi:
+        return hi if -ghi < glo else lo
+    return hi if has_hi else lo
