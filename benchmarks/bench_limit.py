@@ -492,8 +492,9 @@ def markdown(res) -> str:
       "slip, slip after a breakaway) takes its start values carried from that root and makes "
       "no start evaluation, so the engine can spend fewer evaluations than the limit assumes; "
       "what it spends beyond them are the safe steps and look-ahead points of the search, "
-      "and the gap in time is also the step arithmetic between evaluations (square roots, "
-      "divisions, bounds).  Where one harmonic is fast (Omega >= 5, as M = 9, N = 1: 20.7) "
+      "and the gap in time is the work between evaluations: perf of the paper case (stop "
+      "28, JIT addresses named) gave libm's sincos and log 27%, the stick and slip searches "
+      "17% and 14%, the forced terms 15%, event bookkeeping 7%.  Where one harmonic is fast (Omega >= 5, as M = 9, N = 1: 20.7) "
       "the searches also bound it apart by its amplitude (`events.slip_split_step`, "
       "`events.stick_split_step`): away from a threshold its curvature no longer limits the "
       "step (issue 23: 12.8 evaluations per event before).")
