@@ -8,8 +8,7 @@
   is built first; a row that meets one that could not be built is not answered by the
   kernel (it stops with ROW_NEEDS_MODE, and ``simulate`` names the mode's error);
 * no GPU: backend="cuda" raises, naming why, and computes nothing;
-* on a GPU (skipped here): the GPU against the CPU over many starts.
-
+* on a GPU (skipped here): the GPU against the CPU over many starts;
 * PTX: the kernel compiles for sm_90 (here, not beside the 1-DOF kernels in tests/test_gpu.py:
   the two compilations then run in different pytest workers).
 """
@@ -150,10 +149,6 @@ def test_a_row_that_meets_an_unbuilt_mode_is_not_answered_by_the_kernel():
     assert np.all(tf == -7.0) and np.all(qf == -7.0) and np.all(vf == -7.0)
 
 
-if __name__ == "__main__":
-    _simulate(sys.argv[1])
-
-
 def test_ndof_batch_kernel_compiles_to_sm90():
     """The n-DOF batch kernel (``final_states(backend="cuda")``) is one entry holding the
     whole event loop of ``ndof_loop.run_row``: the complex exponentials of the closed forms
@@ -166,3 +161,7 @@ def test_ndof_batch_kernel_compiles_to_sm90():
     # the loops' branches and comparisons (after _locate's Newton from the search's point:
     # 472 and 1997; 500 and 1000 before, when _locate evaluated the bracket's two ends)
     assert text.count("bra.uni") > 300 and text.count("setp.") > 1000
+
+
+if __name__ == "__main__":
+    _simulate(sys.argv[1])
