@@ -2,7 +2,8 @@
 
     python benchmarks/bench_ndof.py          # prints the four tables (about 2 min)
 
-1. a one-mass System through the general path vs the seed's 1-DOF engine (simulate(osc)),
+1. a one-mass System through the general path vs the seed's 1-DOF engine (simulate(osc)) at
+   three oscillators (lam = 0.1, the paper's case, M = 1, N = 3), alternated rounds,
    time per event, and their largest event-time difference;
 2. cost per event against n: spring-block chains of n = 1 ... 20 blocks (n contacts), the
    first run of a system (it builds every mode it meets) and a later one (the modes kept);
@@ -45,16 +46,34 @@ def best(f, repeats=3):
     return out, t
 
 
-def one_mass():
-    osc = Oscillator(lam=0.1)
-    simulate(osc, 10.0)
-    simulate(osc.system, 10.0)                      # compile / warm
-    a, ta = best(lambda: simulate(osc, 20000.0))
-    b, tb = best(lambda: simulate(osc.system, 20000.0))
-    n = len(a.events)
-    print(f"1. one mass, {n} events: 1-DOF engine {1e6 * ta / n:.2f} us/event, System "
-          f"{1e6 * tb / len(b.events):.2f} us/event (ratio {tb / ta:.1f}x); max |dt| "
-          f"{np.abs(a.events.time - b.events.time).max():.1e}")
+ONE_MASS = {"lam = 0.1": dict(lam=0.1), "the paper's case": dict(eta=2.304, M=3, N=5),
+            "M = 1, N = 3": dict(eta=2.45, M=1, N=3)}
+ROUNDS = 7          # 1-DOF and System alternated this many times; medians
+FIRST = 500         # events compared: on a chaotic attractor (the paper's case, exponent
+                    # 0.05 per breakaway) rounding differences grow until the runs part
+
+
+def one_mass(t_end=20000.0):
+    """Part 1: per round, the best of two runs of each engine, one after the other; the
+    table gives medians over the rounds (a change of the machine's load falls on both)."""
+    print(f"1. one mass to t = {t_end:g}, System / 1-DOF engine per event ({ROUNDS} "
+          "alternated rounds, medians):")
+    for name, kw in ONE_MASS.items():
+        osc = Oscillator(**kw)
+        a, b = simulate(osc, 10.0), simulate(osc.system, 10.0)          # compile / warm
+        ta, tb, ratios = [], [], []
+        for _ in range(ROUNDS):
+            a, t1 = best(lambda: simulate(osc, t_end), 2)
+            b, t2 = best(lambda: simulate(osc.system, t_end), 2)
+            ta.append(t1 / len(a.events))
+            tb.append(t2 / len(b.events))
+            ratios.append(tb[-1] / ta[-1])
+        m = min(len(a.events), len(b.events), FIRST)    # a chaotic case's two runs part later
+        dt = np.abs(a.events.time[:m] - b.events.time[:m]).max()
+        print(f"   {name}: {len(a.events)} / {len(b.events)} events; 1-DOF "
+              f"{1e6 * np.median(ta):.2f} us/event, System {1e6 * np.median(tb):.2f} "
+              f"us/event: ratio {np.median(ratios):.2f}x (rounds {min(ratios):.2f}-"
+              f"{max(ratios):.2f}); max |dt| over the first {m} events {dt:.1e}")
 
 
 def _chain(n, contacts=None):

@@ -524,6 +524,29 @@ def test_a_full_mode_table_drops_modes_and_gives_the_same_run(monkeypatch):
     np.testing.assert_array_equal(narrow.final[2], wide.final[2])
 
 
+def test_records_grown_on_the_way_are_the_records_of_one_call(monkeypatch):
+    """The kernel returns to Python whenever its event and segment records are full; they
+    grow and it goes on from the same state.  Records of 2 rows (a growth at almost every
+    event, up to the limit of max_events) give the same run, bit for bit, as the default
+    records that hold it all, and the same stop at max_events."""
+    import stickslip.core.simulate_system as S
+
+    s = System(**TWO)
+    wide = simulate(s, 400.0, q0=[0.3, -0.2])
+    capped_wide = simulate(s, 400.0, q0=[0.3, -0.2], max_events=37)
+    monkeypatch.setattr(S, "FIRST_RECORDS", 2)
+    narrow = simulate(s, 400.0, q0=[0.3, -0.2])
+    capped = simulate(s, 400.0, q0=[0.3, -0.2], max_events=37)
+    assert 50 < len(wide.events) < S.FIRST_RECORDS * S._Records.GROWTH ** 3
+    for a, b in ((narrow, wide), (capped, capped_wide)):
+        for x, y in ((a.events.time, b.events.time), (a.events.contact, b.events.contact),
+                     (a.events.q, b.events.q), (a.events.v, b.events.v),
+                     (a._segments.t0, b._segments.t0), (a.final[1], b.final[1])):
+            np.testing.assert_array_equal(x, y)
+        assert a.stop_reason == b.stop_reason
+    assert len(capped.events) == 37 and capped.stop_reason == "max_events reached"
+
+
 def test_a_constant_needed_force_stays_stuck():
     """Undamped, unforced, on a belt at rest: the needed force of the stuck contact is
     constant (g' = g'' = 0), and the search's safe step divided by zero (ZeroDivisionError

@@ -42,6 +42,7 @@ __all__ = ["simulate_system", "final_states", "SystemEvents", "SystemTrajectory"
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
 MAX_SAMPLES = 10_000_000     # samples of q and v a run may return (2 n floats each)
+FIRST_RECORDS = 1024    # rows of the event and segment records before the first growth
 KINDS = np.array(["slip-stick", "stick-slip", "reversal"], dtype="<U10")  # kernel's codes
 STOPS = {STOP_NONE: None, STOP_STEPS: "step limit", STOP_EVENTS: "max_events reached"}
 
@@ -224,9 +225,15 @@ def switching_rows(system, stuck: tuple, sigma) -> tuple:
 
 
 class _Records:
-    """The kernel's record arrays (events and segments), grown on demand."""
+    """The kernel's record arrays (events and segments), grown on demand.
 
-    def __init__(self, n: int, nc: int, size: int = 64):
+    Each growth costs a return to Python, a copy and a new call of the kernel (about 20 us
+    of argument unboxing): the arrays start at ``size`` rows (np.empty does not touch its
+    pages, so an unused tail costs no time) and grow GROWTH-fold."""
+
+    GROWTH = 8
+
+    def __init__(self, n: int, nc: int, size: int):
         self.ev = [np.empty(size), np.empty(size, np.int8), np.empty(size, np.int64),
                    np.empty((size, n)), np.empty((size, n))]
         self.seg = [np.empty(size), np.empty((size, nc), np.int8), np.empty((size, n)),
@@ -234,8 +241,8 @@ class _Records:
                     np.empty(size), np.empty(size, np.int64), np.empty(size)]
 
     def grow(self, limit: int) -> None:
-        """Four times the records, at most ``limit`` (which the kernel never exceeds)."""
-        size = min(4 * len(self.ev[0]), limit)
+        """GROWTH times the records, at most ``limit`` (which the kernel never exceeds)."""
+        size = min(self.GROWTH * len(self.ev[0]), limit)
         assert size > len(self.ev[0]), "the kernel asked for records beyond its bound"
         for lst in (self.ev, self.seg):
             for j, a in enumerate(lst):
@@ -274,8 +281,8 @@ def _run(system, t0, t_end, q, v, max_events):
     qs, vs, stuck, fresh = q.copy(), v.copy(), at_belt.copy(), np.zeros(nc, np.int8)
     need = np.zeros(nc, np.int8)
     sysa = _system_arrays(system)
-    rec = _Records(n, nc)
     limit = max_events + nc + 2      # events (and segments) a run can record at most
+    rec = _Records(n, nc, min(FIRST_RECORDS, limit))
     while True:
         status = run_loop(fst, ist, qs, vs, sigma, stuck, fresh, t_end, max_events,
                           MAX_STEPS, sysa, table.arrays(int(ist[I_CLOCK])), need,
@@ -339,7 +346,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
 
 def _result(system, segments, salt, ev, t_keep, t_fin, qf, vf, stuck, stop, dt):
     t, kind, contact, q, v = ev
-    keep = t >= t_keep
+    keep = slice(int(np.searchsorted(t, t_keep)), None)    # t is sorted: views, no copies
     events = SystemEvents(time=t[keep], kind=KINDS[kind[keep]], contact=contact[keep],
                           q=q[keep], v=v[keep])
     ts = sample_times(dt, t_keep, t_fin, MAX_SAMPLES)
