@@ -567,8 +567,8 @@ def test_a_constant_needed_force_stays_stuck():
                                             (True, 7)], ids=["moving", "stuck", "capped"])
 def test_final_states_is_simulate_for_many_starts(v0, max_events):
     """The batch entry (runs in parallel, all modes built first) reaches the states, event
-    counts and stops of simulate, start by start (states to rounding: the final state is
-    taken in the kernel, simulate's from the Python closed form)."""
+    counts and stops of simulate, start by start, and the same final states bit for bit
+    (both taken by the kernel's ``_state_in_segment``)."""
     from stickslip.core.simulate_system import final_states
     s = System(**THREE)
     rng = np.random.default_rng(4)
@@ -580,9 +580,28 @@ def test_final_states_is_simulate_for_many_starts(v0, max_events):
                       max_events=max_events)
         assert fs.events[r] == len(tr.events) and fs.stop_reason[r] == tr.stop_reason
         assert fs.t[r] == tr.final[0]
-        np.testing.assert_allclose(fs.q[r], tr.final[1], rtol=0, atol=1e-12)
-        np.testing.assert_allclose(fs.v[r], tr.final[2], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fs.q[r], tr.final[1])
+        np.testing.assert_array_equal(fs.v[r], tr.final[2])
+        np.testing.assert_allclose(tr(tr.final[0]), tr.final[1:3], rtol=0, atol=1e-12)
     assert fs.events.sum() > 12 * (5 if max_events > 7 else 6)
+
+
+def test_a_step_limit_stop_ends_at_the_state_it_reached(monkeypatch):
+    """Stopped by the search's step limit inside a segment, simulate and the batch both
+    end at the state of the time reached, not at the segment's start relabelled with that
+    time (the batch did so: its states were off by 0.5-1.4 in these runs)."""
+    import stickslip.core.simulate_system as S
+    monkeypatch.setattr(S, "MAX_STEPS", 3)
+    s = System(**THREE)
+    q0 = np.random.default_rng(4).uniform(-1, 1, (6, 3))
+    fs = S.final_states(s, 80.0, q0)
+    for r in range(6):
+        tr = simulate(s, 80.0, q0=q0[r])
+        assert tr.stop_reason == fs.stop_reason[r] == "step limit"
+        assert fs.t[r] == tr.final[0] > tr._segments.t0[-1]
+        np.testing.assert_array_equal(fs.q[r], tr.final[1])
+        np.testing.assert_array_equal(fs.v[r], tr.final[2])
+        np.testing.assert_allclose(tr(tr.final[0]), tr.final[1:3], rtol=0, atol=1e-12)
 
 
 def test_final_states_refuses_bad_starts():

@@ -567,9 +567,9 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
                                  slot_window[slot], c0m, curv, max_steps, swork)
         if status == NO_EVENT:          # to t_end: the state stays the last segment's start
             break
-        if status != FOUND:
-            ist[I_STOP] = STOP_STEPS
-            fst[F_T] = t + u
+        if status != FOUND:     # the segment's start stays in (fst[F_T], qs, vs): the
+            ist[I_STOP] = STOP_STEPS    # reached time is fst[F_T] + fst[F_USTART]
+            fst[F_USTART] = u
             return DONE
         t_ev = t + u
         gg = g[:nf]
@@ -610,7 +610,7 @@ def _loop(fst, ist, qs, vs, sig, stuck, fresh, t_end, max_events, max_steps, sys
             ist[I_GRAZES] += 1
             if ist[I_GRAZES] > 60:
                 ist[I_STOP] = STOP_STEPS
-                fst[F_T] = t_ev
+                fst[F_USTART] = u
                 return DONE
             fst[F_USTART] = u + 2.0 ** ist[I_GRAZES] * 4e-16 * (1.0 + abs(t_ev))
             ready = False       # work holds a segment from t_ev; this one starts at t
@@ -740,7 +740,7 @@ def run_row(r, t0s, q0s, v0s, sig0, stuck0, t_end, max_events, max_steps, sysa, 
         stop[r] = ROW_NEEDS_MODE
         return
     stop[r] = ist[I_STOP]
-    tf[r] = t_end if ist[I_STOP] == STOP_NONE else fst[F_T]
+    tf[r] = t_end if ist[I_STOP] == STOP_NONE else fst[F_T] + fst[F_USTART]
     _state_in_segment(fst[F_T], qs, vs, sig, stuck, tf[r], sysa, tab, cur, swork[9], qf[r],
                       vf[r])
 
@@ -910,3 +910,14 @@ def _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, cur, wk, q, v):
                  phase, c0, av, p0, Fc, Fhs, s0)
     state_at(fr, cr, fo, co, n, k, modal, t_at - t, freq, nh, c0, av, p0, s0, Fhs, z, q, v,
              e, eh, wk)
+
+
+@njit(cache=True)
+def final_state(t, qs, vs, sig, stuck, t_at, sysa, tab):
+    """(q, v) at t_at of the segment that starts at (t, qs, vs): ``simulate``'s final state,
+    by the arithmetic of the batch rows' (``run_row``), so the two agree bit for bit."""
+    n, nc, nh = qs.size, stuck.size, sysa[5].size
+    q, v = np.empty(n), np.empty(n)
+    _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, _segment_work(n, nc, nh),
+                      np.empty(12 * n * n), q, v)
+    return q, v

@@ -25,9 +25,10 @@ from functools import cached_property
 
 import numpy as np
 
-from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
-                                   REL_TOL, ROW_NEEDS_MODE, STOP_EVENTS, STOP_NONE,
-                                   STOP_STEPS, find_slot, run_batch, run_loop)
+from .._kernels.ndof_loop import (F_T, F_USTART, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP,
+                                   NEED_MODE, REL_TOL, ROW_NEEDS_MODE, STOP_EVENTS,
+                                   STOP_NONE, STOP_STEPS, final_state, find_slot, run_batch,
+                                   run_loop)
 from ._mode_table import contact_rows, table_of
 from .backend import check_backend, run_ndof_batch_cuda
 from ._modes import ModeCache, shared_modes
@@ -271,7 +272,7 @@ def _system_arrays(system) -> tuple:
 
 def _run(system, t0, t_end, q, v, max_events):
     """The compiled event loop from (t0, q, v) to t_end (or a stop), building the modes it
-    meets: (records, counts, final stuck set, stop code, t reached, modes)."""
+    meets: (records, counts, final stuck set, stop code, t reached, (q, v) there, modes)."""
     n, nc = system.n, len(system.contacts)
     modes = ModeCache(system, source=shared_modes(system))
     table = table_of(system)
@@ -293,8 +294,11 @@ def _run(system, t0, t_end, q, v, max_events):
             rec.grow(limit)
         else:
             break
-    return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, int(ist[I_STOP]), float(fst[F_T]), \
-        modes
+    stop = int(ist[I_STOP])
+    t_fin = t_end if stop == STOP_NONE else float(fst[F_T] + fst[F_USTART])
+    qf, vf = final_state(fst[F_T], qs, vs, sigma, stuck, t_fin, sysa,
+                         table.arrays(int(ist[I_CLOCK])))
+    return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, stop, t_fin, (qf, vf), modes
 
 
 def _start(system: System, q0, v0):
@@ -306,7 +310,7 @@ def _start(system: System, q0, v0):
         raise ValueError(f"q0 must be a finite vector of {n} entries (one per coordinate); "
                          f"got shape {q0.shape}")
     if v0 is None:                     # every contact stuck on its belt (least norm)
-        v0 = np.linalg.lstsq(system.D, system.belts, rcond=None)[0]
+        v0 = system.on_belts
     v0 = np.array(v0, dtype=float)
     if v0.shape == () and n == 1:
         v0 = v0.reshape(1)
@@ -334,11 +338,10 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     max_events = check_count("max_events", max_events)
     sample_times(dt, t0 + transient, t_end, MAX_SAMPLES)      # refused before the run
     q, v = _start(system, q0, v0)
-    rec, n_ev, n_seg, stuck, stop, t_fin, modes = _run(system, t0, t_end, q, v, max_events)
+    rec, n_ev, n_seg, stuck, stop, t_fin, (qf, vf), modes = _run(system, t0, t_end, q, v,
+                                                                 max_events)
     segments = _Segments(system, modes, *(a[:n_seg] for a in rec.seg[:5]))
     salt = _Saltations(segments, *(a[:n_seg] for a in rec.seg[5:]))
-    t_fin = t_fin if stop != STOP_NONE else t_end
-    qf, vf = _dense(segments, np.array(t_fin))
     ev = [a[:n_ev] for a in rec.ev]
     return _result(system, segments, salt, ev, t0 + transient, t_fin, qf, vf,
                    tuple(int(c) for c in np.flatnonzero(stuck)), STOPS[stop], dt)

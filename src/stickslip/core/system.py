@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from numbers import Integral, Real
 
 import numpy as np
@@ -238,6 +239,14 @@ class System:
     @property
     def belts(self) -> np.ndarray:
         return np.array([c.belt for c in self.contacts])
+
+    @cached_property
+    def on_belts(self) -> np.ndarray:
+        """The least-norm velocity with every contact at its belt's speed (D v = belts):
+        ``simulate``'s default v0 (taken once: a System does not change; read-only)."""
+        v = np.linalg.lstsq(self.D, self.belts, rcond=None)[0]
+        v.setflags(write=False)
+        return v
 
     @property
     def static(self) -> np.ndarray:
