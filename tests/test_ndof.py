@@ -524,6 +524,29 @@ def test_a_full_mode_table_drops_modes_and_gives_the_same_run(monkeypatch):
     np.testing.assert_array_equal(narrow.final[2], wide.final[2])
 
 
+def test_records_grown_on_the_way_are_the_records_of_one_call(monkeypatch):
+    """The kernel returns to Python whenever its event and segment records are full; they
+    grow and it goes on from the same state.  Records of 2 rows (a growth at almost every
+    event, up to the limit of max_events) give the same run, bit for bit, as the default
+    records that hold it all, and the same stop at max_events."""
+    import stickslip.core.simulate_system as S
+
+    s = System(**TWO)
+    wide = simulate(s, 400.0, q0=[0.3, -0.2])
+    capped_wide = simulate(s, 400.0, q0=[0.3, -0.2], max_events=37)
+    monkeypatch.setattr(S, "FIRST_RECORDS", 2)
+    narrow = simulate(s, 400.0, q0=[0.3, -0.2])
+    capped = simulate(s, 400.0, q0=[0.3, -0.2], max_events=37)
+    assert 50 < len(wide.events) < S.FIRST_RECORDS * S._Records.GROWTH ** 3
+    for a, b in ((narrow, wide), (capped, capped_wide)):
+        for x, y in ((a.events.time, b.events.time), (a.events.contact, b.events.contact),
+                     (a.events.q, b.events.q), (a.events.v, b.events.v),
+                     (a._segments.t0, b._segments.t0), (a.final[1], b.final[1])):
+            np.testing.assert_array_equal(x, y)
+        assert a.stop_reason == b.stop_reason
+    assert len(capped.events) == 37 and capped.stop_reason == "max_events reached"
+
+
 def test_a_constant_needed_force_stays_stuck():
     """Undamped, unforced, on a belt at rest: the needed force of the stuck contact is
     constant (g' = g'' = 0), and the search's safe step divided by zero (ZeroDivisionError
@@ -544,8 +567,8 @@ def test_a_constant_needed_force_stays_stuck():
                                             (True, 7)], ids=["moving", "stuck", "capped"])
 def test_final_states_is_simulate_for_many_starts(v0, max_events):
     """The batch entry (runs in parallel, all modes built first) reaches the states, event
-    counts and stops of simulate, start by start (states to rounding: the final state is
-    taken in the kernel, simulate's from the Python closed form)."""
+    counts and stops of simulate, start by start, and the same final states bit for bit
+    (both taken by the kernel's ``_state_in_segment``)."""
     from stickslip.core.simulate_system import final_states
     s = System(**THREE)
     rng = np.random.default_rng(4)
@@ -557,9 +580,28 @@ def test_final_states_is_simulate_for_many_starts(v0, max_events):
                       max_events=max_events)
         assert fs.events[r] == len(tr.events) and fs.stop_reason[r] == tr.stop_reason
         assert fs.t[r] == tr.final[0]
-        np.testing.assert_allclose(fs.q[r], tr.final[1], rtol=0, atol=1e-12)
-        np.testing.assert_allclose(fs.v[r], tr.final[2], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fs.q[r], tr.final[1])
+        np.testing.assert_array_equal(fs.v[r], tr.final[2])
+        np.testing.assert_allclose(tr(tr.final[0]), tr.final[1:3], rtol=0, atol=1e-12)
     assert fs.events.sum() > 12 * (5 if max_events > 7 else 6)
+
+
+def test_a_step_limit_stop_ends_at_the_state_it_reached(monkeypatch):
+    """Stopped by the search's step limit inside a segment, simulate and the batch both
+    end at the state of the time reached, not at the segment's start relabelled with that
+    time (the batch did so: its states were off by 0.5-1.4 in these runs)."""
+    import stickslip.core.simulate_system as S
+    monkeypatch.setattr(S, "MAX_STEPS", 3)
+    s = System(**THREE)
+    q0 = np.random.default_rng(4).uniform(-1, 1, (6, 3))
+    fs = S.final_states(s, 80.0, q0)
+    for r in range(6):
+        tr = simulate(s, 80.0, q0=q0[r])
+        assert tr.stop_reason == fs.stop_reason[r] == "step limit"
+        assert fs.t[r] == tr.final[0] > tr._segments.t0[-1]
+        np.testing.assert_array_equal(fs.q[r], tr.final[1])
+        np.testing.assert_array_equal(fs.v[r], tr.final[2])
+        np.testing.assert_allclose(tr(tr.final[0]), tr.final[1:3], rtol=0, atol=1e-12)
 
 
 def test_final_states_refuses_bad_starts():

@@ -25,9 +25,10 @@ from functools import cached_property
 
 import numpy as np
 
-from .._kernels.ndof_loop import (F_T, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP, NEED_MODE,
-                                   REL_TOL, ROW_NEEDS_MODE, STOP_EVENTS, STOP_NONE,
-                                   STOP_STEPS, find_slot, run_batch, run_loop)
+from .._kernels.ndof_loop import (F_T, F_USTART, GROW, I_CLOCK, I_NEV, I_NSEG, I_STOP,
+                                   NEED_MODE, REL_TOL, ROW_NEEDS_MODE, STOP_EVENTS,
+                                   STOP_NONE, STOP_STEPS, final_state, find_slot, run_batch,
+                                   run_loop)
 from ._mode_table import contact_rows, table_of
 from .backend import check_backend, run_ndof_batch_cuda
 from ._modes import ModeCache, shared_modes
@@ -42,6 +43,7 @@ __all__ = ["simulate_system", "final_states", "SystemEvents", "SystemTrajectory"
 
 MAX_STEPS = 200_000     # safe steps of one segment's search
 MAX_SAMPLES = 10_000_000     # samples of q and v a run may return (2 n floats each)
+FIRST_RECORDS = 1024    # rows of the event and segment records before the first growth
 KINDS = np.array(["slip-stick", "stick-slip", "reversal"], dtype="<U10")  # kernel's codes
 STOPS = {STOP_NONE: None, STOP_STEPS: "step limit", STOP_EVENTS: "max_events reached"}
 
@@ -224,9 +226,15 @@ def switching_rows(system, stuck: tuple, sigma) -> tuple:
 
 
 class _Records:
-    """The kernel's record arrays (events and segments), grown on demand."""
+    """The kernel's record arrays (events and segments), grown on demand.
 
-    def __init__(self, n: int, nc: int, size: int = 64):
+    Each growth costs a return to Python, a copy and a new call of the kernel (about 20 us
+    of argument unboxing): the arrays start at ``size`` rows (np.empty does not touch its
+    pages, so an unused tail costs no time) and grow GROWTH-fold."""
+
+    GROWTH = 8
+
+    def __init__(self, n: int, nc: int, size: int):
         self.ev = [np.empty(size), np.empty(size, np.int8), np.empty(size, np.int64),
                    np.empty((size, n)), np.empty((size, n))]
         self.seg = [np.empty(size), np.empty((size, nc), np.int8), np.empty((size, n)),
@@ -234,8 +242,8 @@ class _Records:
                     np.empty(size), np.empty(size, np.int64), np.empty(size)]
 
     def grow(self, limit: int) -> None:
-        """Four times the records, at most ``limit`` (which the kernel never exceeds)."""
-        size = min(4 * len(self.ev[0]), limit)
+        """GROWTH times the records, at most ``limit`` (which the kernel never exceeds)."""
+        size = min(self.GROWTH * len(self.ev[0]), limit)
         assert size > len(self.ev[0]), "the kernel asked for records beyond its bound"
         for lst in (self.ev, self.seg):
             for j, a in enumerate(lst):
@@ -264,7 +272,7 @@ def _system_arrays(system) -> tuple:
 
 def _run(system, t0, t_end, q, v, max_events):
     """The compiled event loop from (t0, q, v) to t_end (or a stop), building the modes it
-    meets: (records, counts, final stuck set, stop code, t reached, modes)."""
+    meets: (records, counts, final stuck set, stop code, t reached, (q, v) there, modes)."""
     n, nc = system.n, len(system.contacts)
     modes = ModeCache(system, source=shared_modes(system))
     table = table_of(system)
@@ -274,8 +282,8 @@ def _run(system, t0, t_end, q, v, max_events):
     qs, vs, stuck, fresh = q.copy(), v.copy(), at_belt.copy(), np.zeros(nc, np.int8)
     need = np.zeros(nc, np.int8)
     sysa = _system_arrays(system)
-    rec = _Records(n, nc)
     limit = max_events + nc + 2      # events (and segments) a run can record at most
+    rec = _Records(n, nc, min(FIRST_RECORDS, limit))
     while True:
         status = run_loop(fst, ist, qs, vs, sigma, stuck, fresh, t_end, max_events,
                           MAX_STEPS, sysa, table.arrays(int(ist[I_CLOCK])), need,
@@ -286,8 +294,11 @@ def _run(system, t0, t_end, q, v, max_events):
             rec.grow(limit)
         else:
             break
-    return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, int(ist[I_STOP]), float(fst[F_T]), \
-        modes
+    stop = int(ist[I_STOP])
+    t_fin = t_end if stop == STOP_NONE else float(fst[F_T] + fst[F_USTART])
+    qf, vf = final_state(fst[F_T], qs, vs, sigma, stuck, t_fin, sysa,
+                         table.arrays(int(ist[I_CLOCK])))
+    return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, stop, t_fin, (qf, vf), modes
 
 
 def _start(system: System, q0, v0):
@@ -299,7 +310,7 @@ def _start(system: System, q0, v0):
         raise ValueError(f"q0 must be a finite vector of {n} entries (one per coordinate); "
                          f"got shape {q0.shape}")
     if v0 is None:                     # every contact stuck on its belt (least norm)
-        v0 = np.linalg.lstsq(system.D, system.belts, rcond=None)[0]
+        v0 = system.on_belts
     v0 = np.array(v0, dtype=float)
     if v0.shape == () and n == 1:
         v0 = v0.reshape(1)
@@ -327,11 +338,10 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
     max_events = check_count("max_events", max_events)
     sample_times(dt, t0 + transient, t_end, MAX_SAMPLES)      # refused before the run
     q, v = _start(system, q0, v0)
-    rec, n_ev, n_seg, stuck, stop, t_fin, modes = _run(system, t0, t_end, q, v, max_events)
+    rec, n_ev, n_seg, stuck, stop, t_fin, (qf, vf), modes = _run(system, t0, t_end, q, v,
+                                                                 max_events)
     segments = _Segments(system, modes, *(a[:n_seg] for a in rec.seg[:5]))
     salt = _Saltations(segments, *(a[:n_seg] for a in rec.seg[5:]))
-    t_fin = t_fin if stop != STOP_NONE else t_end
-    qf, vf = _dense(segments, np.array(t_fin))
     ev = [a[:n_ev] for a in rec.ev]
     return _result(system, segments, salt, ev, t0 + transient, t_fin, qf, vf,
                    tuple(int(c) for c in np.flatnonzero(stuck)), STOPS[stop], dt)
@@ -339,7 +349,7 @@ def simulate_system(system: System, t_end, q0=None, v0=None, t0=0.0, dt=None,
 
 def _result(system, segments, salt, ev, t_keep, t_fin, qf, vf, stuck, stop, dt):
     t, kind, contact, q, v = ev
-    keep = t >= t_keep
+    keep = slice(int(np.searchsorted(t, t_keep)), None)    # t is sorted: views, no copies
     events = SystemEvents(time=t[keep], kind=KINDS[kind[keep]], contact=contact[keep],
                           q=q[keep], v=v[keep])
     ts = sample_times(dt, t_keep, t_fin, MAX_SAMPLES)
