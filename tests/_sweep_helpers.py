@@ -1,5 +1,6 @@
 """What the sweep tests share (tests/ is on sys.path): stores compared bit for bit, the chunk
-objects and done marks of a local store, and a sweep killed with SIGKILL in the middle."""
+objects and done marks of a local store, a sweep killed with SIGKILL in the middle, and a
+System recorded as older stores did."""
 
 import signal
 import subprocess
@@ -9,6 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from stickslip import sweeps
+
+
+def old_system_record(system) -> str:
+    """A System as the sweep and basins stores recorded it before System.to_dict (the
+    parent of commit 606e63e): a store that older stickslip left behind."""
+    import json
+    return json.dumps({"M": system.M.tolist(), "K": system.K.tolist(), "C": system.C.tolist(),
+                       "contacts": [repr(c.__dict__) for c in system.contacts],
+                       "forcing": [repr(h) for h in system.forcing]})
 
 
 def bits(ds) -> dict:

@@ -101,3 +101,22 @@ def test_two_mass_basins_store_resumes_bit_identical(tmp_path, monkeypatch):
         basins(s, a, b, store=path, **{**kw, "n": 21})
     bar = basins(s, a, b, progress=True, **kw)
     assert np.array_equal(bar.attractor.values, mem.attractor.values)
+
+
+def test_a_basins_store_of_an_older_system_record_is_refused_saying_so(tmp_path):
+    """A System's basins store whose System is recorded in the format before
+    System.to_dict: refused saying it was made by an older stickslip and what to do,
+    not 'made with other parameters' (the call is the same)."""
+    import zarr
+    from _sweep_helpers import old_system_record              # tests/ is on sys.path
+
+    from stickslip.core.progress import PROGRESS
+    s, path = System(**TWO), str(tmp_path / "old.zarr")
+    kw = dict(coordinates=("q0[0]", "v0[1]"), n=5, transient=5, store=path)
+    basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    progress = zarr.open_group(path, mode="r+")[PROGRESS]
+    progress.attrs["spec"] = {**progress.attrs["spec"], "system": old_system_record(s)}
+    with pytest.raises(ValueError) as e:
+        basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    assert "older stickslip" in str(e.value) and "remove the store" in str(e.value)
+    assert "other parameters" not in str(e.value)

@@ -11,6 +11,8 @@ from stickslip import Oscillator, System, bifurcation, sweep
 from stickslip.analysis.system_parameters import system_with
 from stickslip.core.progress import done_array
 
+from _sweep_helpers import old_system_record              # tests/ is on sys.path
+
 GRID = {"forcing[0].frequency": [1.25, 1.3, 1.35], "contacts[0].belt": [0.9, 1.0]}
 RUN = dict(n=10, transient=10, chunks=2, v0=[0.3, -0.2])
 VARS = ("lyapunov", "lyapunov_error", "period", "motion")
@@ -51,6 +53,24 @@ def test_an_interrupted_store_resumes_bit_for_bit(ref, tmp_path):
     assert got.attrs["chunks_done"] == got.attrs["chunks_total"] == 2
     with pytest.raises(ValueError, match="other settings .*n"):
         sweep(System(**TWO), GRID, store=str(path), **{**RUN, "n": 11})
+
+
+def test_a_store_of_an_older_system_record_is_refused_saying_so(ref, tmp_path):
+    """A store whose System is recorded in the format before System.to_dict is refused
+    with a message that names the store's version and what to do, not 'made with other
+    settings' (the call is the same); a store of another System still says that."""
+    import zarr
+    path = str(tmp_path / "old.zarr")
+    sweep(System(**TWO), GRID, store=path, **RUN)
+    zarr.open_group(path, mode="r+").attrs["system"] = old_system_record(System(**TWO))
+    with pytest.raises(ValueError) as e:
+        sweep(System(**TWO), GRID, store=path, **RUN)
+    msg = str(e.value)
+    assert "older stickslip" in msg and "stickslip_version: " in msg
+    assert "remove the store" in msg and "other settings" not in msg
+    with pytest.raises(ValueError, match=r"other settings \(system\)"):
+        sweep(system_with(System(**TWO), "contacts[1].belt", 0.9), GRID, store=str(ref[1]),
+              **RUN)
 
 
 def test_dask_workers_give_the_same_store(ref, tmp_path):

@@ -25,7 +25,8 @@ import numpy as np
 from ..core.system import System
 from .paths import check_values, parse_path
 
-__all__ = ["system_value", "system_with", "systems_along", "describe_system"]
+__all__ = ["system_value", "system_with", "systems_along", "describe_system",
+           "check_system_record"]
 
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
@@ -132,3 +133,26 @@ def describe_system(system: System) -> str:
     spec that says which System made it (a resumed store must have been made with the
     same)."""
     return json.dumps(system.to_dict())
+
+
+
+def check_system_record(store, recorded, wanted, version=None) -> None:
+    """Refuse (ValueError) a store whose System record ``recorded`` (its spec's "system"
+    text; None: the store has none, left to the caller's own check) is not in the format
+    of ``wanted`` (``describe_system``'s text of the call resuming it): such a store was
+    made by an older stickslip (before ``System.to_dict`` the record held "M", "K", "C"
+    and repr texts), its spec can never equal this version's, and "made with other
+    settings" would wrongly tell a user who repeats the same call that the call differs."""
+    if not isinstance(recorded, str):  # no System record: not a System's store, said apart
+        return
+    try:
+        keys = set(json.loads(recorded))
+    except (TypeError, ValueError):
+        keys = None
+    if keys == set(json.loads(wanted)):
+        return
+    said = f" (its stickslip_version: {version})" if version else ""
+    raise ValueError(f"store {store!r} was made by an older stickslip{said} that recorded "
+                     f"its System in the format before System.to_dict, which this version "
+                     f"cannot resume: remove the store to recompute it, or choose another "
+                     f"store")

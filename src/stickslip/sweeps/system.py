@@ -29,7 +29,8 @@ from ..analysis.orbits.find import check_section
 from ..analysis.orbits.system_orbit import check_forcing
 from ..analysis.paths import dimension
 from ..analysis.system_bifurcation import point
-from ..analysis.system_parameters import describe_system, system_with, systems_along
+from ..analysis.system_parameters import (check_system_record, describe_system, system_with,
+                                          systems_along)
 from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
@@ -110,6 +111,8 @@ def _open(url, spec):
         have = {k: group.attrs.get(k) for k in spec}
         if "stickslip_system_sweep" not in group.attrs:
             raise ValueError(f"store {url!r} is not a System sweep store")
+        check_system_record(url, have["system"], spec["system"],
+                            group.attrs.get("stickslip_version"))
         diff = spec_differences(have, json.loads(json.dumps(spec)))
         if diff:
             raise ValueError(f"store {url!r} was made with other settings ({', '.join(diff)}"
