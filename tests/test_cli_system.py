@@ -48,6 +48,8 @@ def test_a_direction_contact_and_a_start_from_the_command_line(tmp_path):
     (None, [], "SPEC: cannot read"),
     ("{mass: 1}", [], "is not JSON"),
     ('{"mass": [1.0]}', [], "missing key 'stiffness'"),
+    ('{"mass": [1], "stiffness": [1], "contacts": [{"dof": 0, "friction": null}]}', [],
+     "contacts[0].friction must be a friction law"),
     (EXAMPLE.read_text(), ["--q0", "1,2,3"], "--q0 must have 2 entries"),
     (EXAMPLE.read_text(), ["--v0", "a,b"], "--v0 must be 2 comma-separated numbers"),
 ])

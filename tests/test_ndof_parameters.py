@@ -124,6 +124,10 @@ def test_a_system_written_as_data_is_the_same_system():
     assert System.from_dict(json.loads(br.attrs["system"])).to_dict() == orb.system.to_dict()
 
 
+ONE = {"mass": [1.0, 1.0], "stiffness": [1.0, 1.0]}
+C0 = {"dof": 0, "belt": 1.0, "friction": "Coulomb(1, 0.5)"}
+
+
 @pytest.mark.parametrize("data, words", [
     ([1.0], "system must be a mapping"),
     ({"mass": [1.0]}, "system: missing key 'stiffness'"),
@@ -136,6 +140,17 @@ def test_a_system_written_as_data_is_the_same_system():
       "forcing": [{"dof": 0, "amplitude": 1.0}]}, "forcing[0]: missing key 'frequency'"),
     ({"mass": [1.0], "stiffness": [-1.0], "contacts": [{"dof": 0, "friction": "Coulomb(1, 0.5)"}]},
      "stiffness must be positive definite"),
+    # a contact's or a harmonic's own check, led by where it stands in the data
+    ({**ONE, "contacts": [C0, {"dof": 1, "friction": None}]},
+     "contacts[1].friction must be a friction law"),
+    ({**ONE, "contacts": [{**C0, "dof": -1}]}, "contacts[0].dof must be an integer >= 0"),
+    ({**ONE, "contacts": [{**C0, "belt": "fast"}]}, "contacts[0].belt must be a finite"),
+    ({**ONE, "contacts": [{"friction": C0["friction"]}]},
+     "contacts[0]: a Contact needs exactly one of dof="),
+    ({**ONE, "contacts": [C0], "forcing": [{"dof": 0, "amplitude": 1.0, "frequency": -2.0}]},
+     "forcing[0].frequency must be >= 0"),
+    ({**ONE, "contacts": C0}, "contacts must be a list of mappings (a JSON array); got dict"),
+    ({**ONE, "contacts": [C0], "forcing": 5}, "forcing must be a list of mappings"),
 ])
 def test_a_system_from_bad_data_names_the_key(data, words):
     with pytest.raises(ValueError) as e:

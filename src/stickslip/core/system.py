@@ -141,6 +141,40 @@ def _fields(name: str, data, required: set, optional: set) -> dict:
     return data
 
 
+def _items(name: str, value, kind: type) -> tuple:
+    """``value`` (a list or tuple of ``kind``; None: none) as a tuple, else a ValueError
+    naming ``name`` or the item."""
+    items = _listed(name, value, f"stickslip.{kind.__name__} (e.g. {name}=[{kind.__name__}"
+                                 f"(...)])")
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise ValueError(f"{name}[{i}] must be a stickslip.{kind.__name__}; got {item!r}")
+    return tuple(items)
+
+
+def _built(name: str, kind: type, fields: dict):
+    """``kind(**fields)`` for the item ``name`` of a System's data (e.g. "contacts[1]"),
+    its ValueError led by that name (the item alone cannot know where it stands)."""
+    try:
+        return kind(**fields)
+    except ValueError as e:
+        text = str(e)
+        lead = text.split(" ", 1)[0].split("=", 1)[0]     # "friction", "dof", ...
+        sep = "." if lead in kind.__dataclass_fields__ else ": "
+        raise ValueError(f"{name}{sep}{text}") from None
+
+
+def _listed(name: str, value, of: str = "mappings (a JSON array)") -> list:
+    """``value`` as a list (a list or tuple; None: empty), else a ValueError naming
+    ``name`` and what its items are ``of``: a lone item, a mapping (read as the list of its
+    keys) or text is not taken for a sequence of items."""
+    if value is None:
+        return []
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"{name} must be a list of {of}; got {type(value).__name__}")
+    return list(value)
+
+
 def _matrix(name: str, value, n: int | None, definite: bool) -> np.ndarray:
     """A symmetric n x n matrix (a vector means its diagonal), positive definite or
     semi-definite as asked, else a ValueError naming it."""
@@ -184,8 +218,8 @@ class System:
     stiffness : symmetric positive-definite n x n matrix K (or its diagonal).  Definite, so
         that every stick/slip mode has a bounded steady response (no free rigid-body mode).
     damping : symmetric positive semi-definite C (or its diagonal); default zero
-    contacts : sequence of :class:`Contact` (at least one)
-    forcing : sequence of :class:`Harmonic` (default none)
+    contacts : list (or tuple) of :class:`Contact` (at least one)
+    forcing : list (or tuple) of :class:`Harmonic` (default none)
     """
 
     mass: object
@@ -205,22 +239,17 @@ class System:
         K = _matrix("stiffness", self.stiffness, n, definite=True)
         C = (np.zeros((n, n)) if self.damping is None
              else _matrix("damping", self.damping, n, definite=False))
-        contacts = tuple(self.contacts) if self.contacts is not None else ()
+        contacts = _items("contacts", self.contacts, Contact)
         if not contacts:
             raise ValueError("contacts must hold at least one Contact")
-        for i, c in enumerate(contacts):
-            if not isinstance(c, Contact):
-                raise ValueError(f"contacts[{i}] must be a stickslip.Contact; got {c!r}")
         D = np.array([c.vector(n, f"contacts[{i}]") for i, c in enumerate(contacts)])
         if np.linalg.matrix_rank(D) < len(contacts):
             # dependent contacts stuck together would share their forces in no unique way
             raise ValueError(f"contacts must act on independent directions (at most {n}, "
                              f"no two on the same dof); got {len(contacts)} contacts whose "
                              f"directions span {np.linalg.matrix_rank(D)} dimensions")
-        forcing = tuple(self.forcing) if self.forcing is not None else ()
+        forcing = _items("forcing", self.forcing, Harmonic)
         for i, h in enumerate(forcing):
-            if not isinstance(h, Harmonic):
-                raise ValueError(f"forcing[{i}] must be a stickslip.Harmonic; got {h!r}")
             if h.dof >= n:
                 raise ValueError(f"forcing[{i}].dof must be in [0, {n - 1}] (the system has "
                                  f"{n} coordinates); got {h.dof}")
@@ -280,18 +309,19 @@ class System:
         from .friction import parse_law
         top = _fields("system", data, {"mass", "stiffness"}, {"damping", "contacts", "forcing"})
         contacts = []
-        for i, c in enumerate(top.get("contacts") or ()):
+        for i, c in enumerate(_listed("contacts", top.get("contacts"))):
             c = _fields(f"contacts[{i}]", c, {"friction"}, {"dof", "direction", "belt"})
             law = c["friction"]
             try:
                 law = parse_law(law) if isinstance(law, str) else law
             except ValueError as e:
                 raise ValueError(f"contacts[{i}].{e}") from None
-            contacts.append(Contact(dof=c.get("dof"), direction=c.get("direction"),
-                                    belt=c.get("belt", 0.0), friction=law))
-        forcing = [Harmonic(**_fields(f"forcing[{i}]", h, {"dof", "amplitude", "frequency"},
-                                      {"phase"}))
-                   for i, h in enumerate(top.get("forcing") or ())]
+            contacts.append(_built(f"contacts[{i}]", Contact, dict(
+                dof=c.get("dof"), direction=c.get("direction"), belt=c.get("belt", 0.0),
+                friction=law)))
+        forcing = [_built(f"forcing[{i}]", Harmonic, _fields(
+                       f"forcing[{i}]", h, {"dof", "amplitude", "frequency"}, {"phase"}))
+                   for i, h in enumerate(_listed("forcing", top.get("forcing")))]
         return cls(mass=top["mass"], stiffness=top["stiffness"], damping=top.get("damping"),
                    contacts=contacts, forcing=forcing)
 
