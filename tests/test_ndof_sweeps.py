@@ -101,6 +101,11 @@ def test_one_mass_sweep_is_the_oscillators(tmp_path):
     (dict(grid={"forcing[0].frequency": [1.3]}, x0=1.0), "x0 is for an Oscillator"),
     (dict(grid={"forcing[0].frequency": [1.3]}, chunks=0), "chunks must be an integer"),
     (dict(grid={"forcing[0].frequency": [1.3, -1.0]}), "values[1] = -1.0"),
+    # one symmetric entry twice: the map would silently hold only the second axis
+    (dict(grid={"stiffness[0,1]": [-0.5, -0.4], "stiffness[1,0]": [-0.5, -0.4]}),
+     "'stiffness[0,1]' and 'stiffness[1,0]' are the same parameter (the matrix is symmetric"),
+    (dict(grid={"mass[1]": [1.2, 1.3], "mass[1,1]": [1.2, 1.3]}),
+     "'mass[1]' and 'mass[1,1]' are the same parameter"),
 ])
 def test_bad_input_names_the_parameter(kw, words, tmp_path):
     with pytest.raises(ValueError) as e:

@@ -26,7 +26,7 @@ from ..core.system import System
 from .paths import check_values, parse_path
 
 __all__ = ["system_value", "system_with", "systems_along", "describe_system",
-           "check_system_record"]
+           "check_system_record", "check_distinct"]
 
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
@@ -72,6 +72,22 @@ def _where(system: System, path):
             raise ValueError(f"parameter {path!r}: the fields of contacts[{k}].friction "
                              f"({type(law).__name__}) are {', '.join(names) or 'none'}")
     return (group, k, fld, sub)
+
+
+def check_distinct(system: System, paths, name: str = "grid") -> None:
+    """ValueError where two of ``paths`` set one parameter: "stiffness[0,1]" and
+    "stiffness[1,0]" (the matrices are symmetric, setting [i,j] sets [j,i]), or
+    "mass[1]" and "mass[1,1]"; a grid over both would silently keep only the last."""
+    seen = {}
+    for path in paths:
+        where = _where(system, path)
+        if where[0] == "matrix":                     # [i,j] and [j,i] are one entry
+            where = (*where[:2], *sorted(where[2:]))
+        if where in seen:
+            raise ValueError(f"{name}: {seen[where]!r} and {path!r} are the same parameter"
+                             + (" (the matrix is symmetric: [i,j] sets [j,i] too)"
+                                if where[0] == "matrix" else "") + "; give it once")
+        seen[where] = path
 
 
 def system_value(system: System, path) -> float:

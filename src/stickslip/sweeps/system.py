@@ -29,8 +29,8 @@ from ..analysis.orbits.find import check_section
 from ..analysis.orbits.system_orbit import check_forcing
 from ..analysis.paths import dimension
 from ..analysis.system_bifurcation import point
-from ..analysis.system_parameters import (check_system_record, describe_system, system_with,
-                                          systems_along)
+from ..analysis.system_parameters import (check_distinct, check_system_record, describe_system,
+                                          system_with, systems_along)
 from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
@@ -76,6 +76,7 @@ def _plan(system, grid, n, transient, chunks, q0, v0, t0, section, contact):
     contact = R.check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
     t0 = _real("t0", t0)
     q, v = _start(system, q0, v0)
+    check_distinct(system, grid)
     systems = {}
     for path, values in grid.items():
         systems[path] = systems_along(system, path, values)   # every value checked
