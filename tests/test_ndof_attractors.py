@@ -59,7 +59,7 @@ def test_two_mass_attractors_are_its_orbits():
     (lambda s: basins(Oscillator(), [0, 1], [0, 1], coordinates=("q0[0]", "v0[0]")),
      "coordinates and base are for a System"),
     (lambda s: attractors(s, starts=[([0.0], [0.0, 0.0])]), "starts[0]: q0 must be"),
-    (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: find_orbit"),
+    (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: the stroboscopic map"),
 ], ids=lambda x: x if isinstance(x, str) else "")
 def test_bad_input_names_the_parameter(call, words):
     with pytest.raises(ValueError) as e:

@@ -83,7 +83,7 @@ def test_follow_carries_the_last_state(section):
      "contact must be an integer in [0, 1]"),
     (lambda s: bifurcation(s, "contacts[0].belt", [1.0], q0=[0.0]), "q0 must be a finite"),
     (lambda s: bifurcation(System(**{**TWO, "forcing": []}), "contacts[0].belt", [1.0]),
-     "forcing: find_orbit for a System needs"),
+     "without forcing use section='breakaway'"),
     (lambda s: bifurcation(Oscillator(), "lam", [0.1], section="breakaway"),
      "section is for a System"),
 ], ids=lambda x: x if isinstance(x, str) else "")

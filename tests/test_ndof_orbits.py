@@ -162,7 +162,9 @@ NOT_PERIODIC = {**TWO, "forcing": [Harmonic(0, 0.6, 1.3), Harmonic(1, 0.2, 1.7)]
     (lambda s: find_orbit(s, t0="a"), "t0"),
     (lambda s: find_orbit(s, phi=1.0), "phi is for an Oscillator"),
     (lambda s: find_orbit(s, period=2), "period is for an Oscillator"),
-    (lambda s: find_orbit(System(**UNFORCED)), "forcing: find_orbit for a System needs"),
+    (lambda s: find_orbit(System(**UNFORCED)), "forcing: the stroboscopic map (section="
+     "'strobe', the default) needs harmonic forcing, a frequency > 0; without forcing use "
+     "section='breakaway'"),
     (lambda s: find_orbit(System(**NOT_PERIODIC)), "forcing[1].frequency must be an integer"),
     (lambda s: find_orbit(Oscillator(), q0=[0.0]), "q0 is for a System"),
     (lambda s: find_orbit(Oscillator(), periods=2), "periods is for a System"),

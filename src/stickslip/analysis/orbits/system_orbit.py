@@ -82,9 +82,11 @@ def check_forcing(system: System) -> float:
     """T, the forcing period, where P is a proper stroboscopic map: some forcing, every
     frequency an integer multiple of the first nonzero one; else ValueError."""
     if not any(h.frequency > 0 for h in system.forcing):
-        raise ValueError("forcing: find_orbit for a System needs harmonic forcing (its orbits"
-                         " are fixed points of the stroboscopic map); an unforced system's "
-                         "stick-slip cycle needs the breakaway section, not done yet")
+        # (the breakaway section needs no forcing: say so, it is the way out)
+        raise ValueError("forcing: the stroboscopic map (section='strobe', the default) "
+                         "needs harmonic forcing, a frequency > 0; without forcing use "
+                         "section='breakaway' (find_orbit, bifurcation, sweep; attractors "
+                         "and basins of a System have the stroboscopic map only)")
     T = _period(system)
     base = 2.0 * math.pi / T
     for i, h in enumerate(system.forcing):
