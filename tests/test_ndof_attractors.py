@@ -48,6 +48,22 @@ def test_two_mass_attractors_are_its_orbits():
     assert cat.labels[0] == e1.label and cat.labels[1] == e2.label
 
 
+def test_a_tail_without_a_period_is_unresolved_not_one_merged_attractor():
+    """A contracting tail whose period is not found yet (no transient: "periodic" by its
+    negative exponent, period 0) has no cycle to match: unresolved (-1), as the seed's
+    catalogue has it.  Before, such tails were 'periodic, period 0' attractors matched by
+    overlapping boxes: 16 starts reaching TWO's two orbits came out as one attractor.
+    Checked against the same starts after a long transient: starts sharing a label reach
+    one attractor."""
+    s = System(**TWO)
+    short = attractors(s, starts=16, n=100, transient=0)
+    assert not [e for e in short.attractors if e.kind == "periodic" and e.period == 0]
+    long = attractors(s, starts=short.starts, n=20, transient=200)
+    assert sorted(e.period for e in long.attractors) == [1, 2]      # both orbits reached
+    for label in set(short.labels[short.labels >= 0]):
+        assert len(set(long.labels[short.labels == label])) == 1
+
+
 @pytest.mark.parametrize("call, words", [
     (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "w0[1]")),
      "'w0[1]' must be 'q0[i]' or 'v0[i]'"),

@@ -130,7 +130,11 @@ class SystemAttractorMapper:
         T = got["span"] / max(got["count"] - 1, 1)
         kind = classify_motion([p], [exps[0] * T], [err[0] * T], [got["reason"] or None],
                                tail=self.n, max_period=self.max_period)[0]
-        if kind == "unresolved":
+        if kind == "unresolved" or (kind == "periodic" and p == 0):
+            # "periodic" without a period is a tail still contracting (A < 0, its cycle not
+            # yet repeating): no states to match a cycle by, so unresolved, as the
+            # Oscillator's catalogue has it; boxes of such tails overlap and would merge
+            # distinct attractors into one
             return -1, -1
         ent = self._match(kind, p, tail)
         if ent is None:
