@@ -273,6 +273,10 @@ def _two(**changes):
     (lambda: Harmonic(dof=0, amplitude=1.0, frequency=-1.0), "frequency must be >= 0"),
     (lambda: simulate(_two(), 1.0, q0=[0.0, 0.0, 0.0]), "q0 must be a finite vector of 2"),
     (lambda: simulate(_two(), 1.0, v0=[0.0]), "v0 must be a finite vector of 2"),
+    # the right shape with a NaN: the entries are named, not the (right) shape
+    (lambda: simulate(_two(), 1.0, q0=[np.nan, 0.0]),
+     r"q0 must be a finite vector of 2 entries \(one per coordinate\); got \[nan, 0.0\]"),
+    (lambda: simulate(_two(), 1.0, q0="ab"), r"q0 must be a finite vector of 2 .*got 'ab'"),
     (lambda: simulate(_two(), -1.0), "t_end must be >= t0"),
     (lambda: lyapunov_spectrum(_two(), n=0), r"n must be an integer in \[1,"),
     (lambda: lyapunov_spectrum("two masses"), "system must be a stickslip.System"),

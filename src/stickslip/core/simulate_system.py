@@ -290,23 +290,29 @@ def _run(system, t0, t_end, q, v, max_events):
         modes
 
 
+def _state_vector(name: str, value, n: int) -> np.ndarray:
+    """``value`` as a finite vector of n entries (a number where n = 1), else a ValueError
+    naming ``name`` and what is wrong with it (its shape, or its entries)."""
+    want = f"{name} must be a finite vector of {n} entries (one per coordinate)"
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{want}; got {value!r}") from None
+    if a.shape == () and n == 1:
+        a = a.reshape(1)
+    if a.shape != (n,):
+        raise ValueError(f"{want}; got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{want}; got {a.tolist()}")
+    return a
+
+
 def _start(system: System, q0, v0):
     n = system.n
-    q0 = np.array(q0, dtype=float) if q0 is not None else np.zeros(n)
-    if q0.shape == () and n == 1:
-        q0 = q0.reshape(1)
-    if q0.shape != (n,) or not np.all(np.isfinite(q0)):
-        raise ValueError(f"q0 must be a finite vector of {n} entries (one per coordinate); "
-                         f"got shape {q0.shape}")
+    q0 = _state_vector("q0", q0, n) if q0 is not None else np.zeros(n)
     if v0 is None:                     # every contact stuck on its belt (least norm)
         v0 = np.linalg.lstsq(system.D, system.belts, rcond=None)[0]
-    v0 = np.array(v0, dtype=float)
-    if v0.shape == () and n == 1:
-        v0 = v0.reshape(1)
-    if v0.shape != (n,) or not np.all(np.isfinite(v0)):
-        raise ValueError(f"v0 must be a finite vector of {n} entries (one per coordinate); "
-                         f"got shape {v0.shape}")
-    return q0, v0
+    return q0, _state_vector("v0", v0, n)
 
 
 @one_blas_thread
