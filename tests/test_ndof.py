@@ -284,7 +284,9 @@ def _two(**changes):
     (lambda: simulate(System(mass=[1.0], stiffness=[1.0],
                              contacts=[Contact(dof=0, belt=5.0, friction=Coulomb(1.0, 0.5))],
                              forcing=[Harmonic(0, 1.0, 1.0)]), 10.0, v0=[0.0]),
-     "resonance"),
+     r"^forcing\[0\].frequency=1.0 is at a resonance"),      # a plain number, no np.float64
+    (lambda: simulate(_two(), 10.0)([5.0, 12.0]),
+     r"\(the simulated span\); got 12.0$"),
 ])
 def test_bad_input_names_the_parameter(make, words):
     with pytest.raises(ValueError, match=words):

@@ -103,6 +103,23 @@ def test_bad_dt(dt):
     raises(r"dt must be", ss.simulate, OSC, 10.0, dt=dt)
 
 
+def test_a_vast_sample_count_is_one_short_message():
+    """A span of 1e300 (or one whose sample count overflows a float) in steps of dt: one
+    ValueError naming dt and its bound, not a 300-digit count or an OverflowError."""
+    with pytest.raises(ValueError) as e:
+        ss.simulate(OSC, 1e300, dt=0.01)
+    assert str(e.value).startswith("dt gives 1e+302 samples; dt must be >= ")
+    assert len(str(e.value)) < 120
+    raises(r"dt gives inf samples; dt must be >= 3.4e\+300", ss.simulate, OSC, 1.7e308,
+           dt=1e-3)
+
+
+def test_a_time_outside_the_trajectory_names_it_as_a_plain_number():
+    tr = ss.simulate(OSC, 10.0, dt=0.5)
+    raises(r"t must be finite and in \[0.0, 10.0\] \(the simulated span\); got 20.0, "
+           r"nan$", tr, [1.0, 20.0, math.nan])
+
+
 @pytest.mark.parametrize("f", [ss.stick_slip_map, ss.lyapunov, ss.poincare_section])
 @pytest.mark.parametrize("n", [0, -5, 2.5, "10", None, True])
 def test_bad_n(f, n):

@@ -75,7 +75,7 @@ class Mode:
         for i, w in enumerate(freqs):
             Mw = 1j * w * np.eye(2 * m) - A
             if m and np.linalg.cond(Mw) > 1e13:
-                raise ValueError(f"forcing[{i}].frequency={w!r} is at a resonance of an "
+                raise ValueError(f"forcing[{i}].frequency={float(w)!r} is at a resonance of an "
                                  f"undamped mode (stuck contacts {list(stuck)}): no bounded "
                                  f"steady response")
             self.R.append(np.linalg.solve(Mw, B) if m else np.zeros((0, n)))

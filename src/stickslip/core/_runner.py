@@ -106,9 +106,11 @@ def sample_times(dt, t_keep: float, t_end: float, limit: int) -> np.ndarray:
     if dt is None:
         return np.empty(0)
     dt = _real("dt", dt, 0.0, lo_open=True)
-    n = int(np.floor((t_end - t_keep) / dt * (1 + 1e-12))) + 1
+    ratio = (t_end - t_keep) / dt * (1 + 1e-12)
+    n = int(np.floor(ratio)) + 1 if np.isfinite(ratio) else np.inf    # 1e308 / 1e-3: inf
     if n > limit:
-        raise ValueError(f"dt gives {n} samples; dt must be >= "
+        count = str(n) if n < 10**12 else f"{float(n):.3g}"     # not 300 digits
+        raise ValueError(f"dt gives {count} samples; dt must be >= "
                          f"{(t_end - t_keep) / limit:g} (at most {limit:,} samples)")
     return t_keep + dt * np.arange(max(n, 0))
 

@@ -34,7 +34,7 @@ from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
 from .blas import one_blas_thread
 from .model import _real
-from .solution import _ShortRepr
+from .solution import _ShortRepr, check_span
 from .system import System
 
 __all__ = ["simulate_system", "final_states", "SystemEvents", "SystemTrajectory",
@@ -122,11 +122,7 @@ class SystemTrajectory(_ShortRepr):
         return J
 
     def __call__(self, t) -> np.ndarray:
-        tq = np.asarray(t, dtype=float)
-        lo, hi = self.start, float(self.final[0])
-        if tq.size and (not np.all(np.isfinite(tq)) or tq.min() < lo or tq.max() > hi):
-            raise ValueError(f"t must be finite and in [{lo!r}, {hi!r}] (the simulated span)"
-                             f"; got values in [{tq.min()!r}, {tq.max()!r}]")
+        tq = check_span(t, float(self.start), float(self.final[0]))
         return _dense(self._segments, tq)
 
 

@@ -74,6 +74,18 @@ class _ShortRepr:
         return f"{type(self).__name__}({shown})"
 
 
+def check_span(t, lo: float, hi: float) -> np.ndarray:
+    """The times ``t`` (array) of a dense solution over [lo, hi], else a ValueError naming
+    ``t``, the span and the offending values (plain numbers)."""
+    tq = np.asarray(t, dtype=float)
+    bad = tq[~(np.isfinite(tq) & (tq >= lo) & (tq <= hi))]
+    if bad.size:
+        shown = ", ".join(repr(float(x)) for x in bad[:3]) + (", ..." if bad.size > 3 else "")
+        raise ValueError(f"t must be finite and in [{lo!r}, {hi!r}] (the simulated span); "
+                         f"got {shown}")
+    return tq
+
+
 @dataclass(frozen=True, repr=False)
 class Events(_ShortRepr):
     """Switching events in time order.
@@ -136,11 +148,8 @@ class Trajectory(_ShortRepr):
     def __call__(self, t) -> np.ndarray:
         if self._row is None or self.start is None:
             raise ValueError("this Trajectory has no dense solution: make it with simulate()")
-        tq = np.asarray(t, dtype=float)
         lo, hi = float(self.start[0]), float(self.final[0])
-        if tq.size and (not np.all(np.isfinite(tq)) or tq.min() < lo or tq.max() > hi):
-            raise ValueError(f"t must be finite and in [{lo!r}, {hi!r}] (the simulated span)"
-                             f"; got values in [{tq.min()!r}, {tq.max()!r}]")
+        tq = check_span(t, lo, hi)
         ev = self.events
         seg_t = np.concatenate([[lo], ev.time])
         seg_x = np.concatenate([[self.start[1]], ev.x])
