@@ -268,6 +268,8 @@ def _two(**changes):
     (lambda: _two(forcing=[Harmonic(dof=3, amplitude=1.0, frequency=1.0)]),
      r"forcing\[0\].dof must be in \[0, 1\]"),
     (lambda: Contact(dof=0, direction=(1.0,), friction=Coulomb()), "exactly one of dof"),
+    (lambda: Contact(direction=(np.nan, 1.0), friction=Coulomb()),
+     r"direction must be a non-empty 1-D vector of finite reals; got \[nan, 1.0\]"),
     (lambda: Contact(dof=0, friction=None), "friction must be a friction law"),
     (lambda: Contact(dof=0, friction=_OtherLaw()), "friction must be Coulomb"),
     (lambda: Harmonic(dof=0, amplitude=1.0, frequency=-1.0), "frequency must be >= 0"),

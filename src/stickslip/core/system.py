@@ -49,9 +49,12 @@ def _vector(name: str, value) -> np.ndarray:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a vector of finite reals; got {value!r}") from None
-    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+    if a.ndim != 1 or a.size == 0:
         raise ValueError(f"{name} must be a non-empty 1-D vector of finite reals; got "
                          f"shape {a.shape}")
+    if not np.all(np.isfinite(a)):      # the shape is right: name the entries
+        raise ValueError(f"{name} must be a non-empty 1-D vector of finite reals; got "
+                         f"{a.tolist()}")
     return a
 
 
