@@ -166,6 +166,24 @@ def test_one_mass_breakaway_branch_has_the_seeds_folds():
     assert br.attrs["map"] == "breakaways of contact 0" and br.q.shape[1] == 1
 
 
+def test_one_mass_breakaway_branch_in_damping_reaches_both_ends_as_the_seeds():
+    """Down to damping 0 past the fold, as the seed's branch in lam (97 points): Newton's
+    iterates off the section converge only linearly (the map is one-sidedly smooth
+    there), and a corrector cut at 12 iterations shrank the steps to 1e-4: the branch
+    crawled to max_points (2000 points, 290 s, ending at 0.0067).  Both ends are the
+    seed's end orbits (breakaway phase omega t0 = phi) to 1e-9."""
+    seed = continuation(find_orbit(HYST, period=1), "lam", (0.0, 0.1))
+    orb = find_orbit(HYST.system, q0=[0.0], v0=[1.0], section="breakaway")
+    br = continuation(orb, "damping[0]", (0.0, 0.1), max_points=150)
+    assert [sp.kind for sp in br.special] == [sp.kind for sp in seed.special] \
+        == ["end", "fold", "end"]
+    assert br.special[0].value == br.special[-1].value == 0.0
+    omega = HYST.omega
+    for got, want in ((br.special[0], seed.special[0]), (br.special[-1], seed.special[-1])):
+        phase = (omega * got.orbit.t0) % (2 * math.pi)
+        assert abs(phase - want.orbit.phi[0]) < 1e-9
+
+
 def test_an_unforced_cycle_turns_at_a_fold():
     """Without forcing (only the breakaway section exists) the self-excited cycle of two
     masses, continued in the coupling stiffness, turns at a fold: there a multiplier is

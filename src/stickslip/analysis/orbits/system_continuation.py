@@ -49,7 +49,14 @@ from .system_orbit import (TOL, SystemOrbit, _orbit, _section_mapping, _section_
 
 __all__ = ["continue_system"]
 
-MAX_CORRECTOR = 12       # Newton iterations of one corrector
+MAX_CORRECTOR = 12       # Newton iterations of one corrector ...
+# ... and on the breakaway section at most this many while each halves the residual at
+# least: that map is only one-sidedly smooth at the section itself (a start inside the
+# static limit sticks first, one outside slips at once), so Newton's iterates on the other
+# side converge linearly (factors 0.15-0.3 per iteration measured): cut off at 12, the
+# steps shrank to 1e-4 and a one-mass branch in damping[0] crawled (2000 points, 290 s).
+# (On the stroboscopic map slow convergence means a grazing ahead, where the branch ends.)
+MAX_LINEAR = 40
 MU_TOL = 1e-11           # final width of a located parameter bracket
 S_TOL = 1e-11            # final width of a located step-length bracket (a crossing)
 LOCATE = 80              # iterations of a location
@@ -176,7 +183,8 @@ class SystemBranch:
         trial of a location), or None."""
         t, f_mu = a.tangent, a.f_mu
         y = a.y + ds * t
-        for _ in range(MAX_CORRECTOR):
+        last = math.inf
+        for k in range(MAX_LINEAR if self.section == "breakaway" else MAX_CORRECTOR):
             got = self.evaluate(y)
             if got is None:
                 return None
@@ -185,6 +193,9 @@ class SystemBranch:
             if res <= TOL:
                 p = Point(y.copy(), self.orbit(y, jac, tr, res))
                 return p if not with_tangent or self.tangent(p, t, jac) else None
+            if k >= MAX_CORRECTOR and not res <= 0.5 * last:
+                return None                     # (not converging, even linearly)
+            last = res
             A = np.vstack([np.column_stack([jac - np.eye(len(f)), f_mu]), t])
             try:
                 y = y + np.linalg.solve(A, -np.append(f, t @ (y - a.y) - ds))
