@@ -89,6 +89,27 @@ def test_bad_input_names_the_parameter(kw, words):
     assert words in str(e.value)
 
 
+def test_what_a_system_does_not_have_yet_is_one_clear_error():
+    """Curves in two parameters and branch switching are not done for a System (guide):
+    a ValueError saying so, not an AttributeError from the Oscillator's code reading a
+    SystemOrbit as a PeriodicOrbit."""
+    from stickslip.analysis.orbits import SpecialPoint
+    orb = find_orbit(System(**TWO), q0=[0.466, 1.534], v0=[1.119, -0.492])
+    sp = SpecialPoint("period-doubling", "forcing[0].frequency", 1.3, orb)
+    two = ("forcing[0].frequency", "contacts[0].belt")
+    for call, words in [
+            (lambda: continuation(sp, two, ((1.2, 1.4), (0.9, 1.1))),
+             "orb: not available for a System yet: curves of special points in two "
+             "parameters"),
+            (lambda: continuation(sp, at=sp),
+             "at: not available for a System yet: branch switching at a period doubling"),
+            (lambda: continuation(orb, two, ((1.2, 1.4), (0.9, 1.1))),
+             "parameter: a System's orbit is continued in one parameter")]:
+        with pytest.raises(ValueError) as e:
+            call()
+        assert words in str(e.value)
+
+
 def test_one_mass_branch_has_the_seeds_period_doubling():
     """The period-5 orbit of Fig. 6 (M = N = 1: one harmonic, so forcing[0].frequency is
     the Oscillator's eta) as the one-mass System's orbit of P^11 doubles where the seed's

@@ -132,6 +132,7 @@ def continuation(orb, parameter: str | None = None, bounds=None, ds: float | Non
     """
     settings = dict(ds=ds, ds_max=ds_max, max_points=max_points, max_steps=max_steps,
                     progress=progress)
+    _not_for_a_system_yet(orb, at)
     if at is not None:
         return _switch(orb, at, parameter, bounds, settings)
     if isinstance(orb, Equilibrium):
@@ -192,6 +193,18 @@ def _continue(orb, parameter, bounds, senses, ds, ds_max, max_points, max_steps,
     # along the branch (increasing s): each half's points come in the order traced
     special = specials[0][::-1] + specials[1] if len(specials) == 2 else specials[0]
     return _dataset(problem, points, s, special, (lo, hi))
+
+
+def _not_for_a_system_yet(orb, at) -> None:
+    """ValueError for what the guide lists as not done for a System yet, before the
+    Oscillator's code meets a SystemOrbit where it reads a PeriodicOrbit (an
+    AttributeError): branch switching (at=) and the curves of special points."""
+    sp, name = (at, "at") if at is not None else (orb, "orb")
+    if isinstance(sp, SpecialPoint) and isinstance(sp.orbit, SystemOrbit):
+        what = ("branch switching at a period doubling (at=)" if at is not None else
+                "curves of special points in two parameters")
+        raise ValueError(f"{name}: not available for a System yet: {what}; continue the "
+                         f"System's orbit (find_orbit) in one parameter")
 
 
 def _switch(branch, at, parameter, bounds, settings):

@@ -575,6 +575,10 @@ def continue_system(orb: SystemOrbit, parameter: str, bounds, ds=None, ds_max=No
     (default (hi - lo) / 10).  Returns a Branch along ``point`` (ordered along the
     branch) with the parameter, q and v (point, dof), the multipliers, stable, segments,
     residual and s; ``branch.special`` the special points and the two ends."""
+    if isinstance(parameter, (tuple, list)):
+        raise ValueError(f"parameter: a System's orbit is continued in one parameter (a path "
+                         f"string); curves in two parameters are not available for a System "
+                         f"yet; got {parameter!r}")
     mu0 = system_value(orb.system, parameter)
     lo, hi = check_bounds(bounds, mu0, parameter)
     for b in (lo, hi):
