@@ -73,6 +73,36 @@ def test_a_store_of_an_older_system_record_is_refused_saying_so(ref, tmp_path):
               **RUN)
 
 
+def test_plot_map_and_export_read_a_system_store(ref, tmp_path, capsys):
+    """`stickslip export` and `plot-map` (open_sweep) read a System's sweep store (before:
+    'cannot be read as a Zarr store: Consolidated metadata ... not found'); a basins
+    store is named as one."""
+    import pandas as pd
+
+    from stickslip import basins
+    from stickslip.face.cli import main
+    from stickslip.sweeps import open_sweep
+    want, path = ref
+    got = open_sweep(str(path)).load()
+    for v in VARS:
+        np.testing.assert_array_equal(got[v].values, want[v].values)
+    csv = tmp_path / "sys.csv"
+    assert main(["export", str(path), "--out", str(csv)]) == 0
+    table = pd.read_csv(csv)
+    assert len(table) == want.lyapunov.size
+    np.testing.assert_array_equal(table["lyapunov"].values, want.lyapunov.values.ravel())
+    assert main(["plot-map", str(path), "--out", str(tmp_path / "m.png")]) == 0
+    assert (tmp_path / "m.png").stat().st_size > 1000
+    b = str(tmp_path / "b.zarr")
+    basins(System(**TWO), [0.0, 0.5], [-0.4, 0.4], coordinates=("q0[0]", "v0[1]"), n=5,
+           transient=5, store=b)
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["plot-map", b, "--out", str(tmp_path / "b.png")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is a basins store, not a sweep store" in err[0]
+
+
 def test_dask_workers_give_the_same_store(ref, tmp_path):
     want, _ = ref
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,

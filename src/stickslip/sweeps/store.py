@@ -140,14 +140,37 @@ def _fixed_width(labels):
     return labels.astype(MOTION_DTYPE)
 
 
+def _store_kind(zarr, url, storage_options) -> str | None:
+    """What the Zarr group at ``url`` holds: "system" (a System's sweep, ``sweeps.system``,
+    read as well), "basins" (``basins(store=)``), "other", or None where no group opens
+    (open_sweep's own reading then names the reason)."""
+    try:
+        group = zarr.open_group(url, mode="r", storage_options=storage_options)
+    except Exception:
+        return None
+    if "stickslip_system_sweep" in group.attrs:
+        return "system"
+    if PROGRESS in group and "stickslip_basins" in group[PROGRESS].attrs.get("spec", {}):
+        return "basins"
+    return "other"
+
+
 def open_sweep(store, storage_options: dict | None = None):
-    """The Dataset of a sweep store, lazily (dask) read: grid axes as coordinates, fixed
+    """The Dataset of a sweep store (an Oscillator's, or a System's: ``open_system_sweep``),
+    lazily (dask) read: grid axes as coordinates, fixed
     parameters and settings as attributes, ``motion`` as its labels ("" where not
     computed), CF long_name / units on every variable; chunks_done / chunks_total counted
     from the store's bookkeeping (which the Dataset does not show)."""
     xr = _need("xarray")
     zarr = _need("zarr")
     url = os.fspath(store)
+    kind = _store_kind(zarr, url, storage_options)
+    if kind == "system":                       # its own reader (not consolidated)
+        from .system import open_system_sweep
+        return open_system_sweep(url)
+    if kind == "basins":
+        raise ValueError(f"store {url!r} is a basins store, not a sweep store: read it with "
+                         f"xarray.open_zarr({url!r}, consolidated=False)")
     try:
         ds = xr.open_zarr(url, consolidated=True, storage_options=storage_options)
         group = zarr.open_group(url, mode="r", storage_options=storage_options)
