@@ -63,3 +63,19 @@ def test_a_bad_spec_or_start_is_one_line(tmp_path, capsys, content, args, words)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("stickslip: error: ") and words in err[0], err
     assert not (tmp_path / "x.nc").exists()
+
+
+def test_a_run_cut_short_says_where_it_stopped(tmp_path, capsys):
+    """A System whose run the event search gives up on (a stiff mode, stiffness 1e10):
+    the summary gives the span actually run, not [0, t_end], and one 'stickslip:
+    warning:' line says why, not a Python warning with a source line."""
+    spec = tmp_path / "stiff.json"
+    data = json.loads(EXAMPLE.read_text())
+    data["stiffness"] = [[1e10, -0.5], [-0.5, 0.8]]
+    spec.write_text(json.dumps(data))
+    assert main(["system", str(spec), "--t-end", "100", "-o", str(tmp_path / "s.nc"),
+                 "--no-figure"]) == 0
+    out, err = capsys.readouterr()
+    assert "in [0, 2.00001e-05]; stopped: step limit" in out
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("stickslip: warning: simulate stopped at")

@@ -500,6 +500,23 @@ def test_a_release_at_equal_static_and_kinetic_slips_tangentially(osc, start):
     np.testing.assert_allclose(gen.events.time, one.events.time, rtol=0, atol=1e-10)
 
 
+def test_a_run_the_search_gives_up_on_warns_and_keeps_what_it_has():
+    """A stiff mode (stiffness 1e10 beside 0.8: natural frequency 1e5) that the event
+    search gives up on stops the run early with stop_reason 'step limit': simulate says so
+    with a RuntimeWarning naming where it stopped (before: a trajectory of 2e-5 time units
+    instead of 100, in silence); what it ran is kept and agrees with a shorter run."""
+    s = _two(stiffness=[[1e10, -0.5], [-0.5, 0.8]])
+    with pytest.warns(RuntimeWarning, match=r"simulate stopped at t = 2\.00001e-05 of "
+                                             r"t_end = 100 \(stop_reason 'step limit'.*"
+                                             r"fastest natural frequency is 1e\+05"):
+        tr = simulate(s, 100.0)
+    assert tr.stop_reason == "step limit" and 0 < tr.final[0] < 100.0
+    short = simulate(s, 1e-5)                      # a run that ends before the stop
+    assert short.stop_reason is None
+    np.testing.assert_array_equal(short.events.time, tr.events.time)
+    np.testing.assert_allclose(tr(1e-5)[0], short.final[1], rtol=0, atol=1e-15)
+
+
 def test_too_many_samples_are_refused_before_the_run():
     """dt = 1 over 1e9 time units: the run went on for minutes (to max_events) before the
     sample count was checked; now refused at once, naming dt and its bound."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 
@@ -17,6 +18,21 @@ from .solution import EVENT_KINDS, MAX_EVENTS, Events, Trajectory, stop_reason
 from .system import System
 
 __all__ = ["simulate"]
+
+
+def _warn_if_cut(tr, system: System, t_end):
+    """A System's run that the event search gave up on ("step limit") ends before t_end
+    with every result up to there exact: say so (RuntimeWarning) rather than hand back a
+    short trajectory in silence; the likely cause is named (a mode far faster than the
+    run: its search takes too many safe steps between two events)."""
+    if tr.stop_reason == "step limit":
+        fastest = math.sqrt(max(np.linalg.eigvals(np.linalg.solve(system.M, system.K)).real))
+        warnings.warn(f"simulate stopped at t = {float(tr.final[0]):.6g} of t_end = "
+                      f"{float(t_end):.6g} (stop_reason 'step limit': the event search gave "
+                      f"up between two events; the fastest natural frequency is "
+                      f"{fastest:.3g}: a stiff mode makes its steps small); the trajectory "
+                      f"up to there is exact", RuntimeWarning, stacklevel=3)
+    return tr
 
 
 def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
@@ -49,7 +65,8 @@ def simulate(osc: Oscillator, t_end, x0=0.0, v0=None, t0=0.0, dt=None,
     """
     if isinstance(osc, System):
         start = q0 if q0 is not None else (None if np.ndim(x0) == 0 and x0 == 0.0 else x0)
-        return simulate_system(osc, t_end, start, v0, t0, dt, max_events, transient)
+        return _warn_if_cut(simulate_system(osc, t_end, start, v0, t0, dt, max_events,
+                                            transient), osc, t_end)
     if q0 is not None:
         raise ValueError("q0 is for a System; an Oscillator takes x0")
     osc = R.check_oscillator(osc)

@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import sys
+import warnings
 
 import numpy as np
 
@@ -51,8 +53,11 @@ def cmd_system(args):
     s = system_from_file(args.spec)
     q0 = _floats("--q0", args.q0, s.n) or [0.0] * s.n
     v0 = _floats("--v0", args.v0, s.n)
-    with nothing_written_yet():
+    with nothing_written_yet(), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
         tr = simulate(s, args.t_end, q0=q0, v0=v0, dt=args.dt)
+    for w in caught:                  # (a run cut short: one line, not a Python warning)
+        print(f"stickslip: warning: {w.message}", file=sys.stderr)
     ev = tr.events
     ds = xr.Dataset({"q": (("t", "dof"), tr.q), "v": (("t", "dof"), tr.v),
                      "event_time": ("event", ev.time),
@@ -64,7 +69,8 @@ def cmd_system(args):
                            "dt": args.dt, "q0": np.asarray(q0, float),
                            "v0": "stuck on the belts" if v0 is None else np.asarray(v0, float),
                            "stop_reason": tr.stop_reason or ""})
-    print(f"{len(ev)} switching events at {len(s.contacts)} contacts in [0, {args.t_end:g}]"
+    print(f"{len(ev)} switching events at {len(s.contacts)} contacts in [0, "
+          f"{float(tr.final[0]):g}]"
           + (f"; stopped: {tr.stop_reason}" if tr.stop_reason else ""))
     finish(args, ds, lambda: _draw(tr, s))
 
