@@ -141,3 +141,11 @@ def test_bad_input_names_the_parameter(kw, words, tmp_path):
     with pytest.raises(ValueError) as e:
         sweep(System(**TWO), store=str(tmp_path / "x.zarr"), **kw)
     assert words in str(e.value)
+
+
+def test_a_store_that_is_not_a_path_is_named():
+    """store=None (as one might write for 'in memory'): one ValueError naming store, not
+    a TypeError from os.fspath."""
+    with pytest.raises(ValueError, match=r"store must be a path \(a local Zarr store\); "
+                                         r"got None"):
+        sweep(System(**TWO), {"forcing[0].frequency": [1.3]}, n=5, transient=5, store=None)

@@ -234,15 +234,20 @@ def _store_url(store) -> str:
     return url
 
 
+def check_store(store, what: str = "a path or fsspec URL string"):
+    """``store`` where it is a path (text or os.PathLike), else a ValueError naming it."""
+    if not isinstance(store, (str, os.PathLike)):
+        raise ValueError(f"store must be {what}; got {store!r}")
+    return store
+
+
 def _make_plan(osc, grid, n, transient, store, chunks, x0, v0, t0, max_period,
                storage_options, backend="cpu", starts=None, seed=0) -> _Plan:
     osc = R.check_oscillator(osc)
     backend = check_backend(backend, here=False)      # where it runs: see sweep()
     names, dims, values = _check_grid(osc, grid)
     R.start_state(osc, x0, v0, t0)            # checks x0, v0, t0
-    if not isinstance(store, (str, os.PathLike)):
-        raise ValueError(f"store must be a path or fsspec URL string; got {store!r}")
-    store = _store_url(store)
+    store = _store_url(check_store(store))
     if store.startswith("file://"):      # fsspec's local files: make the folders
         storage_options = {"auto_mkdir": True, **(storage_options or {})}
     return _checked_size(_Plan(base=osc, names=names, dims=dims, values=values,

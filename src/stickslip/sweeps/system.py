@@ -35,7 +35,7 @@ from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
 from ..core.simulate_system import _start
-from .plan import _need
+from .plan import _need, check_store
 
 __all__ = ["system_sweep"]
 
@@ -52,7 +52,7 @@ def system_sweep(system, grid: dict, n: int = 200, transient: int = 200,
     chunk (default 8); client : a ``distributed.Client`` (its workers write their chunks:
     the store must be reachable from them) or None (here, one chunk after another)."""
     spec, systems = _plan(system, grid, n, transient, chunks, q0, v0, t0, section, contact)
-    url = os.path.abspath(os.fspath(store))
+    url = os.path.abspath(os.fspath(check_store(store, "a path (a local Zarr store)")))
     group = _open(url, spec)
     done = done_marks(group)
     todo = [b for b in np.ndindex(*done.shape) if not done[b]]
