@@ -517,6 +517,18 @@ def test_a_run_the_search_gives_up_on_warns_and_keeps_what_it_has():
     np.testing.assert_allclose(tr(1e-5)[0], short.final[1], rtol=0, atol=1e-15)
 
 
+def test_a_spectrum_of_a_run_stopped_before_one_period_is_refused():
+    """The same stiff System: its run stops after 2e-5 time units, before one period
+    (4.8) is averaged.  Before, lyapunov_spectrum returned [5.7e5, 0, -inf, -inf] (one
+    event's saltation over that sliver of time: a 'chaotic' answer); now a ValueError
+    saying where and why the run stopped."""
+    s = _two(stiffness=[[1e10, -0.5], [-0.5, 0.8]])
+    with pytest.raises(ValueError, match=r"lyapunov_spectrum: the run stopped at t = "
+                                         r"2\.00001e-05 \(step limit\), before one of the "
+                                         r"n = 20 periods"):
+        lyapunov_spectrum(s, n=20, transient=0)
+
+
 def test_too_many_samples_are_refused_before_the_run():
     """dt = 1 over 1e9 time units: the run went on for minutes (to max_events) before the
     sample count was checked; now refused at once, naming dt and its bound."""

@@ -68,6 +68,13 @@ def lyapunov_spectrum(system, n: int = 1000, transient: int = 100, q0=None, v0=N
     tr = simulate_system(system, t_keep + n * T, q0, v0, t0, transient=transient * T)
     cuts = t_keep + T * np.arange(1, n + 1)
     exps, err, running = spectrum_along(tr, t_keep, cuts)
+    if not len(running):
+        # a run stopped before one period was averaged: its "exponents" are the log of
+        # one event's saltation over a sliver of time (e.g. 5.7e5), not a spectrum
+        raise ValueError(f"lyapunov_spectrum: the run stopped at t = {float(tr.final[0]):.6g}"
+                         f" ({tr.stop_reason}), before one of the n = {n} periods after the "
+                         f"transient (from t = {t_keep:.6g}) was done: no exponent can be "
+                         f"given")
     order = np.argsort(-exps, kind="stable")
     return SpectrumResult(exponents=exps[order], error=err[order], running=running[:, order],
                           period=T, n=len(running), stop_reason=tr.stop_reason)
