@@ -529,6 +529,19 @@ def test_a_spectrum_of_a_run_stopped_before_one_period_is_refused():
         lyapunov_spectrum(s, n=20, transient=0)
 
 
+@pytest.mark.parametrize("heading", ["## Several masses and contacts: System",
+                                     "### The spring-block chain (Burridge-Knopoff)"])
+def test_the_guides_system_examples_run_as_written(heading):
+    """The guide's first code block under the heading, run alone as a user pastes it
+    (the chain's used np and simulate without importing them: a NameError)."""
+    from pathlib import Path
+    guide = (Path(__file__).resolve().parent.parent / "docs" / "guide.md").read_text()
+    block = guide.split(heading, 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    space = {}
+    exec(compile(block, heading, "exec"), space)
+    assert len(space["tr"].events) > 10
+
+
 def test_too_many_samples_are_refused_before_the_run():
     """dt = 1 over 1e9 time units: the run went on for minutes (to max_events) before the
     sample count was checked; now refused at once, naming dt and its bound."""
