@@ -119,6 +119,19 @@ def test_two_mass_basins_store_resumes_bit_identical(tmp_path, monkeypatch):
     assert np.array_equal(bar.attractor.values, mem.attractor.values)
 
 
+def test_a_basins_store_of_another_system_names_what_differs(tmp_path):
+    """Resumed with another System, a basins store's refusal names the differing
+    parameter by path, not the two Systems as JSON text (kilobytes for a chain)."""
+    from stickslip.analysis.system_parameters import system_with
+    s, path = System(**TWO), str(tmp_path / "b.zarr")
+    kw = dict(coordinates=("q0[0]", "v0[1]"), n=5, transient=5, store=path)
+    basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    with pytest.raises(ValueError) as e:
+        basins(system_with(s, "forcing[0].amplitude", 0.5), [0.0, 0.5], [-0.4, 0.4], **kw)
+    assert "other parameters (system (forcing[0].amplitude: 0.6 there, 0.5 here))" \
+        in str(e.value) and '"mass"' not in str(e.value)
+
+
 def test_a_basins_store_of_an_older_system_record_is_refused_saying_so(tmp_path):
     """A System's basins store whose System is recorded in the format before
     System.to_dict: refused saying it was made by an older stickslip and what to do,

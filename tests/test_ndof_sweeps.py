@@ -58,7 +58,8 @@ def test_an_interrupted_store_resumes_bit_for_bit(ref, tmp_path):
 def test_a_store_of_an_older_system_record_is_refused_saying_so(ref, tmp_path):
     """A store whose System is recorded in the format before System.to_dict is refused
     with a message that names the store's version and what to do, not 'made with other
-    settings' (the call is the same); a store of another System still says that."""
+    settings' (the call is the same); a store of another System still says that, naming
+    the parameter that differs by its path."""
     import zarr
     path = str(tmp_path / "old.zarr")
     sweep(System(**TWO), GRID, store=path, **RUN)
@@ -68,8 +69,14 @@ def test_a_store_of_an_older_system_record_is_refused_saying_so(ref, tmp_path):
     msg = str(e.value)
     assert "older stickslip" in msg and "stickslip_version: " in msg
     assert "remove the store" in msg and "other settings" not in msg
-    with pytest.raises(ValueError, match=r"other settings \(system\)"):
+    # ... and names what differs in it, by path (not the two Systems' JSON, nor "system")
+    with pytest.raises(ValueError, match=r"other settings \(system \(contacts\[1\].belt: "
+                                         r"1.0 there, 0.9 here\)\)"):
         sweep(system_with(System(**TWO), "contacts[1].belt", 0.9), GRID, store=str(ref[1]),
+              **RUN)
+    with pytest.raises(ValueError, match=r"\(system \(stiffness\[0,1\]: -0.5 there, -0.4 "
+                                         r"here\)\)"):
+        sweep(system_with(System(**TWO), "stiffness[0,1]", -0.4), GRID, store=str(ref[1]),
               **RUN)
 
 

@@ -30,7 +30,7 @@ from ..core.system import System
 from .attractors import AttractorMapper, Labels, check_run, check_size, described
 from .attractors.system import system_basins
 from .fractality import DAZA_BOX, fractality
-from .system_parameters import check_system_record
+from .system_parameters import check_system_record, system_difference
 
 __all__ = ["basins", "catalogue_of"]
 
@@ -281,7 +281,8 @@ class _Store:
         have = dict(self.group[PROGRESS].attrs["spec"])
         if "system" in self.spec:              # a System's basins: its record's format
             check_system_record(self.path, have.get("system"), self.spec["system"])
-        diff = [f"{k}={have.get(k)!r} there, {self.spec.get(k)!r} here"
+        diff = [system_difference(have[k], self.spec[k]) if k == "system" else
+                f"{k}={have.get(k)!r} there, {self.spec.get(k)!r} here"
                 for k in spec_differences(have, self.spec)]
         diff += [f"the {a} values differ" for a, v in zip(self.axes, self.values)
                  if a not in self.group or not (self.group[a].shape == v.shape and

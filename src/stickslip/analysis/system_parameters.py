@@ -26,7 +26,7 @@ from ..core.system import System
 from .paths import check_values, parse_path
 
 __all__ = ["system_value", "system_with", "systems_along", "describe_system",
-           "check_system_record", "check_distinct"]
+           "check_system_record", "check_distinct", "system_difference"]
 
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
@@ -172,3 +172,29 @@ def check_system_record(store, recorded, wanted, version=None) -> None:
                      f"its System in the format before System.to_dict, which this version "
                      f"cannot resume: remove the store to recompute it, or choose another "
                      f"store")
+
+
+def system_difference(recorded: str, wanted: str) -> str:
+    """What differs between two ``describe_system`` texts, by path, e.g. "system
+    (contacts[1].belt: 1.0 there, 0.9 here)" (a store's record against the call resuming
+    it): the two whole Systems as JSON would bury the one number that differs."""
+    have, want = json.loads(recorded), json.loads(wanted)
+    parts = []
+    for name in ("mass", "stiffness", "damping"):
+        a, b = np.array(have.get(name), float), np.array(want.get(name), float)
+        if a.shape != b.shape:
+            parts.append(f"{name}: {a.shape[0]} x {a.shape[0]} there, {b.shape[0]} x "
+                         f"{b.shape[0]} here")
+        elif not np.array_equal(a, b):
+            i, j = np.argwhere(a != b)[0]
+            parts.append(f"{name}[{i},{j}]: {float(a[i, j])!r} there, {float(b[i, j])!r} "
+                         f"here")
+    for group in ("contacts", "forcing"):
+        a, b = have.get(group, []), want.get(group, [])
+        if len(a) != len(b):
+            parts.append(f"{group}: {len(a)} there, {len(b)} here")
+            continue
+        parts += [f"{group}[{k}].{f}: {x.get(f)!r} there, {y.get(f)!r} here"
+                  for k, (x, y) in enumerate(zip(a, b)) for f in sorted(set(x) | set(y))
+                  if x.get(f) != y.get(f)]
+    return f"system ({'; '.join(parts)})"

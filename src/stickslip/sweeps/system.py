@@ -30,7 +30,7 @@ from ..analysis.orbits.system_orbit import check_forcing
 from ..analysis.paths import dimension
 from ..analysis.system_bifurcation import point
 from ..analysis.system_parameters import (check_distinct, check_system_record, describe_system,
-                                          system_with, systems_along)
+                                          system_difference, system_with, systems_along)
 from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
@@ -114,7 +114,8 @@ def _open(url, spec):
             raise ValueError(f"store {url!r} is not a System sweep store")
         check_system_record(url, have["system"], spec["system"],
                             group.attrs.get("stickslip_version"))
-        diff = spec_differences(have, json.loads(json.dumps(spec)))
+        diff = [system_difference(have[k], spec[k]) if k == "system" else k
+                for k in spec_differences(have, json.loads(json.dumps(spec)))]
         if diff:
             raise ValueError(f"store {url!r} was made with other settings ({', '.join(diff)}"
                              f"): use another store, or the same settings to resume it")
