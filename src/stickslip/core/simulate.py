@@ -23,15 +23,16 @@ __all__ = ["simulate"]
 def _warn_if_cut(tr, system: System, t_end):
     """A System's run that the event search gave up on ("step limit") ends before t_end
     with every result up to there exact: say so (RuntimeWarning) rather than hand back a
-    short trajectory in silence; the likely cause is named (a mode far faster than the
-    run: its search takes too many safe steps between two events)."""
+    short trajectory in silence; the usual cause is named with the fastest natural
+    frequency (a mode far faster than the others: its search takes too many safe steps
+    between two events)."""
     if tr.stop_reason == "step limit":
         fastest = math.sqrt(max(np.linalg.eigvals(np.linalg.solve(system.M, system.K)).real))
         warnings.warn(f"simulate stopped at t = {float(tr.final[0]):.6g} of t_end = "
                       f"{float(t_end):.6g} (stop_reason 'step limit': the event search gave "
-                      f"up between two events; the fastest natural frequency is "
-                      f"{fastest:.3g}: a stiff mode makes its steps small); the trajectory "
-                      f"up to there is exact", RuntimeWarning, stacklevel=3)
+                      f"up between two events after its most steps; the fastest natural "
+                      f"frequency is {fastest:.3g}: a stiff mode, far faster than the others, "
+                      f"is the usual cause); the trajectory up to there is exact", RuntimeWarning, stacklevel=3)
     return tr
 
 
