@@ -261,14 +261,24 @@ def _two(**changes):
      r"contacts\[0\].direction must have 2 entries"),
     (lambda: _two(contacts=[Contact(dof=0, friction=Coulomb())] * 2), "independent"),
     (lambda: _two(contacts=[]), "contacts must hold at least one"),
+    (lambda: _two(contacts=Contact(dof=0, friction=Coulomb())),
+     r"contacts must be a list of stickslip.Contact .*got Contact"),
+    (lambda: _two(forcing=Harmonic(dof=0, amplitude=1.0, frequency=1.0)),
+     r"forcing must be a list of stickslip.Harmonic .*got Harmonic"),
     (lambda: _two(forcing=[Harmonic(dof=3, amplitude=1.0, frequency=1.0)]),
      r"forcing\[0\].dof must be in \[0, 1\]"),
     (lambda: Contact(dof=0, direction=(1.0,), friction=Coulomb()), "exactly one of dof"),
+    (lambda: Contact(direction=(np.nan, 1.0), friction=Coulomb()),
+     r"direction must be a non-empty 1-D vector of finite reals; got \[nan, 1.0\]"),
     (lambda: Contact(dof=0, friction=None), "friction must be a friction law"),
     (lambda: Contact(dof=0, friction=_OtherLaw()), "friction must be Coulomb"),
     (lambda: Harmonic(dof=0, amplitude=1.0, frequency=-1.0), "frequency must be >= 0"),
     (lambda: simulate(_two(), 1.0, q0=[0.0, 0.0, 0.0]), "q0 must be a finite vector of 2"),
     (lambda: simulate(_two(), 1.0, v0=[0.0]), "v0 must be a finite vector of 2"),
+    # the right shape with a NaN: the entries are named, not the (right) shape
+    (lambda: simulate(_two(), 1.0, q0=[np.nan, 0.0]),
+     r"q0 must be a finite vector of 2 entries \(one per coordinate\); got \[nan, 0.0\]"),
+    (lambda: simulate(_two(), 1.0, q0="ab"), r"q0 must be a finite vector of 2 .*got 'ab'"),
     (lambda: simulate(_two(), -1.0), "t_end must be >= t0"),
     (lambda: lyapunov_spectrum(_two(), n=0), r"n must be an integer in \[1,"),
     (lambda: lyapunov_spectrum("two masses"), "system must be a stickslip.System"),
@@ -276,7 +286,9 @@ def _two(**changes):
     (lambda: simulate(System(mass=[1.0], stiffness=[1.0],
                              contacts=[Contact(dof=0, belt=5.0, friction=Coulomb(1.0, 0.5))],
                              forcing=[Harmonic(0, 1.0, 1.0)]), 10.0, v0=[0.0]),
-     "resonance"),
+     r"^forcing\[0\].frequency=1.0 is at a resonance"),      # a plain number, no np.float64
+    (lambda: simulate(_two(), 10.0)([5.0, 12.0]),
+     r"\(the simulated span\); got 12.0$"),
 ])
 def test_bad_input_names_the_parameter(make, words):
     with pytest.raises(ValueError, match=words):
@@ -488,6 +500,48 @@ def test_a_release_at_equal_static_and_kinetic_slips_tangentially(osc, start):
     np.testing.assert_allclose(gen.events.time, one.events.time, rtol=0, atol=1e-10)
 
 
+def test_a_run_the_search_gives_up_on_warns_and_keeps_what_it_has():
+    """A stiff mode (stiffness 1e10 beside 0.8: natural frequency 1e5) that the event
+    search gives up on stops the run early with stop_reason 'step limit': simulate says so
+    with a RuntimeWarning naming where it stopped (before: a trajectory of 2e-5 time units
+    instead of 100, in silence); what it ran is kept and agrees with a shorter run."""
+    s = _two(stiffness=[[1e10, -0.5], [-0.5, 0.8]])
+    with pytest.warns(RuntimeWarning, match=r"simulate stopped at t = 2\.00001e-05 of "
+                                             r"t_end = 100 \(stop_reason 'step limit'.*"
+                                             r"fastest natural frequency is 1e\+05"):
+        tr = simulate(s, 100.0)
+    assert tr.stop_reason == "step limit" and 0 < tr.final[0] < 100.0
+    short = simulate(s, 1e-5)                      # a run that ends before the stop
+    assert short.stop_reason is None
+    np.testing.assert_array_equal(short.events.time, tr.events.time)
+    np.testing.assert_allclose(tr(1e-5)[0], short.final[1], rtol=0, atol=1e-15)
+
+
+def test_a_spectrum_of_a_run_stopped_before_one_period_is_refused():
+    """The same stiff System: its run stops after 2e-5 time units, before one period
+    (4.8) is averaged.  Before, lyapunov_spectrum returned [5.7e5, 0, -inf, -inf] (one
+    event's saltation over that sliver of time: a 'chaotic' answer); now a ValueError
+    saying where and why the run stopped."""
+    s = _two(stiffness=[[1e10, -0.5], [-0.5, 0.8]])
+    with pytest.raises(ValueError, match=r"lyapunov_spectrum: the run stopped at t = "
+                                         r"2\.00001e-05 \(step limit\), before one of the "
+                                         r"n = 20 periods"):
+        lyapunov_spectrum(s, n=20, transient=0)
+
+
+@pytest.mark.parametrize("heading", ["## Several masses and contacts: System",
+                                     "### The spring-block chain (Burridge-Knopoff)"])
+def test_the_guides_system_examples_run_as_written(heading):
+    """The guide's first code block under the heading, run alone as a user pastes it
+    (the chain's used np and simulate without importing them: a NameError)."""
+    from pathlib import Path
+    guide = (Path(__file__).resolve().parent.parent / "docs" / "guide.md").read_text()
+    block = guide.split(heading, 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    space = {}
+    exec(compile(block, heading, "exec"), space)
+    assert len(space["tr"].events) > 10
+
+
 def test_too_many_samples_are_refused_before_the_run():
     """dt = 1 over 1e9 time units: the run went on for minutes (to max_events) before the
     sample count was checked; now refused at once, naming dt and its bound."""
@@ -596,7 +650,8 @@ def test_a_step_limit_stop_ends_at_the_state_it_reached(monkeypatch):
     q0 = np.random.default_rng(4).uniform(-1, 1, (6, 3))
     fs = S.final_states(s, 80.0, q0)
     for r in range(6):
-        tr = simulate(s, 80.0, q0=q0[r])
+        with pytest.warns(RuntimeWarning, match="simulate stopped at t ="):
+            tr = simulate(s, 80.0, q0=q0[r])
         assert tr.stop_reason == fs.stop_reason[r] == "step limit"
         assert fs.t[r] == tr.final[0] > tr._segments.t0[-1]
         np.testing.assert_array_equal(fs.q[r], tr.final[1])

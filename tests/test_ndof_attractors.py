@@ -48,6 +48,22 @@ def test_two_mass_attractors_are_its_orbits():
     assert cat.labels[0] == e1.label and cat.labels[1] == e2.label
 
 
+def test_a_tail_without_a_period_is_unresolved_not_one_merged_attractor():
+    """A contracting tail whose period is not found yet (no transient: "periodic" by its
+    negative exponent, period 0) has no cycle to match: unresolved (-1), as the seed's
+    catalogue has it.  Before, such tails were 'periodic, period 0' attractors matched by
+    overlapping boxes: 16 starts reaching TWO's two orbits came out as one attractor.
+    Checked against the same starts after a long transient: starts sharing a label reach
+    one attractor."""
+    s = System(**TWO)
+    short = attractors(s, starts=16, n=100, transient=0)
+    assert not [e for e in short.attractors if e.kind == "periodic" and e.period == 0]
+    long = attractors(s, starts=short.starts, n=20, transient=200)
+    assert sorted(e.period for e in long.attractors) == [1, 2]      # both orbits reached
+    for label in set(short.labels[short.labels >= 0]):
+        assert len(set(long.labels[short.labels == label])) == 1
+
+
 @pytest.mark.parametrize("call, words", [
     (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "w0[1]")),
      "'w0[1]' must be 'q0[i]' or 'v0[i]'"),
@@ -59,7 +75,7 @@ def test_two_mass_attractors_are_its_orbits():
     (lambda s: basins(Oscillator(), [0, 1], [0, 1], coordinates=("q0[0]", "v0[0]")),
      "coordinates and base are for a System"),
     (lambda s: attractors(s, starts=[([0.0], [0.0, 0.0])]), "starts[0]: q0 must be"),
-    (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: find_orbit"),
+    (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: the stroboscopic map"),
 ], ids=lambda x: x if isinstance(x, str) else "")
 def test_bad_input_names_the_parameter(call, words):
     with pytest.raises(ValueError) as e:
@@ -101,3 +117,35 @@ def test_two_mass_basins_store_resumes_bit_identical(tmp_path, monkeypatch):
         basins(s, a, b, store=path, **{**kw, "n": 21})
     bar = basins(s, a, b, progress=True, **kw)
     assert np.array_equal(bar.attractor.values, mem.attractor.values)
+
+
+def test_a_basins_store_of_another_system_names_what_differs(tmp_path):
+    """Resumed with another System, a basins store's refusal names the differing
+    parameter by path, not the two Systems as JSON text (kilobytes for a chain)."""
+    from stickslip.analysis.system_parameters import system_with
+    s, path = System(**TWO), str(tmp_path / "b.zarr")
+    kw = dict(coordinates=("q0[0]", "v0[1]"), n=5, transient=5, store=path)
+    basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    with pytest.raises(ValueError) as e:
+        basins(system_with(s, "forcing[0].amplitude", 0.5), [0.0, 0.5], [-0.4, 0.4], **kw)
+    assert "other parameters (system (forcing[0].amplitude: 0.6 there, 0.5 here))" \
+        in str(e.value) and '"mass"' not in str(e.value)
+
+
+def test_a_basins_store_of_an_older_system_record_is_refused_saying_so(tmp_path):
+    """A System's basins store whose System is recorded in the format before
+    System.to_dict: refused saying it was made by an older stickslip and what to do,
+    not 'made with other parameters' (the call is the same)."""
+    import zarr
+    from _sweep_helpers import old_system_record              # tests/ is on sys.path
+
+    from stickslip.core.progress import PROGRESS
+    s, path = System(**TWO), str(tmp_path / "old.zarr")
+    kw = dict(coordinates=("q0[0]", "v0[1]"), n=5, transient=5, store=path)
+    basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    progress = zarr.open_group(path, mode="r+")[PROGRESS]
+    progress.attrs["spec"] = {**progress.attrs["spec"], "system": old_system_record(s)}
+    with pytest.raises(ValueError) as e:
+        basins(s, [0.0, 0.5], [-0.4, 0.4], **kw)
+    assert "older stickslip" in str(e.value) and "remove the store" in str(e.value)
+    assert "other parameters" not in str(e.value)

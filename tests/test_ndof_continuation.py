@@ -89,6 +89,27 @@ def test_bad_input_names_the_parameter(kw, words):
     assert words in str(e.value)
 
 
+def test_what_a_system_does_not_have_yet_is_one_clear_error():
+    """Curves in two parameters and branch switching are not done for a System (guide):
+    a ValueError saying so, not an AttributeError from the Oscillator's code reading a
+    SystemOrbit as a PeriodicOrbit."""
+    from stickslip.analysis.orbits import SpecialPoint
+    orb = find_orbit(System(**TWO), q0=[0.466, 1.534], v0=[1.119, -0.492])
+    sp = SpecialPoint("period-doubling", "forcing[0].frequency", 1.3, orb)
+    two = ("forcing[0].frequency", "contacts[0].belt")
+    for call, words in [
+            (lambda: continuation(sp, two, ((1.2, 1.4), (0.9, 1.1))),
+             "orb: not available for a System yet: curves of special points in two "
+             "parameters"),
+            (lambda: continuation(sp, at=sp),
+             "at: not available for a System yet: branch switching at a period doubling"),
+            (lambda: continuation(orb, two, ((1.2, 1.4), (0.9, 1.1))),
+             "parameter: a System's orbit is continued in one parameter")]:
+        with pytest.raises(ValueError) as e:
+            call()
+        assert words in str(e.value)
+
+
 def test_one_mass_branch_has_the_seeds_period_doubling():
     """The period-5 orbit of Fig. 6 (M = N = 1: one harmonic, so forcing[0].frequency is
     the Oscillator's eta) as the one-mass System's orbit of P^11 doubles where the seed's
@@ -164,6 +185,24 @@ def test_one_mass_breakaway_branch_has_the_seeds_folds():
     got = sorted(sp.value for sp in br.special if sp.kind == "fold")
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
     assert br.attrs["map"] == "breakaways of contact 0" and br.q.shape[1] == 1
+
+
+def test_one_mass_breakaway_branch_in_damping_reaches_both_ends_as_the_seeds():
+    """Down to damping 0 past the fold, as the seed's branch in lam (97 points): Newton's
+    iterates off the section converge only linearly (the map is one-sidedly smooth
+    there), and a corrector cut at 12 iterations shrank the steps to 1e-4: the branch
+    crawled to max_points (2000 points, 290 s, ending at 0.0067).  Both ends are the
+    seed's end orbits (breakaway phase omega t0 = phi) to 1e-9."""
+    seed = continuation(find_orbit(HYST, period=1), "lam", (0.0, 0.1))
+    orb = find_orbit(HYST.system, q0=[0.0], v0=[1.0], section="breakaway")
+    br = continuation(orb, "damping[0]", (0.0, 0.1), max_points=150)
+    assert [sp.kind for sp in br.special] == [sp.kind for sp in seed.special] \
+        == ["end", "fold", "end"]
+    assert br.special[0].value == br.special[-1].value == 0.0
+    omega = HYST.omega
+    for got, want in ((br.special[0], seed.special[0]), (br.special[-1], seed.special[-1])):
+        phase = (omega * got.orbit.t0) % (2 * math.pi)
+        assert abs(phase - want.orbit.phi[0]) < 1e-9
 
 
 def test_an_unforced_cycle_turns_at_a_fold():

@@ -25,7 +25,8 @@ import numpy as np
 from ..core.system import System
 from .paths import check_values, parse_path
 
-__all__ = ["system_value", "system_with", "systems_along", "describe_system"]
+__all__ = ["system_value", "system_with", "systems_along", "describe_system",
+           "check_system_record", "check_distinct", "system_difference"]
 
 _FORMS = ('"stiffness[i,j]" (or mass, damping), "contacts[c].belt", '
           '"contacts[c].friction.static", "forcing[h].frequency"')
@@ -71,6 +72,22 @@ def _where(system: System, path):
             raise ValueError(f"parameter {path!r}: the fields of contacts[{k}].friction "
                              f"({type(law).__name__}) are {', '.join(names) or 'none'}")
     return (group, k, fld, sub)
+
+
+def check_distinct(system: System, paths, name: str = "grid") -> None:
+    """ValueError where two of ``paths`` set one parameter: "stiffness[0,1]" and
+    "stiffness[1,0]" (the matrices are symmetric, setting [i,j] sets [j,i]), or
+    "mass[1]" and "mass[1,1]"; a grid over both would silently keep only the last."""
+    seen = {}
+    for path in paths:
+        where = _where(system, path)
+        if where[0] == "matrix":                     # [i,j] and [j,i] are one entry
+            where = (*where[:2], *sorted(where[2:]))
+        if where in seen:
+            raise ValueError(f"{name}: {seen[where]!r} and {path!r} are the same parameter"
+                             + (" (the matrix is symmetric: [i,j] sets [j,i] too)"
+                                if where[0] == "matrix" else "") + "; give it once")
+        seen[where] = path
 
 
 def system_value(system: System, path) -> float:
@@ -132,3 +149,52 @@ def describe_system(system: System) -> str:
     spec that says which System made it (a resumed store must have been made with the
     same)."""
     return json.dumps(system.to_dict())
+
+
+
+def check_system_record(store, recorded, wanted, version=None) -> None:
+    """Refuse (ValueError) a store whose System record ``recorded`` (its spec's "system"
+    text; None: the store has none, left to the caller's own check) is not in the format
+    of ``wanted`` (``describe_system``'s text of the call resuming it): such a store was
+    made by an older stickslip (before ``System.to_dict`` the record held "M", "K", "C"
+    and repr texts), its spec can never equal this version's, and "made with other
+    settings" would wrongly tell a user who repeats the same call that the call differs."""
+    if not isinstance(recorded, str):  # no System record: not a System's store, said apart
+        return
+    try:
+        keys = set(json.loads(recorded))
+    except (TypeError, ValueError):
+        keys = None
+    if keys == set(json.loads(wanted)):
+        return
+    said = f" (its stickslip_version: {version})" if version else ""
+    raise ValueError(f"store {store!r} was made by an older stickslip{said} that recorded "
+                     f"its System in the format before System.to_dict, which this version "
+                     f"cannot resume: remove the store to recompute it, or choose another "
+                     f"store")
+
+
+def system_difference(recorded: str, wanted: str) -> str:
+    """What differs between two ``describe_system`` texts, by path, e.g. "system
+    (contacts[1].belt: 1.0 there, 0.9 here)" (a store's record against the call resuming
+    it): the two whole Systems as JSON would bury the one number that differs."""
+    have, want = json.loads(recorded), json.loads(wanted)
+    parts = []
+    for name in ("mass", "stiffness", "damping"):
+        a, b = np.array(have.get(name), float), np.array(want.get(name), float)
+        if a.shape != b.shape:
+            parts.append(f"{name}: {a.shape[0]} x {a.shape[0]} there, {b.shape[0]} x "
+                         f"{b.shape[0]} here")
+        elif not np.array_equal(a, b):
+            i, j = np.argwhere(a != b)[0]
+            parts.append(f"{name}[{i},{j}]: {float(a[i, j])!r} there, {float(b[i, j])!r} "
+                         f"here")
+    for group in ("contacts", "forcing"):
+        a, b = have.get(group, []), want.get(group, [])
+        if len(a) != len(b):
+            parts.append(f"{group}: {len(a)} there, {len(b)} here")
+            continue
+        parts += [f"{group}[{k}].{f}: {x.get(f)!r} there, {y.get(f)!r} here"
+                  for k, (x, y) in enumerate(zip(a, b)) for f in sorted(set(x) | set(y))
+                  if x.get(f) != y.get(f)]
+    return f"system ({'; '.join(parts)})"

@@ -35,7 +35,7 @@ from ._modes import ModeCache, shared_modes
 from ._runner import check_count, sample_times
 from .blas import one_blas_thread
 from .model import _real
-from .solution import _ShortRepr
+from .solution import _ShortRepr, check_span
 from .system import System
 
 __all__ = ["simulate_system", "final_states", "SystemEvents", "SystemTrajectory",
@@ -124,11 +124,7 @@ class SystemTrajectory(_ShortRepr):
         return J
 
     def __call__(self, t) -> np.ndarray:
-        tq = np.asarray(t, dtype=float)
-        lo, hi = self.start, float(self.final[0])
-        if tq.size and (not np.all(np.isfinite(tq)) or tq.min() < lo or tq.max() > hi):
-            raise ValueError(f"t must be finite and in [{lo!r}, {hi!r}] (the simulated span)"
-                             f"; got values in [{tq.min()!r}, {tq.max()!r}]")
+        tq = check_span(t, float(self.start), float(self.final[0]))
         return _dense(self._segments, tq)
 
 
@@ -301,23 +297,29 @@ def _run(system, t0, t_end, q, v, max_events):
     return rec, int(ist[I_NEV]), int(ist[I_NSEG]), stuck, stop, t_fin, (qf, vf), modes
 
 
+def _state_vector(name: str, value, n: int) -> np.ndarray:
+    """``value`` as a finite vector of n entries (a number where n = 1), else a ValueError
+    naming ``name`` and what is wrong with it (its shape, or its entries)."""
+    want = f"{name} must be a finite vector of {n} entries (one per coordinate)"
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{want}; got {value!r}") from None
+    if a.shape == () and n == 1:
+        a = a.reshape(1)
+    if a.shape != (n,):
+        raise ValueError(f"{want}; got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{want}; got {a.tolist()}")
+    return a
+
+
 def _start(system: System, q0, v0):
     n = system.n
-    q0 = np.array(q0, dtype=float) if q0 is not None else np.zeros(n)
-    if q0.shape == () and n == 1:
-        q0 = q0.reshape(1)
-    if q0.shape != (n,) or not np.all(np.isfinite(q0)):
-        raise ValueError(f"q0 must be a finite vector of {n} entries (one per coordinate); "
-                         f"got shape {q0.shape}")
+    q0 = _state_vector("q0", q0, n) if q0 is not None else np.zeros(n)
     if v0 is None:                     # every contact stuck on its belt (least norm)
         v0 = system.on_belts
-    v0 = np.array(v0, dtype=float)
-    if v0.shape == () and n == 1:
-        v0 = v0.reshape(1)
-    if v0.shape != (n,) or not np.all(np.isfinite(v0)):
-        raise ValueError(f"v0 must be a finite vector of {n} entries (one per coordinate); "
-                         f"got shape {v0.shape}")
-    return q0, v0
+    return q0, _state_vector("v0", v0, n)
 
 
 @one_blas_thread

@@ -29,12 +29,13 @@ from ..analysis.orbits.find import check_section
 from ..analysis.orbits.system_orbit import check_forcing
 from ..analysis.paths import dimension
 from ..analysis.system_bifurcation import point
-from ..analysis.system_parameters import describe_system, system_with, systems_along
+from ..analysis.system_parameters import (check_distinct, check_system_record, describe_system,
+                                          system_difference, system_with, systems_along)
 from ..core import _runner as R
 from ..core.model import _real
 from ..core.progress import create_done, done_array, done_marks, spec_differences
 from ..core.simulate_system import _start
-from .plan import _need
+from .plan import _need, check_store
 
 __all__ = ["system_sweep"]
 
@@ -51,7 +52,7 @@ def system_sweep(system, grid: dict, n: int = 200, transient: int = 200,
     chunk (default 8); client : a ``distributed.Client`` (its workers write their chunks:
     the store must be reachable from them) or None (here, one chunk after another)."""
     spec, systems = _plan(system, grid, n, transient, chunks, q0, v0, t0, section, contact)
-    url = os.path.abspath(os.fspath(store))
+    url = os.path.abspath(os.fspath(check_store(store, "a path (a local Zarr store)")))
     group = _open(url, spec)
     done = done_marks(group)
     todo = [b for b in np.ndindex(*done.shape) if not done[b]]
@@ -75,6 +76,7 @@ def _plan(system, grid, n, transient, chunks, q0, v0, t0, section, contact):
     contact = R.check_count("contact", contact, lo=0, hi=len(system.contacts) - 1)
     t0 = _real("t0", t0)
     q, v = _start(system, q0, v0)
+    check_distinct(system, grid)
     systems = {}
     for path, values in grid.items():
         systems[path] = systems_along(system, path, values)   # every value checked
@@ -110,7 +112,10 @@ def _open(url, spec):
         have = {k: group.attrs.get(k) for k in spec}
         if "stickslip_system_sweep" not in group.attrs:
             raise ValueError(f"store {url!r} is not a System sweep store")
-        diff = spec_differences(have, json.loads(json.dumps(spec)))
+        check_system_record(url, have["system"], spec["system"],
+                            group.attrs.get("stickslip_version"))
+        diff = [system_difference(have[k], spec[k]) if k == "system" else k
+                for k in spec_differences(have, json.loads(json.dumps(spec)))]
         if diff:
             raise ValueError(f"store {url!r} was made with other settings ({', '.join(diff)}"
                              f"): use another store, or the same settings to resume it")
