@@ -37,6 +37,28 @@ def test_continue_help_has_an_example_and_bad_input_is_one_line(tmp_path, capsys
     assert len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("extra, words", [
+    (["--parameter", "zz"], "parameter must be one of"),
+    (["--parameter", "N"], "cannot be continued"),
+    (["--range", "2.5", "2.6"], "exclude the start"),
+    (["--curve", "fold", "--parameter2", "u0", "--range2", "0.5", "0.6"], "exclude the start"),
+], ids=["unknown", "integer", "range", "range2"])
+def test_a_bad_plane_is_refused_before_the_start_orbit_is_sought(monkeypatch, capsys, tmp_path,
+                                                                  extra, words):
+    """The parameters and ranges are checked before the start orbit is sought (which takes
+    seconds to minutes): the orbit search is never called."""
+    import stickslip.analysis.orbits as orbits
+
+    def refuse(*a, **k):
+        raise AssertionError("the start orbit was sought before the plane was checked")
+    monkeypatch.setattr(orbits, "find_orbit", refuse)
+    with pytest.raises(SystemExit) as e:
+        main([*LOOP, *extra, "-o", str(tmp_path / "x.nc")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.startswith("stickslip: error:") and words in err
+    assert len(err.strip().splitlines()) == 1
+
+
 def test_continue_curve_grazing_is_the_api_s_curve(tmp_path, capsys):
     """--curve grazing: the grazing-stick point of the branch in xv continued in (xv, eta),
     the same curve as continuation(point, ("xv", "eta"), ...)."""

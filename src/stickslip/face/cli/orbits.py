@@ -36,10 +36,22 @@ EXAMPLES = {
 }
 
 
+def _check_plane(args, osc) -> None:
+    """--parameter (and --parameter2) continuable and their ranges holding the start: the
+    same checks as ``continuation``'s, made first."""
+    from ...analysis.orbits.problem import check_bounds, check_continuable, value_of
+    pairs = [(args.parameter, args.range)]
+    if args.curve:                      # _check has set both
+        pairs.append((args.parameter2, args.range2))
+    for name, rng in pairs:
+        check_bounds(tuple(rng), value_of(osc, check_continuable(osc, name)), name)
+
+
 def cmd_continue(args):
     from ...analysis.bifurcation import bifurcation
     from ...analysis.orbits import continuation, find_orbit
     osc = oscillator_from(args)
+    _check_plane(args, osc)             # before the start orbit is sought (which takes time)
     orb = find_orbit(osc, phi=args.phi, period=args.period, direction=args.direction,
                      transient=args.transient)
     print(f"start: {orb}")
