@@ -75,6 +75,10 @@ def test_a_tail_without_a_period_is_unresolved_not_one_merged_attractor():
     (lambda s: basins(Oscillator(), [0, 1], [0, 1], coordinates=("q0[0]", "v0[0]")),
      "coordinates and base are for a System"),
     (lambda s: attractors(s, starts=[([0.0], [0.0, 0.0])]), "starts[0]: q0 must be"),
+    (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "v0[1]"), base=([0.0], None)),
+     "base = (q0, v0): q0 must be a finite vector of 2"),
+    (lambda s: basins(s, [0, 1], [0, 1], coordinates=("q0[0]", "v0[1]"), base=5),
+     "base must be a pair (q0, v0)"),
     (lambda s: attractors(System(**{**TWO, "forcing": []})), "forcing: the stroboscopic map"),
 ], ids=lambda x: x if isinstance(x, str) else "")
 def test_bad_input_names_the_parameter(call, words):

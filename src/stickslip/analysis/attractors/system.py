@@ -239,6 +239,20 @@ def system_attractors(system, starts=16, n=100, transient=200, max_period=MAX_PE
     return SystemCatalogue(list(mapper.entries), labels, conv, pairs)
 
 
+def _base_start(system, base):
+    """(q0, v0) of base = None (q0 = 0, every contact stuck on its belt) or a pair (q0, v0),
+    each None (its default) or a vector of n entries; an error names base."""
+    if base is None:
+        return _start(system, None, None)
+    if not (isinstance(base, (tuple, list)) and len(base) == 2):
+        raise ValueError(f"base must be a pair (q0, v0) of start vectors, each None or "
+                         f"{system.n} entries; got {base!r}")
+    try:
+        return _start(system, *base)
+    except ValueError as e:
+        raise ValueError(f"base = (q0, v0): {e}") from None
+
+
 def start_plane(system, plane, a, b, base=None):
     """The starts over a plane of start coordinates: plane = two paths "q0[i]" / "v0[i]"
     (the ``paths`` grammar), a and b their strictly increasing values, base = (q0, v0)
@@ -265,7 +279,7 @@ def start_plane(system, plane, a, b, base=None):
             raise ValueError(f"the values of {name} must be a strictly increasing 1-D "
                              f"array of at least 2 finite numbers")
         axes.append(arr)
-    q0, v0 = _start(system, *(base if base is not None else (None, None)))
+    q0, v0 = _base_start(system, base)
     pairs = []
     for x in axes[0]:
         for y in axes[1]:
@@ -293,7 +307,7 @@ def system_basins(system, plane, a, b, base=None, n=100, transient=200,
     mapper = SystemAttractorMapper(system, n, transient, t0, max_period)
     shape = (len(axes[0]), len(axes[1]))
     dims = tuple(name.replace("[", "_").replace("]", "") for name in plane)
-    q0, v0 = _start(system, *(base if base is not None else (None, None)))
+    q0, v0 = _base_start(system, base)
     spec = {"system": describe_system(system), "plane": list(plane), "q0": q0.tolist(),
             "v0": v0.tolist(), "n": mapper.n, "transient": mapper.transient,
             "max_period": mapper.max_period, "t0": mapper.t0}
