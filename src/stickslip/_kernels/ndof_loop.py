@@ -918,6 +918,7 @@ def final_state(t, qs, vs, sig, stuck, t_at, sysa, tab):
     by the arithmetic of the batch rows' (``run_row``), so the two agree bit for bit."""
     n, nc, nh = qs.size, stuck.size, sysa[5].size
     q, v = np.empty(n), np.empty(n)
-    _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, _segment_work(n, nc, nh),
-                      np.empty(12 * n * n), q, v)
+    wk = search_work(2 * nc, 2 * n, 2 * n, nh)[9]      # the scratch run_loop gives it
+    _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, _segment_work(n, nc, nh), wk,
+                      q, v)
     return q, v

@@ -151,7 +151,6 @@ def describe_system(system: System) -> str:
     return json.dumps(system.to_dict())
 
 
-
 def check_system_record(store, recorded, wanted, version=None) -> None:
     """Refuse (ValueError) a store whose System record ``recorded`` (its spec's "system"
     text; None: the store has none, left to the caller's own check) is not in the format

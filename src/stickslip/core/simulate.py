@@ -32,7 +32,8 @@ def _warn_if_cut(tr, system: System, t_end):
                       f"{float(t_end):.6g} (stop_reason 'step limit': the event search gave "
                       f"up between two events after its most steps; the fastest natural "
                       f"frequency is {fastest:.3g}: a stiff mode, far faster than the others, "
-                      f"is the usual cause); the trajectory up to there is exact", RuntimeWarning, stacklevel=3)
+                      f"is the usual cause); the trajectory up to there is exact",
+                      RuntimeWarning, stacklevel=3)
     return tr
 
 
