@@ -34,6 +34,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .codegen import compile_scalar
+
 FOUND = 0       # an event at the returned u, function index returned
 NO_EVENT = 1    # none in (0, u_max]
 STEP_LIMIT = 2  # max_steps safe steps without reaching u_max or an event
@@ -351,3 +353,6 @@ def _locate(i, x, gx, g1x, lo, hi, b, m1, t0, lam, acoef, p, l, P, w, modal, A, 
     if has_lo and has_hi:
         return hi if -ghi < glo else lo
     return hi if has_hi else lo
+
+
+compile_scalar(globals())       # every kernel above without the loop vectorizer (``codegen``)

@@ -35,6 +35,7 @@ import cmath
 import numpy as np
 from numba import njit, prange
 
+from .codegen import compile_scalar
 from .ndof import (FOUND, NO_EVENT, curvature_constants, evaluate, expm_times, exponentials,
                    search, search_work)
 
@@ -922,3 +923,6 @@ def final_state(t, qs, vs, sig, stuck, t_at, sysa, tab):
     _state_in_segment(t, qs, vs, sig, stuck, t_at, sysa, tab, _segment_work(n, nc, nh), wk,
                       q, v)
     return q, v
+
+
+compile_scalar(globals())       # every kernel above without the loop vectorizer (``codegen``)

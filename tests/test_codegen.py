@@ -1,0 +1,60 @@
+"""How the n-DOF kernels are compiled (``_kernels/codegen.py``): without LLVM's loop
+vectorizer, every one of them, and only for its own compilation."""
+
+import numpy as np
+from numba import njit
+from numba.core import config
+from numba.core.registry import CPUDispatcher
+
+from stickslip._kernels import codegen, ndof, ndof_loop
+
+PACKED = ("pd\t", "pd ")      # packed double instructions: mulpd, vmulpd, addpd ...
+
+
+def _scale(a, b):
+    for i in range(a.size):
+        b[i] = 2.0 * a[i] + b[i]
+
+
+def _packed(dispatcher):
+    """The packed-double instructions of the dispatcher's one compiled signature."""
+    (cres,) = dispatcher.overloads.values()
+    asm = cres.library.get_asm_str()
+    return sum(any(p in ln for p in PACKED) for ln in asm.splitlines() if ln.startswith("\t"))
+
+
+def _run(dispatcher):
+    a, b = np.arange(64.0), np.ones(64)
+    dispatcher(a, b)
+    return b
+
+
+def test_a_module_compiled_scalar_has_no_vector_loops_and_the_same_results():
+    """The same loop compiled as Numba does by default is vectorized (packed instructions),
+    and through ``compile_scalar`` it is not; both give the same numbers, and the setting
+    is restored after the compilation."""
+    plain = njit(_scale)
+    scalar = njit(_scale)
+    codegen.compile_scalar({"scalar": scalar})
+    before = config.LOOP_VECTORIZE
+    assert np.array_equal(_run(plain), _run(scalar))
+    assert config.LOOP_VECTORIZE == before
+    if before:      # numba's default; a user who turned it off globally has no vector loops
+        assert _packed(plain) > 0
+    assert _packed(scalar) == 0
+
+
+def test_every_n_dof_kernel_compiles_scalar():
+    """Every compiled function of the two n-DOF kernel modules is wrapped (a kernel added
+    without it would compile with the vectorizer), and the 1-DOF engine's are not (they
+    were measured no faster without it)."""
+    from stickslip._kernels import engine
+
+    for mod in (ndof, ndof_loop):
+        kernels = [k for k, v in vars(mod).items() if isinstance(v, CPUDispatcher)]
+        assert kernels
+        unwrapped = [k for k in kernels if not getattr(vars(mod)[k], "_scalar_loops", False)]
+        assert not unwrapped, (mod.__name__, unwrapped)
+    own = [v for v in vars(engine).values()
+           if isinstance(v, CPUDispatcher) and v.__module__ == engine.__name__]
+    assert own and not any(getattr(v, "_scalar_loops", False) for v in own)
