@@ -1,5 +1,5 @@
 """How the n-DOF kernels are compiled (``_kernels/codegen.py``): without LLVM's loop
-vectorizer, every one of them, and only for its own compilation."""
+vectorizer and unroller, every one of them, and only for its own compilation."""
 
 import numpy as np
 from numba import njit
@@ -9,18 +9,19 @@ from numba.core.registry import CPUDispatcher
 from stickslip._kernels import codegen, ndof, ndof_loop
 
 PACKED = ("pd\t", "pd ")      # packed double instructions: mulpd, vmulpd, addpd ...
+SCALAR_MUL = ("mulsd\t", "mulsd ")
 
 
 def _scale(a, b):
     for i in range(a.size):
-        b[i] = 2.0 * a[i] + b[i]
+        b[i] = 3.0 * a[i] + b[i]
 
 
-def _packed(dispatcher):
-    """The packed-double instructions of the dispatcher's one compiled signature."""
+def _count(dispatcher, kinds):
+    """The instructions of those kinds in the dispatcher's one compiled signature."""
     (cres,) = dispatcher.overloads.values()
     asm = cres.library.get_asm_str()
-    return sum(any(p in ln for p in PACKED) for ln in asm.splitlines() if ln.startswith("\t"))
+    return sum(any(p in ln for p in kinds) for ln in asm.splitlines() if ln.startswith("\t"))
 
 
 def _run(dispatcher):
@@ -29,19 +30,22 @@ def _run(dispatcher):
     return b
 
 
-def test_a_module_compiled_scalar_has_no_vector_loops_and_the_same_results():
+def test_a_module_compiled_scalar_has_one_rolled_scalar_loop_and_the_same_results():
     """The same loop compiled as Numba does by default is vectorized (packed instructions),
-    and through ``compile_scalar`` it is not; both give the same numbers, and the setting
-    is restored after the compilation."""
+    and through ``compile_scalar`` it is not, nor unrolled (one multiply: the loop body
+    once); both give the same numbers, and the settings are restored after compiling."""
     plain = njit(_scale)
     scalar = njit(_scale)
     codegen.compile_scalar({"scalar": scalar})
     before = config.LOOP_VECTORIZE
+    builder = codegen._codegen.create_pass_builder
     assert np.array_equal(_run(plain), _run(scalar))
     assert config.LOOP_VECTORIZE == before
+    assert codegen._codegen.create_pass_builder is builder
     if before:      # numba's default; a user who turned it off globally has no vector loops
-        assert _packed(plain) > 0
-    assert _packed(scalar) == 0
+        assert _count(plain, PACKED) > 0
+    assert _count(scalar, PACKED) == 0
+    assert _count(scalar, SCALAR_MUL) == 1
 
 
 def test_every_n_dof_kernel_compiles_scalar():
