@@ -4,7 +4,8 @@
 
 1. a one-mass System through the general path vs the seed's 1-DOF engine (simulate(osc)) at
    three oscillators (lam = 0.1, the paper's case, M = 1, N = 3), alternated rounds,
-   time per event, and their largest event-time difference;
+   time per event (each model built once, before the timing), their largest event-time
+   difference, and the cost of a new System (its modes built) apart;
 2. cost per event against n: spring-block chains of n = 1 ... 20 blocks (n contacts), the
    first run of a system (it builds every mode it meets) and a later one (the modes kept);
 3. cost per event against the number of contacts k at a fixed n = 8;
@@ -55,25 +56,32 @@ FIRST = 500         # events compared: on a chaotic attractor (the paper's case,
 
 def one_mass(t_end=20000.0):
     """Part 1: per round, the best of two runs of each engine, one after the other; the
-    table gives medians over the rounds (a change of the machine's load falls on both)."""
+    table gives medians over the rounds (a change of the machine's load falls on both).
+    Each model is built once, before the rounds: the Oscillator, and the System with its
+    two modes (``osc.system`` makes a new System, whose modes a first run builds: a cost
+    per System, reported apart, not per event)."""
     print(f"1. one mass to t = {t_end:g}, System / 1-DOF engine per event ({ROUNDS} "
           "alternated rounds, medians):")
     for name, kw in ONE_MASS.items():
         osc = Oscillator(**kw)
-        a, b = simulate(osc, 10.0), simulate(osc.system, 10.0)          # compile / warm
-        ta, tb, ratios = [], [], []
+        system = osc.system
+        a, b = simulate(osc, 10.0), simulate(system, 10.0)          # compile / warm
+        ta, tb, tf, ratios = [], [], [], []
         for _ in range(ROUNDS):
             a, t1 = best(lambda: simulate(osc, t_end), 2)
-            b, t2 = best(lambda: simulate(osc.system, t_end), 2)
+            b, t2 = best(lambda: simulate(system, t_end), 2)
+            _, t3 = best(lambda: simulate(osc.system, 10.0), 2)
             ta.append(t1 / len(a.events))
             tb.append(t2 / len(b.events))
+            tf.append(t3)
             ratios.append(tb[-1] / ta[-1])
         m = min(len(a.events), len(b.events), FIRST)    # a chaotic case's two runs part later
         dt = np.abs(a.events.time[:m] - b.events.time[:m]).max()
         print(f"   {name}: {len(a.events)} / {len(b.events)} events; 1-DOF "
               f"{1e6 * np.median(ta):.2f} us/event, System {1e6 * np.median(tb):.2f} "
               f"us/event: ratio {np.median(ratios):.2f}x (rounds {min(ratios):.2f}-"
-              f"{max(ratios):.2f}); max |dt| over the first {m} events {dt:.1e}")
+              f"{max(ratios):.2f}); max |dt| over the first {m} events {dt:.1e}; a new "
+              f"System (its modes built) and a run to t = 10: {1e3 * np.median(tf):.2f} ms")
 
 
 def _chain(n, contacts=None):
