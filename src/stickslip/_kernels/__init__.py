@@ -8,6 +8,7 @@ engine      event-to-event state machine, the one event loop, the map H and its 
 walk        H^p from a given breakaway and the stroboscopic advance (on the same event loop)
 ndof        the n-DOF engine's event search (exponential-polynomial switching functions)
 ndof_loop   the n-DOF engine's event loop: mode table by stuck set, resolution, records
+codegen     how the n-DOF kernels are compiled: loops kept scalar and rolled (LLVM options)
 orbit_stats a row's period, sum of ln|H'| and exponent error; the batch entry that takes them
 
 The scalar kernels are compiled with ``_nrt=False``: they never allocate, and without Numba's
