@@ -416,3 +416,17 @@ def test_attractor_signature_names_reversals_as_its_periodic_orbit_does():
     from stickslip import plots
     ax = plots.plot_attractors(attractors(osc, starts=2, n=200, transient=300))
     assert ax.get_xlabel().startswith("breakaway phase")
+
+
+def test_one_fixed_point_approached_slowly_is_one_attractor():
+    """eta = 1, M = N = 1, u0 = 1: one stable period-1 orbit (multiplier -0.981, find_orbit);
+    on tails of 200 breakaways after 500 most starts still alternate around it by ~1e-6, and
+    the catalogue listed it twice, as 'period-1 phi=2.209' and 'period-2 phi=2.209' (the same
+    point; find_orbit(period=2) refuses there, minimal period 1).  Every periodic attractor
+    must be an orbit of its minimal period: no two with one cycle."""
+    osc = ss.Oscillator(eta=1.0, M=1, N=1, u0=1.0)
+    fixed = ss.find_orbit(osc, period=1)
+    cat = attractors(osc, starts=16, n=200, transient=500)
+    periodic = [a for a in cat if a.kind == "periodic"]
+    assert [a.period for a in periodic] == [1]
+    assert abs(periodic[0].orbit[0] - fixed.phi[0]) < 1e-5

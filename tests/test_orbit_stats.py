@@ -118,3 +118,34 @@ def test_rows_that_stop_early_are_blanked_after_the_run():
     assert np.all(np.isfinite(orb.phi[0]))
     assert np.all(np.isnan(orb.phi[1, orb.count[1]:]))
     assert not np.any(orb.phi == 7.0)
+
+
+def test_a_tail_still_converging_onto_a_fixed_point_is_not_period_two():
+    """phi_j = phi* + c m^j, m = -0.98 (a stable fixed point approached slowly, alternating):
+    the 2-step gaps c m^j (m^2 - 1) are within the tolerance, the 1-step ones are not yet,
+    so the gap test alone read period 2; the minimal period of what the tail shows is 1,
+    and it has not settled: no period.  A settled period-2 cycle of the same small width
+    (its 1-step gaps constant) keeps period 2."""
+    j = np.arange(129)
+    converging = 2.2 + 9e-7 * (-0.98) ** j
+    settled = 2.2 + 9e-7 * (-1.0) ** j
+    got = detect_period(np.array([converging, settled]), 64)
+    assert got[1] == 2
+    assert got[0] == 0
+    assert numpy_period(converging, 64)[0] == 2          # what the gap test alone says
+
+
+def test_map_period_is_minimal_where_a_fixed_point_is_approached_slowly():
+    """Oscillator(eta=1, M=N=1, u0=1): one stable period-1 orbit, multiplier -0.981 (find_orbit,
+    independent of the period test); after 500 breakaways its tail still alternates by ~1e-6
+    around it.  MapOrbit.period and the diagram's period said 2 (find_orbit(period=2) refuses:
+    minimal period 1); now no period is claimed there, and period 1 once settled."""
+    osc = ss.Oscillator(eta=1.0, M=1, N=1, u0=1.0)
+    orb = ss.find_orbit(osc, period=1)
+    assert -1 < orb.multiplier < -0.97
+    with pytest.raises(ValueError, match="minimal period 1"):
+        ss.find_orbit(osc, period=2)
+    assert ss.stick_slip_map(osc, 200, transient=500).period in (0, 1)
+    assert ss.stick_slip_map(osc, 200, transient=5000).period == 1
+    ds = ss.bifurcation(osc, "eta", [1.0], n=200, transient=500)
+    assert int(ds.period[0]) in (0, 1) and str(ds.motion.values[0]) == "periodic"

@@ -19,9 +19,44 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, _nrt=False)
+def _circle_gap(phi, j, q):
+    """|phi[j+q] - phi[j]| on the circle."""
+    d = phi[j + q] - phi[j]
+    return abs((d + math.pi) % _TWO_PI - math.pi)
+
+
+@njit(cache=True, _nrt=False)
+def _block_gap(phi, q, lo, p):
+    """The largest q-step gap |phi[j+q] - phi[j]| over the p values of j from lo."""
+    g = 0.0
+    for j in range(lo, lo + p):
+        g = max(g, _circle_gap(phi, j, q))
+    return g
+
+
+@njit(cache=True, _nrt=False)
+def converging_to_divisor(phi, p):
+    """Whether the row, p-periodic to the test's tolerance, is in truth still converging onto
+    a cycle of a proper divisor q of p: its q-step gaps halve over the row (the largest over
+    its last p values of j below half the largest over its first p).  A stable period-q cycle
+    with multiplier m near -1 is approached as phi_j = phi* + c m^j: the 2q-step gaps, c m^j
+    (m^2 - 1), fall below the tolerance long before the q-step ones, c m^j (m - 1), so the
+    tail passes for period 2q; on a settled period-p cycle the q-step gaps repeat with period
+    p (to the tolerance) and do not shrink."""
+    L = phi.shape[0]
+    for q in range(1, p):
+        if p % q == 0 and L - q >= 2 * p and \
+                _block_gap(phi, q, L - q - p, p) < 0.5 * _block_gap(phi, q, 0, p):
+            return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
 def period_of(phi, max_p, tol):
     """The smallest p <= max_p with |phi[j+p] - phi[j]| (on the circle) <= tol for every j of
-    the row phi, 0 if none or if it holds a non-finite phase."""
+    the row phi, 0 if none, if the row holds a non-finite phase or if it is still converging
+    onto a cycle of a divisor of that p (``converging_to_divisor``: not settled, so no
+    period is claimed; the smallest such p found is not the orbit's minimal period)."""
     L = phi.shape[0]
     for j in range(L):
         if not math.isfinite(phi[j]):
@@ -29,12 +64,11 @@ def period_of(phi, max_p, tol):
     for p in range(1, max_p + 1):
         ok = True
         for j in range(L - p):
-            d = phi[j + p] - phi[j]
-            if not abs((d + math.pi) % _TWO_PI - math.pi) <= tol:
+            if not _circle_gap(phi, j, p) <= tol:
                 ok = False
                 break
         if ok:
-            return p
+            return 0 if converging_to_divisor(phi, p) else p
     return 0
 
 
