@@ -399,3 +399,21 @@ def test_paper_proofs():
     for p, (_, eta, _) in zip(pds, cascade.doublings):
         assert p.kind == "period-doubling" and p.value.contains(arb(eta))
     assert bool(pds[0].value < pds[1].value)
+
+
+def test_a_law_other_than_coulomb_is_not_proven_and_says_why():
+    """The ball model is the Coulomb closed form (slip force x_fk); for a Stribeck law it took
+    x_fk = mu(0+) and failed later with a grazing it made up ('slip relative velocity not
+    proven nonzero ... (a grazing, or the box is too wide)'), on an orbit that has none (its
+    slip under the law itself reaches belt speed once).  The reason must name the law."""
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from stickslip.friction import Stribeck
+    law = Stribeck(static=1.0, kinetic=0.5, vs=0.5)
+    osc = ss.Oscillator(eta=2.0, M=3, N=5, lam=0.1, u0=1.0, friction=law)
+    orb = periodic_orbits(osc, period=2)[0]
+    slip = ss.Oscillator(eta=2.0, M=1, N=1, u0=3.0, lam=0.1, friction=law)
+    strobe = find_strobe_orbit(slip, x=0.0, v=0.0)
+    chaos = ss.certify_chaos(osc, max_k=4, cells=64)
+    for proof in (certify(orb), certify(strobe), chaos):
+        assert not proof.ok
+        assert "not Coulomb" in proof.reason and "Stribeck" in proof.reason

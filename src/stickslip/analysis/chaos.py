@@ -132,6 +132,11 @@ def certify_chaos(osc: Oscillator, max_k: int = 12, cells: int = 1024, k: int | 
         raise ValueError(f"cells x max_k (or k) must be <= {MAX_WORK} (the float scan's "
                          f"memory); got {cells} x {k or max_k}")
     t0 = time.perf_counter()
+    with ctx.workprec(PREC):
+        try:                 # before the float scan: a model that cannot be enclosed ends it
+            model = _model(osc)
+        except NotProven as e:
+            return ChaosProof(False, str(e), k=k or max_k, osc=osc)
     edges = np.linspace(0.0, TWO_PI, cells + 1)
     scan = _float_scan(osc, edges, k or max_k)
     ks = [k] if k is not None else range(1, max_k + 1)
@@ -144,10 +149,6 @@ def certify_chaos(osc: Oscillator, max_k: int = 12, cells: int = 1024, k: int | 
                                  "not grow (spectral radius <= 1)", k=max(ks),
                           seconds=time.perf_counter() - t0, osc=osc)
     with ctx.workprec(PREC):
-        try:
-            model = _model(osc)
-        except NotProven as e:
-            return ChaosProof(False, str(e), k=grow[0][0], osc=osc)
         why = []
         for j, rho, pick, A in grow[:TRIES]:
             proof = _attempt(model, osc, edges, j, *_trim(pick, A, rho, max_cells))

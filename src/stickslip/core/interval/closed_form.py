@@ -94,7 +94,11 @@ class BallModel:
         self.kind = 1 if kappa > 0 else (-1 if kappa < 0 else 0)
         self.p = abs(kappa).sqrt()
         #: why the closed form cannot be enclosed here ("" where it can)
+        law = osc.friction               # None: Coulomb, from xfs and xfk
         self.unsupported = (
+            f"the friction law {law!r} is not Coulomb: the ball arithmetic encloses the "
+            f"closed form of a Coulomb slip only (a constant kinetic force), so no orbit of "
+            f"this law can be proven here" if law is not None else
             "a harmonic is at resonance (lam = 0, n omega = 1): the closed form's steady "
             "response does not exist" if resonant else
             "the damping ball contains both sides of critical damping (lam = 2)"
