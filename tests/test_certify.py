@@ -417,3 +417,17 @@ def test_a_law_other_than_coulomb_is_not_proven_and_says_why():
     for proof in (certify(orb), certify(strobe), chaos):
         assert not proof.ok
         assert "not Coulomb" in proof.reason and "Stribeck" in proof.reason
+
+
+def test_the_guides_fold_proof_example_runs_as_written():
+    """The guide's block that proves the folds of Fig. 3(b), pasted after the block above it
+    (which imports Oscillator, periodic_orbits, certify): it used continuation and find_orbit
+    without importing them, a NameError."""
+    from pathlib import Path
+    guide = (Path(__file__).resolve().parent.parent / "docs" / "guide.md").read_text()
+    after = guide.split("A fold or a period doubling of a branch", 1)[1]
+    block = after.split("```python\n", 1)[1].split("```", 1)[0]
+    space = {}
+    exec("from stickslip import Oscillator, periodic_orbits, certify", space)
+    exec(compile(block, "guide: fold proofs", "exec"), space)
+    assert sum(sp.kind == "fold" for sp in space["loop"].special) == 2
