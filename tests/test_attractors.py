@@ -430,3 +430,31 @@ def test_one_fixed_point_approached_slowly_is_one_attractor():
     periodic = [a for a in cat if a.kind == "periodic"]
     assert [a.period for a in periodic] == [1]
     assert abs(periodic[0].orbit[0] - fixed.phi[0]) < 1e-5
+
+
+def test_a_reversing_slip_attractor_has_the_orbits_reversals_and_multiplier():
+    """Stribeck friction, u0 = 3: the mass slips for ever, turning at belt speed twice a
+    forcing period.  Its Floquet multipliers, from the stroboscopic map at phases where no
+    event sits (each checked here by central differences of simulate's exact flow) are
+    -0.774 and -0.729.  The catalogue solved the orbit again on a section placed at a
+    reversal, and reported three reversals (one twice, at the same phase) and the exponent
+    -0.278 instead of ln 0.774 = -0.256."""
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from stickslip.friction import Stribeck
+    osc = ss.Oscillator(eta=2.0, M=1, N=1, u0=3.0, lam=0.1,
+                        friction=Stribeck(static=1.0, kinetic=0.5, vs=0.5))
+    ref = find_strobe_orbit(osc, x=0.0, v=0.0, phase=0.0)
+    t0, h = 0.0, 1e-6
+
+    def flow(x, v):
+        return np.array(ss.simulate(osc, t0 + osc.period, x0=x, v0=v, t0=t0).final[1:3])
+    J = np.column_stack([(flow(ref.x + h, ref.v) - flow(ref.x - h, ref.v)) / (2 * h),
+                         (flow(ref.x, ref.v + h) - flow(ref.x, ref.v - h)) / (2 * h)])
+    fd = np.sort(np.abs(np.linalg.eigvals(J)))
+    assert np.allclose(np.sort(np.abs(ref.multipliers)), fd, atol=1e-6)
+    cat = attractors(osc, starts=8)
+    assert len(cat) == 1 and cat[0].kind == "permanent slip"
+    a = cat[0]
+    assert a.exponent == pytest.approx(math.log(fd[-1]), abs=1e-6)
+    assert len(a.orbit) == len(ref.reversal_x) == 2
+    assert a.signature.count("reversal") == 2

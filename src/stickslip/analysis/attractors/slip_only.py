@@ -23,10 +23,7 @@ def slip_only_cycle(osc, phase, x, direction) -> dict | None:
     orb = slip_only_orbit(osc, phase, x, direction)
     if orb is None:
         return None
-    rev_phase, rev_x, rev_dir = _reversals(orb)
-    j = int(np.argmin(rev_phase))
-    orb = slip_only_orbit(osc, rev_phase[j], rev_x[j], rev_dir[j],
-                          periods=(orb.periods,)) or orb
+    orb = _off_the_events(osc, orb) or orb
     rev_phase, rev_x, rev_dir = _reversals(orb)
     order = np.argsort(rev_phase)
     return dict(kind="permanent slip", period=0, key=REVERSING, cycle=rev_phase[order],
@@ -55,6 +52,40 @@ def slip_only_orbit(osc, phase, x, direction, periods=None):
         if orb.stable and "stick" not in orb.signature and len(orb.reversal_x):
             return orb
     return None
+
+
+def _off_the_events(osc, orb):
+    """The same orbit solved again on a section that no event touches: midway in time
+    between its reversal of smallest phase and the event after it (canonical: it does not
+    depend on which start found the orbit); None if Newton fails there.
+
+    A section at a reversal (where ``slip_only_orbit`` solves) puts the fixed point on the
+    switching surface, x' = x_v to rounding: the run from it may count that reversal twice
+    (at its start and its end) or with its saltation on the wrong side, and the cycle read
+    from it had a reversal too many and a wrong multiplier (a Stribeck orbit: exponent
+    -0.278 where the map's own Jacobian at any other phase, and finite differences, give
+    ln 0.774 = -0.256)."""
+    from ..orbits.strobe import find_strobe_orbit     # as slip_only_orbit
+    from ...core.simulate import simulate
+    kinds, ks, rs, _x, _m = orb.motion[1]
+    t0, span = orb.motion[0][0], orb.periods * osc.period
+    s = np.mod(ks * osc.period + rs - t0, span)          # event times in the cycle
+    s = np.where(s > span * (1 - 1e-9), 0.0, s)          # one at the end is at the start
+    rev = kinds == REVERSAL
+    j = int(np.argmin(np.mod(rs[rev] * osc.omega, _TWO_PI)))
+    sj = s[rev][j]
+    gaps = np.mod(s - sj, span)
+    gaps = gaps[gaps > span * 1e-9]                      # the reversal itself, once or twice
+    gap = gaps.min() if len(gaps) else span
+    t_mid = t0 + sj + 0.5 * gap
+    tr = simulate(osc, t_mid, x0=orb.x, v0=orb.v, t0=t0)
+    try:
+        again = find_strobe_orbit(osc, tr.final[1], tr.final[2],
+                                  float(np.mod(t_mid * osc.omega, _TWO_PI)), orb.periods)
+    except ValueError:
+        return None
+    ok = again.stable and "stick" not in again.signature and len(again.reversal_x)
+    return again if ok else None
 
 
 def _reversals(orb):
