@@ -125,6 +125,13 @@ def test_cli_friction_law_options(tmp_path, capsys):
     (["--friction", "rational", "--static", "1", "--vs", "0.5"], "--vs is not a parameter of the rational law"),
     (["--delta", "0.5"], "--delta is a friction law parameter: give --friction too"),
     (["--friction", "stribeck", "--vs", "0.5", "--static", "1", "--kinetic", "2"], "static must be >= kinetic"),
+    # the API's words ('give either friction= or xfk=/xfs=') named no option
+    (["--friction", "coulomb", "--static", "1", "--kinetic", "0.5", "--xfs", "3"],
+     "--xfs sets Coulomb's static level when --friction is not given; with --friction "
+     "coulomb give --static, --kinetic"),
+    (["--friction", "stribeck", "--vs", "0.5", "--static", "1", "--kinetic", "0.5", "--xfk",
+      "0.4"], "--xfk sets Coulomb's kinetic level when --friction is not given; with "
+              "--friction stribeck give --static, --kinetic, --vs"),
 ])
 def test_cli_bad_friction_options_are_one_line(tmp_path, capsys, argv, words):
     from stickslip.face.cli import main

@@ -253,6 +253,11 @@ def law_from(args):
                              "--friction too")
         return None
     allowed = LAW_PARAMETERS[name]
+    for level, what in (("xfs", "static"), ("xfk", "kinetic")):
+        if getattr(args, level, None) is not None:
+            raise ValueError(f"--{level} sets Coulomb's {what} level when --friction is not "
+                             f"given; with --friction {name} give "
+                             + ", ".join(f"--{n}" for n in LAW_REQUIRED[name]))
     bad = [n for n in given if n not in allowed]
     if bad:
         raise ValueError(f"--{bad[0]} is not a parameter of the {name} law (it takes "
