@@ -106,3 +106,27 @@ def test_bad_input():
     resonant = Oscillator.general(1.0, (1.0,), (1,), lam=0.0, xfk=0.0, xfs=0.0, xv=0.0)
     with pytest.raises(ValueError, match=r"did not converge.*\|P\(u\) - u\|"):
         find_strobe_orbit(resonant, 1.0, 0.0)
+
+
+def test_an_event_crossing_the_section_phase_is_no_special_point():
+    """The slip orbit of Oscillator(eta=2, M=N=1, u0=3) continued down in u0: near u0 = 1.5294
+    its breakaway moves across the section phase, so the signature read from the section
+    turns from 'slip- stick slip-' into 'stick slip- stick' -- the same cycle (one stick,
+    one slip-), with multipliers continuous across it (checked here at both sides by
+    find_strobe_orbit).  It was reported as a 'stick-reversal' with its grazing function
+    z = 2.17 (far from 0), and likewise a 'tangent-breakaway' at u0 = 2.1945 (z = 4e-3,
+    'slip+ stick slip- stick slip+' -> 'slip+ stick slip- stick')."""
+    osc = Oscillator(eta=2.0, M=1, N=1, u0=3.0)
+    br = continuation(find_strobe_orbit(osc, x=0.0, v=0.0), "u0", (0.5, 4.0))
+    inner = [sp for sp in br.special if sp.kind != "end"]
+    assert not [sp for sp in inner if 1.4 < sp.value < 1.6 or 2.17 < sp.value < 2.2]
+    i = int(np.argmin(np.abs(br.u0.values - 1.5294)))
+    sides = [find_strobe_orbit(osc.replace(u0=u), float(br.x[i]), float(br.v[i]))
+             for u in (1.529, 1.530)]
+    assert sides[0].signature == ("slip-", "stick", "slip-")
+    assert sides[1].signature == ("stick", "slip-", "stick")
+    assert abs(max(abs(sides[0].multipliers)) - max(abs(sides[1].multipliers))) < 1e-3
+    # the genuine ones stay: reversals turning into stops, z at rounding level
+    genuine = [sp for sp in inner if sp.kind == "stick-reversal" and sp.value > 2.2]
+    assert len(genuine) == 2 and all(abs(float(sp.detail.split()[2].rstrip(";"))) < 1e-9
+                                     for sp in genuine)

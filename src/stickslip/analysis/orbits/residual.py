@@ -111,6 +111,17 @@ def segments(mode0, kinds, modes) -> tuple:
     return tuple(segs)
 
 
+def cyclic(names) -> tuple:
+    """Segment names over one cycle as a cyclic sequence, independent of where the cycle was
+    cut: the last segment joined to the first where they are the same motion (the cut fell
+    inside it), then the rotation that is least in order.  Two orbits of one branch whose
+    section time moved across a segment's end compare equal."""
+    names = list(names)
+    if len(names) > 1 and names[0] == names[-1]:
+        names = names[:-1]
+    return min([tuple(names[i:] + names[:i]) for i in range(len(names))] or [()])
+
+
 def segment(mode) -> str:
     """The name of the motion in engine mode ``mode``: 0 "stick", +1 "slip+", -1 "slip-"."""
     return "stick" if mode == 0 else ("slip+" if mode > 0 else "slip-")

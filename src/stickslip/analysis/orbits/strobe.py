@@ -27,7 +27,7 @@ from .engine import Budget, Detector, Outcome, Settings, Tracer
 from .fixed_point import newton_fixed_point
 from .kinds import End, Ending, Kind
 from .problem import bound_ending, check_bounds, check_continuable, first_step, value_of
-from .residual import EVENTS_KEPT, segments
+from .residual import EVENTS_KEPT, cyclic, segments
 from .result import SpecialPoint, branch_attrs, end_point, make_branch
 from .search import bisect
 from .special import segment_grazings
@@ -253,15 +253,20 @@ class _StrobeSteps:
 class Grazing(Detector):
     """A change of signature between a and b (e.g. where stops begin: stop_margin = 0),
     located by bisection on the parameter to MU_TOL, named by the grazing function closest
-    to 0.  Exclusive: the multipliers may jump across the switch, not a crossing."""
+    to 0.  Exclusive: the multipliers may jump across the switch, not a crossing.
+
+    Signatures compare as cycles (``residual.cyclic``): an event that moves across the
+    section phase only changes where the cycle is read from ('slip- stick slip-' becomes
+    'stick slip- stick'), the orbit is smooth there, and it is no special point."""
     exclusive = True
 
     def between(self, steps, a, b) -> list:
         (mu_a, a), (mu_b, b) = a, b
-        if a.signature == b.signature:
+        want = cyclic(a.signature)
+        if cyclic(b.signature) == want:
             return []
         good, mu_g, err = _bisect(steps.solve, mu_a, a, mu_b,
-                                  lambda o: o.signature == a.signature)
+                                  lambda o: cyclic(o.signature) == want)
         z = segment_grazings(good.osc, *good.motion)
         kind = min(z, key=lambda k: abs(z[k]))
         return [(0.0, SpecialPoint(kind, steps.parameter, mu_g, good, error=err,

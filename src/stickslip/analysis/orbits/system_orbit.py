@@ -23,6 +23,7 @@ from ...core.model import _real
 from ...core.simulate_system import _start, simulate_system
 from ...core.system import System
 from ..spectrum import _period
+from .residual import cyclic
 from ..system_map import breakaway_map, section_events
 from .fixed_point import newton_fixed_point
 
@@ -202,15 +203,9 @@ def cycle(orb: SystemOrbit) -> tuple:
     """Per contact, its segments over one cycle as a cyclic sequence, independent of
     where the cycle was cut: the last segment joined to the first where they are the same
     motion (the cut fell inside it), then the rotation that is least in order.  Two orbits
-    of one branch whose section time moved across a segment's end compare equal."""
-    out = []
-    for names in orb.segments:
-        names = list(names)
-        if len(names) > 1 and names[0] == names[-1]:
-            names = names[:-1]
-        rots = [tuple(names[i:] + names[:i]) for i in range(len(names))] or [()]
-        out.append(min(rots))
-    return tuple(out)
+    of one branch whose section time moved across a segment's end compare equal
+    (``residual.cyclic``)."""
+    return tuple(cyclic(names) for names in orb.segments)
 
 
 def system_orbits(system: System, starts, t0=0.0, periods: int = 1, section="strobe",
