@@ -114,19 +114,40 @@ def test_an_event_crossing_the_section_phase_is_no_special_point():
     turns from 'slip- stick slip-' into 'stick slip- stick' -- the same cycle (one stick,
     one slip-), with multipliers continuous across it (checked here at both sides by
     find_strobe_orbit).  It was reported as a 'stick-reversal' with its grazing function
-    z = 2.17 (far from 0), and likewise a 'tangent-breakaway' at u0 = 2.1945 (z = 4e-3,
-    'slip+ stick slip- stick slip+' -> 'slip+ stick slip- stick')."""
+    z = 2.17 (far from 0).  Every special point left is a change of the cycle itself, at a
+    grazing function near 0 (the branch followed a fake orbit below 2.1945, with a
+    'stick-reversal' at z = 0.255: test_a_fixed_point_on_the_belt_is_the_stuck_one)."""
+    from stickslip.analysis.orbits.residual import cyclic
     osc = Oscillator(eta=2.0, M=1, N=1, u0=3.0)
     br = continuation(find_strobe_orbit(osc, x=0.0, v=0.0), "u0", (0.5, 4.0))
-    inner = [sp for sp in br.special if sp.kind != "end"]
-    assert not [sp for sp in inner if 1.4 < sp.value < 1.6 or 2.17 < sp.value < 2.2]
+    inner = [sp for sp in br.special if sp.kind not in ("end", "period-doubling")]
+    assert not [sp for sp in inner if 1.4 < sp.value < 1.6]
     i = int(np.argmin(np.abs(br.u0.values - 1.5294)))
     sides = [find_strobe_orbit(osc.replace(u0=u), float(br.x[i]), float(br.v[i]))
              for u in (1.529, 1.530)]
     assert sides[0].signature == ("slip-", "stick", "slip-")
     assert sides[1].signature == ("stick", "slip-", "stick")
+    assert cyclic(sides[0].signature) == cyclic(sides[1].signature)
     assert abs(max(abs(sides[0].multipliers)) - max(abs(sides[1].multipliers))) < 1e-3
-    # the genuine ones stay: reversals turning into stops, z at rounding level
-    genuine = [sp for sp in inner if sp.kind == "stick-reversal" and sp.value > 2.2]
-    assert len(genuine) == 2 and all(abs(float(sp.detail.split()[2].rstrip(";"))) < 1e-9
-                                     for sp in genuine)
+    for sp in inner:
+        before, after = sp.detail.split("signature ")[1].split(" -> ")
+        assert cyclic(before.strip("'").split()) != cyclic(after.strip("'").split())
+        assert abs(float(sp.detail.split()[2].rstrip(";"))) < 1e-2
+
+
+def test_a_fixed_point_on_the_belt_is_the_stuck_one():
+    """u0 = 2.16: Newton from a state a hair above belt speed reached a 'fixed point'
+    (x, x_v + 2e-16) whose cycle starts in slip+ and ends stuck at the section: an orbit
+    only of the slip branch of P, which needs the stuck mass to be released with its needed
+    friction 0.31 inside the static limit.  The orbit through that state is the stuck one:
+    the attractor that a long simulation settles on (its state at the section, here)."""
+    osc = Oscillator(eta=2.0, M=1, N=1, u0=2.16)
+    T = osc.period
+    tr = simulate(osc, 400 * T, x0=0.4, v0=1.19)
+    x_att, v_att = tr(np.array([398 * T]))[:, 0]
+    assert v_att == osc.xv                                   # stuck at the section
+    for guess in ((0.48728, 1.0 + 1e-12), (0.49, 1.01)):
+        orb = find_strobe_orbit(osc, *guess)
+        assert orb.signature[0] == "stick" and orb.v == osc.xv
+        assert orb.x == pytest.approx(x_att, abs=1e-8)
+        assert osc.xfs - abs(osc.forcing(0.0) - osc.xv * osc.lam - orb.x) > 0.1

@@ -113,13 +113,42 @@ def find_strobe_orbit(osc: Oscillator, x: float, v: float, phase: float = 0.0,
     periods = _runner.check_count("periods", periods, lo=1, hi=1000)
     u = np.array([_real("x", x), _real("v", v)])
     phase = _real("phase", phase)
-    got = newton_fixed_point(lambda w: stroboscopic_map(osc, *w, phase, periods), u, TOL,
-                             MAX_NEWTON, MAX_HALVINGS)
+    got = _newton(osc, u, phase, periods)
+    if got.converged and _ends_stuck_starts_slipping(osc, got):
+        # the cycle ends stuck on the belt at the section, so the mass is stuck there: the
+        # slipping start (x' a rounding away from x_v) is a fixed point only of the slip
+        # branch of P, reached as x' -> x_v, and would need a release with |G| < x_fs.  The
+        # orbit through that state is the one from the stuck start (x, x_v) (P is
+        # discontinuous at x' = x_v, and the stuck branch forgets x': Newton keeps x_v)
+        stuck = _newton(osc, np.array([got.u[0], osc.xv]), phase, periods)
+        if not stuck.converged:
+            raise ValueError(f"x, v: Newton on P^{periods}(u) - u from ({x!r}, {v!r}) "
+                             f"reached x' = x_v + {got.u[1] - osc.xv:.3g} with a slipping "
+                             f"start whose cycle ends stuck there (a fixed point only of "
+                             f"the slip branch of P: the stuck mass is not released); from "
+                             f"the stuck state Newton does not converge: |P(u) - u| = "
+                             f"{stuck.residual:.3g}")
+        got = stuck
     if got.converged:
         return _orbit(osc, phase, periods, got.u, got.jacobian, got.extra, got.residual)
     raise ValueError(f"x, v: Newton on P^{periods}(u) - u from ({x!r}, {v!r}) did not "
                      f"converge: |P(u) - u| = {got.residual:.3g}"
                      + (f" ({got.reason})" if got.reason else ""))
+
+
+def _newton(osc, u, phase, periods):
+    return newton_fixed_point(lambda w: stroboscopic_map(osc, *w, phase, periods), u, TOL,
+                              MAX_NEWTON, MAX_HALVINGS)
+
+
+def _ends_stuck_starts_slipping(osc, got) -> bool:
+    """Whether the converged fixed point starts slipping a rounding away from belt speed
+    (|x' - x_v| <= 1e-9 max(1, |x_v|)) while its cycle ends stuck (the mode after its last
+    event, or its start's, is stick)."""
+    kinds, _ks, _rs, _xs, modes, mode0 = got.extra
+    end = int(modes[len(kinds) - 1]) if len(kinds) else mode0
+    near = abs(got.u[1] - osc.xv) <= 1e-9 * max(1.0, abs(osc.xv))
+    return near and mode0 != 0 and end == 0
 
 
 def _orbit(osc, phase, periods, u, jac, events, res):
