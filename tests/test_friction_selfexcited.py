@@ -133,3 +133,26 @@ def test_cycle_grazing_against_solve_ivp():
     assert ss.stick_slip_cycle(below).attractor == "stick-slip"
     with pytest.raises(ValueError, match="do not bracket a grazing"):
         ss.cycle_grazing(osc, "xv", (0.5, 2.0))
+
+
+@pytest.mark.parametrize("lam", [0.05, 0.0, 3.0])
+def test_coulomb_steady_sliding_has_the_damped_oscillators_eigenvalues(lam):
+    """Coulomb friction, u0 = 0: steady sliding is x* = x_fk, v = 0, and small motions about
+    it (below belt speed) are exactly x'' + lam x' + x = 0.  find_equilibrium gave
+    eigenvalues [0, 0] and 'neutral' for every lam: the slip search proves at once that the
+    slip from the equilibrium never ends and carried no transition matrix.  Checked against
+    simulate's exact motion from a small perturbation, predicted by the eigenvalues."""
+    osc = ss.Oscillator(u0=0.0, lam=lam)
+    eq = ss.find_equilibrium(osc)
+    assert eq.x == osc.xfk
+    assert eq.stability == ("neutral" if lam == 0 else "stable")
+    l1, l2 = eq.eigenvalues
+    assert abs(l1 * l2 - 1) < 1e-12 and abs(l1 + l2 + lam) < 1e-12
+    d, t = 0.01, 30.0
+    tr = ss.simulate(osc, t, x0=osc.xfk + d, v0=0.0)
+    assert len(tr.events) == 0
+    # x - x* = c1 e^(l1 t) + c2 e^(l2 t) with x - x* = d, x' = 0 at t = 0
+    c1 = d * l2 / (l2 - l1) if l1 != l2 else d
+    c2 = d - c1
+    predicted = (c1 * np.exp(l1 * t) + c2 * np.exp(l2 * t)).real
+    assert tr.final[1] - osc.xfk == pytest.approx(predicted, abs=1e-12)

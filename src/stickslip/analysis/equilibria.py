@@ -71,8 +71,16 @@ def find_equilibrium(osc: Oscillator) -> Equilibrium:
     # a short slip: |Im lambda| s < pi, so the principal logarithm is the eigenvalue
     s = 0.5 / (1.0 + abs(damping))
     st, x1, v1, a11, a12, a21, a22 = E.slip_transition(osc._row, 0.0, x, 0.0, float(sig), s)
-    mus = np.linalg.eigvals(np.array([[a11, a12], [a21, a22]]))
-    lams = np.array(sorted((cmath.log(m) / s for m in mus), key=lambda z: (z.real, z.imag)))
+    if st == E.REACHED:
+        mus = np.linalg.eigvals(np.array([[a11, a12], [a21, a22]]))
+        lams = [cmath.log(m) / s for m in mus]
+    else:
+        # the slip search proved at its start that the slip never ends (the Coulomb closed
+        # form at its equilibrium: no homogeneous part) and carried no transition matrix
+        # (it returned the identity: eigenvalues 0, 'neutral' whatever the damping); the
+        # linearization is x'' + damping x' + x = 0, so the roots of l^2 + damping l + 1
+        lams = list(np.roots([1.0, damping, 1.0]).astype(complex))
+    lams = np.array(sorted(lams, key=lambda z: (z.real, z.imag)))
     re = lams.real
     tol = 1e-12 * (1.0 + np.abs(lams).max())
     stability = ("unstable" if re.max() > tol else "stable" if re.max() < -tol

@@ -10,18 +10,20 @@ Entry points  resolve_start (settle a start state's mode), segment_state (the cl
               with its events / at many starts), strobe (the state a fixed time later, with
               the fixed-time perturbation), settled_on_cycle (the breakaway after which
               each orbit stays on a cycle: attractor matching), slip_transition (a slip
-              carried a given time with its transition matrix: equilibria's eigenvalues)
+              carried a given time with its transition matrix: equilibria's eigenvalues;
+              its status REACHED when it was carried the whole time)
 Bounds        MAX_BETWEEN (switches between two breakaways before "no breakaway")
 """
 
 from .._kernels.engine import (MAX_BETWEEN, REVERSAL, SECTION_START, SLIP_STICK, STICK_SLIP,
                                resolve_start, run_section_part, segment_state,
                                slip_transition)
+from .._kernels.events import REACHED
 from .._kernels.layout import OMEGA, PER_HI, XV
 from .._kernels.orbit_stats import settled_on_cycle
 from .._kernels.walk import strobe, walk, walk_batch
 
-__all__ = ["MAX_BETWEEN", "REVERSAL", "SLIP_STICK", "STICK_SLIP", "OMEGA", "PER_HI", "XV", "resolve_start",
+__all__ = ["MAX_BETWEEN", "REACHED", "REVERSAL", "SLIP_STICK", "STICK_SLIP", "OMEGA", "PER_HI", "XV", "resolve_start",
            "SECTION_START", "run_section_part", "segment_state", "settled_on_cycle", "slip_transition",
            "strobe",
            "walk", "walk_batch"]
