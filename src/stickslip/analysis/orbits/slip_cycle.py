@@ -46,7 +46,6 @@ from .result import SpecialPoint
 
 __all__ = ["CycleToHopf", "continue_slip_cycle"]
 
-REACHED = 1               # events.REACHED: the slip ran its time without reaching the belt
 NEWTON_TOL = 1e-12
 NEWTON_ITER = 30
 A_END = 1e-4              # the trace stops at this fraction of the grazing amplitude
@@ -81,7 +80,7 @@ def _closing(osc: Oscillator, a: float, T: float):
     x_eq, sig = P.steady_sliding(osc)
     x0 = x_eq + a
     st, x1, v1, a11, a12, a21, a22 = E.slip_transition(osc._row, 0.0, x0, 0.0, float(sig), T)
-    if st != REACHED or not (math.isfinite(x1) and math.isfinite(v1)):
+    if st != E.REACHED or not (math.isfinite(x1) and math.isfinite(v1)):
         return None
     acc = P.slip_acceleration(osc, T, x1, v1, sig)
     return np.array([x1 - x0, v1]), np.array([[a11, a12], [a21, a22]]), np.array([v1, acc])
