@@ -102,3 +102,23 @@ def test_custom_law_on_cuda_backend_is_refused():
     from stickslip.core.maps import BatchRun
     with pytest.raises(ValueError, match="backend='cuda' cannot run a Custom"):
         BatchRun(osc.row[None], 4, 1, np.zeros((1, 5)), backend="cuda")
+
+
+def test_custom_law_results_can_be_written_and_swept_to_a_store(tmp_path):
+    """A diagram of a Custom law could not be written (to_netcdf: 'Invalid value for attr
+    friction.mu_function: CPUDispatcher(...)') and its sweep stopped at a TypeError (the
+    store's record: 'Object of type CPUDispatcher is not JSON serializable').  The law's
+    functions are recorded as their source: a resumed store with the same law computes
+    nothing again, one with another function is refused, naming it."""
+    osc = ss.Oscillator(eta=2.0, M=3, N=5, lam=0.1, u0=1.0, friction=Custom(wavy_mu, wavy_dmu))
+    ds = ss.bifurcation(osc, "eta", [1.9, 2.0], n=20, transient=20)
+    ds.to_netcdf(tmp_path / "d.nc", engine="scipy")
+    assert "def wavy_mu" in ds.attrs["friction.mu_function"]
+    grid = {"eta": np.linspace(1.9, 2.1, 3), "u0": np.linspace(0.8, 1.2, 2)}
+    store = tmp_path / "c.zarr"
+    first = ss.sweep(osc, grid, n=60, transient=60, store=store)
+    again = ss.sweep(osc, grid, n=60, transient=60, store=store)
+    assert np.array_equal(first.lyapunov.values, again.lyapunov.values, equal_nan=True)
+    other = osc.replace(friction=Custom(rational_mu, rational_dmu))
+    with pytest.raises(ValueError, match="friction.mu_function"):
+        ss.sweep(other, grid, n=60, transient=60, store=store)

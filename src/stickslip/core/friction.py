@@ -20,6 +20,7 @@ compiled engine a code and its parameters (``row_code``, ``row_params``: see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -71,6 +72,11 @@ class FrictionLaw:
     def row_params(self) -> tuple:
         """(code, p0, p1, p2, p3): the law in the kernels' parameter row (layout.LAW ...)."""
         raise NotImplementedError
+
+    def plain_fields(self) -> dict:
+        """The law's parameters as plain values, by field name (file attributes, the record
+        a sweep store keeps of what made it)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 @dataclass(frozen=True)
@@ -282,6 +288,22 @@ class Custom(FrictionLaw):
     def __reduce__(self):
         # compiled again where unpickled: the callbacks' addresses belong to this process
         return (Custom, (self.mu_function.py_func, self.dmu_function.py_func))
+
+    def plain_fields(self) -> dict:
+        """Each function as its source text (module.name where Python keeps no source):
+        compiled functions are no attribute a file can hold, and a store resumed with other
+        functions must be told apart."""
+        return {"mu_function": _function_text(self.mu_function),
+                "dmu_function": _function_text(self.dmu_function)}
+
+
+def _function_text(fn) -> str:
+    import inspect
+    py = getattr(fn, "py_func", fn)
+    try:
+        return inspect.getsource(py).strip()
+    except (OSError, TypeError):
+        return f"{getattr(py, '__module__', '?')}.{getattr(py, '__qualname__', repr(py))}"
 
 
 def _compiled(name, fn):

@@ -345,6 +345,5 @@ class Oscillator:
             law = d.pop("friction")
             d.pop("xfk"), d.pop("xfs")
             d["friction"] = law.name
-            d.update({f"friction.{f.name}": getattr(law, f.name)
-                      for f in dataclasses.fields(law)})
+            d.update({f"friction.{k}": v for k, v in law.plain_fields().items()})
         return d

@@ -96,9 +96,9 @@ class BallModel:
         #: why the closed form cannot be enclosed here ("" where it can)
         law = osc.friction               # None: Coulomb, from xfs and xfk
         self.unsupported = (
-            f"the friction law {law!r} is not Coulomb: the ball arithmetic encloses the "
-            f"closed form of a Coulomb slip only (a constant kinetic force), so no orbit of "
-            f"this law can be proven here" if law is not None else
+            f"the friction law {type(law).__name__} is not Coulomb: the ball arithmetic "
+            f"encloses the closed form of a Coulomb slip only (a constant kinetic force), "
+            f"so no orbit of this law can be proven here" if law is not None else
             "a harmonic is at resonance (lam = 0, n omega = 1): the closed form's steady "
             "response does not exist" if resonant else
             "the damping ball contains both sides of critical damping (lam = 2)"
