@@ -431,3 +431,15 @@ def test_the_guides_fold_proof_example_runs_as_written():
     exec("from stickslip import Oscillator, periodic_orbits, certify", space)
     exec(compile(block, "guide: fold proofs", "exec"), space)
     assert sum(sp.kind == "fold" for sp in space["loop"].special) == 2
+
+
+def test_equal_static_and_kinetic_friction_says_the_breakaway_is_tangential():
+    """x_fs = x_fk: every breakaway leaves belt speed with zero relative acceleration
+    (G = +-x_fs = +-x_fk), which the slip's first piece [0, b] cannot separate from belt
+    speed; the reason was 'slip relative velocity not proven nonzero near u = 0 ... (a
+    grazing, or the box is too wide)', naming neither.  Every other orbit proven before
+    is still proven (the same test failed on that first piece for every b)."""
+    osc = ss.Oscillator(eta=2.0, M=1, N=1, u0=1.0, lam=0.1, xfs=2.5, xfk=2.5)
+    proof = certify(find_orbit(osc, period=1, transient=2000))
+    assert not proof.ok and "tangentially" in proof.reason
+    assert all(certify(o).ok for o in periodic_orbits(FIG3, period=1))

@@ -168,6 +168,12 @@ def _relative_velocity(model, st):
 def _no_event(model, st, b, where, at_belt):
     """g > 0 proven on (0, b] of the slip st (on [0, b] unless at_belt: g(0) = 0)."""
     f, df = _relative_velocity(model, st)
+    if at_belt and not bool(df(arb(0)) > 0):
+        # g(0) = g'(0) = 0: the first piece, [0, b], needs g' > 0 on it, so no bisection
+        # can prove it; say why instead of 'near u = 0 ... (a grazing, or the box ...)'
+        raise NotProven(f"{where}: the slip leaves belt speed tangentially (relative "
+                        f"acceleration {df(arb(0))} at its start; x_fs = x_fk makes every "
+                        f"breakaway so), which these proofs do not separate from belt speed")
 
     def piece(a, b):
         S = hull(a, b)
