@@ -123,29 +123,37 @@ def test_rows_that_stop_early_are_blanked_after_the_run():
 def test_a_tail_still_converging_onto_a_fixed_point_is_not_period_two():
     """phi_j = phi* + c m^j, m = -0.98 (a stable fixed point approached slowly, alternating):
     the 2-step gaps c m^j (m^2 - 1) are within the tolerance, the 1-step ones are not yet,
-    so the gap test alone read period 2; the minimal period of what the tail shows is 1,
-    and it has not settled: no period.  A settled period-2 cycle of the same small width
-    (its 1-step gaps constant) keeps period 2."""
+    so the gap test alone read period 2; the tail converges onto a period-1 cycle, its
+    minimal period.  A settled period-2 cycle of the same small width keeps period 2, and so
+    does a period-2 cycle still approached from a wider alternation (its 1-step gaps shrink
+    towards its own width, the rate slowing)."""
     j = np.arange(129)
     converging = 2.2 + 9e-7 * (-0.98) ** j
     settled = 2.2 + 9e-7 * (-1.0) ** j
-    got = detect_period(np.array([converging, settled]), 64)
-    assert got[1] == 2
-    assert got[0] == 0
+    approached = 2.2 + (-1.0) ** j * (4e-7 + 6e-7 * 0.9 ** j)
+    got = detect_period(np.array([converging, settled, approached]), 64)
+    assert got.tolist() == [1, 2, 2]
     assert numpy_period(converging, 64)[0] == 2          # what the gap test alone says
 
 
-def test_map_period_is_minimal_where_a_fixed_point_is_approached_slowly():
+def test_map_period_is_minimal_where_a_cycle_is_approached_slowly():
     """Oscillator(eta=1, M=N=1, u0=1): one stable period-1 orbit, multiplier -0.981 (find_orbit,
     independent of the period test); after 500 breakaways its tail still alternates by ~1e-6
     around it.  MapOrbit.period and the diagram's period said 2 (find_orbit(period=2) refuses:
-    minimal period 1); now no period is claimed there, and period 1 once settled."""
+    minimal period 1).  Fig. 6(a)'s diagram at eta = 1.959048, just below the first doubling,
+    said period 10 where the tail approaches the period-5 orbit (multiplier -0.981); so does
+    a map of 200 breakaways after 3000 here."""
     osc = ss.Oscillator(eta=1.0, M=1, N=1, u0=1.0)
     orb = ss.find_orbit(osc, period=1)
     assert -1 < orb.multiplier < -0.97
     with pytest.raises(ValueError, match="minimal period 1"):
         ss.find_orbit(osc, period=2)
-    assert ss.stick_slip_map(osc, 200, transient=500).period in (0, 1)
-    assert ss.stick_slip_map(osc, 200, transient=5000).period == 1
+    assert ss.stick_slip_map(osc, 200, transient=500).period == 1
     ds = ss.bifurcation(osc, "eta", [1.0], n=200, transient=500)
-    assert int(ds.period[0]) in (0, 1) and str(ds.motion.values[0]) == "periodic"
+    assert int(ds.period[0]) == 1 and str(ds.motion.values[0]) == "periodic"
+    six = ss.Oscillator(eta=1.9590484140233724, M=1, N=1)
+    five = ss.find_orbit(six, period=5, transient=20000)
+    assert -1 < five.multiplier < -0.97
+    assert ss.stick_slip_map(six, 200, transient=3000).period == 5
+    ds = ss.bifurcation(six, "eta", [six.eta], n=200, transient=3000)
+    assert int(ds.period[0]) == 5 and str(ds.motion.values[0]) == "periodic"

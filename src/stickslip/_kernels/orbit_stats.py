@@ -16,6 +16,9 @@ from numba import njit, prange
 from .engine import MAX_BETWEEN, run_map_row
 
 _TWO_PI = 2.0 * math.pi
+# a row's q-step gaps shrinking below this share across it: still converging onto period q
+# (converging_to_divisor; m = -0.981 per 5 steps over a 129-point window shrinks them to 0.62)
+SHRINK = 0.8
 
 
 @njit(cache=True, _nrt=False)
@@ -36,27 +39,36 @@ def _block_gap(phi, q, lo, p):
 
 @njit(cache=True, _nrt=False)
 def converging_to_divisor(phi, p):
-    """Whether the row, p-periodic to the test's tolerance, is in truth still converging onto
-    a cycle of a proper divisor q of p: its q-step gaps halve over the row (the largest over
-    its last p values of j below half the largest over its first p).  A stable period-q cycle
-    with multiplier m near -1 is approached as phi_j = phi* + c m^j: the 2q-step gaps, c m^j
-    (m^2 - 1), fall below the tolerance long before the q-step ones, c m^j (m - 1), so the
-    tail passes for period 2q; on a settled period-p cycle the q-step gaps repeat with period
-    p (to the tolerance) and do not shrink."""
+    """The smallest proper divisor q of p onto whose cycle the row, p-periodic to the test's
+    tolerance, is in truth still converging; 0 if none.
+
+    A stable period-q cycle with multiplier m near -1 is approached as phi_j = phi* + c m^j:
+    the 2q-step gaps, c m^j (m^2 - 1), fall below the tolerance long before the q-step ones,
+    c m^j (m - 1), so the tail passes for period 2q.  Its q-step gaps shrink geometrically
+    towards 0: the largest over the last p values of j is below SHRINK times that over the
+    first p, at a steady rate (last / middle at most 1.2 times middle / first).  On a settled
+    period-p cycle they repeat with period p and do not shrink; on one still being
+    approached they shrink towards its nonzero gaps, the rate slowing (last / middle nearer
+    1): p is kept."""
     L = phi.shape[0]
     for q in range(1, p):
-        if p % q == 0 and L - q >= 2 * p and \
-                _block_gap(phi, q, L - q - p, p) < 0.5 * _block_gap(phi, q, 0, p):
-            return True
-    return False
+        if p % q != 0 or L - q < 2 * p:
+            continue
+        a = _block_gap(phi, q, 0, p)
+        m = _block_gap(phi, q, (L - q - p) // 2, p)
+        b = _block_gap(phi, q, L - q - p, p)
+        if b < SHRINK * a and b * a <= 1.2 * m * m:
+            return q
+    return 0
 
 
 @njit(cache=True, _nrt=False)
 def period_of(phi, max_p, tol):
     """The smallest p <= max_p with |phi[j+p] - phi[j]| (on the circle) <= tol for every j of
-    the row phi, 0 if none, if the row holds a non-finite phase or if it is still converging
-    onto a cycle of a divisor of that p (``converging_to_divisor``: not settled, so no
-    period is claimed; the smallest such p found is not the orbit's minimal period)."""
+    the row phi, 0 if none or if the row holds a non-finite phase; where the row is still
+    converging geometrically onto a cycle of a proper divisor q of that p
+    (``converging_to_divisor``), q: the minimal period of the cycle it approaches (p is
+    then an artefact of the tolerance, not the orbit's period)."""
     L = phi.shape[0]
     for j in range(L):
         if not math.isfinite(phi[j]):
@@ -68,7 +80,8 @@ def period_of(phi, max_p, tol):
                 ok = False
                 break
         if ok:
-            return 0 if converging_to_divisor(phi, p) else p
+            q = converging_to_divisor(phi, p)
+            return q if q > 0 else p
     return 0
 
 

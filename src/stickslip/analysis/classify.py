@@ -6,8 +6,8 @@ Period (:func:`detect_period`, kept in :mod:`stickslip.core.periods` so that the
 ``MapOrbit.period`` uses the same logic).  The smallest p <= max_period such that the map
 returns to itself within ``tol`` over the whole window: |phi_{i+p} - phi_i| (on the circle)
 <= tol for every i.  The window is the last points of the orbit, at least 2 p + 1 long.
-0 means no period was found (or the window is still converging onto a cycle of a divisor
-of p: not settled, see ``core.periods``).
+0 means no period was found; a window still converging onto a cycle of a divisor q of p
+has period q (``core.periods``).
 
 Kind.  In this order:
     "permanent slip" / "permanent stick"  the engine proved no further breakaway;

@@ -3,9 +3,10 @@ layer's classification (:mod:`stickslip.analysis.classify`) takes it from here.
 
 Period.  The smallest p <= max_period such that the map returns to itself within ``tol``
 over the whole window: |phi_{i+p} - phi_i| (on the circle) <= tol for every i.  The window is
-the points given, at least 2 p + 1 long.  0 means no period was found, or that the window
-is still converging onto a cycle of a divisor of that p (``orbit_stats.converging_to_divisor``:
-a slow alternating approach to a period-q cycle passes the test for 2q first).
+the points given, at least 2 p + 1 long.  0 means no period was found.  Where the window is
+still converging geometrically onto a cycle of a divisor q of that p, the period is q
+(``orbit_stats.converging_to_divisor``: a slow alternating approach to a period-q cycle
+passes the test for 2q first).
 """
 
 from __future__ import annotations
