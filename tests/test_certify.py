@@ -399,3 +399,47 @@ def test_paper_proofs():
     for p, (_, eta, _) in zip(pds, cascade.doublings):
         assert p.kind == "period-doubling" and p.value.contains(arb(eta))
     assert bool(pds[0].value < pds[1].value)
+
+
+def test_a_law_other_than_coulomb_is_not_proven_and_says_why():
+    """The ball model is the Coulomb closed form (slip force x_fk); for a Stribeck law it took
+    x_fk = mu(0+) and failed later with a grazing it made up ('slip relative velocity not
+    proven nonzero ... (a grazing, or the box is too wide)'), on an orbit that has none (its
+    slip under the law itself reaches belt speed once).  The reason must name the law."""
+    from stickslip.analysis.orbits import find_strobe_orbit
+    from stickslip.friction import Stribeck
+    law = Stribeck(static=1.0, kinetic=0.5, vs=0.5)
+    osc = ss.Oscillator(eta=2.0, M=3, N=5, lam=0.1, u0=1.0, friction=law)
+    orb = periodic_orbits(osc, period=2)[0]
+    slip = ss.Oscillator(eta=2.0, M=1, N=1, u0=3.0, lam=0.1, friction=law)
+    strobe = find_strobe_orbit(slip, x=0.0, v=0.0)
+    chaos = ss.certify_chaos(osc, max_k=4, cells=64)
+    for proof in (certify(orb), certify(strobe), chaos):
+        assert not proof.ok
+        assert "not Coulomb" in proof.reason and "Stribeck" in proof.reason
+
+
+def test_the_guides_fold_proof_example_runs_as_written():
+    """The guide's block that proves the folds of Fig. 3(b), pasted after the block above it
+    (which imports Oscillator, periodic_orbits, certify): it used continuation and find_orbit
+    without importing them, a NameError."""
+    from pathlib import Path
+    guide = (Path(__file__).resolve().parent.parent / "docs" / "guide.md").read_text()
+    after = guide.split("A fold or a period doubling of a branch", 1)[1]
+    block = after.split("```python\n", 1)[1].split("```", 1)[0]
+    space = {}
+    exec("from stickslip import Oscillator, periodic_orbits, certify", space)
+    exec(compile(block, "guide: fold proofs", "exec"), space)
+    assert sum(sp.kind == "fold" for sp in space["loop"].special) == 2
+
+
+def test_equal_static_and_kinetic_friction_says_the_breakaway_is_tangential():
+    """x_fs = x_fk: every breakaway leaves belt speed with zero relative acceleration
+    (G = +-x_fs = +-x_fk), which the slip's first piece [0, b] cannot separate from belt
+    speed; the reason was 'slip relative velocity not proven nonzero near u = 0 ... (a
+    grazing, or the box is too wide)', naming neither.  Every other orbit proven before
+    is still proven (the same test failed on that first piece for every b)."""
+    osc = ss.Oscillator(eta=2.0, M=1, N=1, u0=1.0, lam=0.1, xfs=2.5, xfk=2.5)
+    proof = certify(find_orbit(osc, period=1, transient=2000))
+    assert not proof.ok and "tangentially" in proof.reason
+    assert all(certify(o).ok for o in periodic_orbits(FIG3, period=1))

@@ -16,12 +16,59 @@ from numba import njit, prange
 from .engine import MAX_BETWEEN, run_map_row
 
 _TWO_PI = 2.0 * math.pi
+# a row's q-step gaps shrinking below this share across it: still converging onto period q
+# (converging_to_divisor; m = -0.981 per 5 steps over a 129-point window shrinks them to 0.62)
+SHRINK = 0.8
+
+
+@njit(cache=True, _nrt=False)
+def _circle_gap(phi, j, q):
+    """|phi[j+q] - phi[j]| on the circle."""
+    d = phi[j + q] - phi[j]
+    return abs((d + math.pi) % _TWO_PI - math.pi)
+
+
+@njit(cache=True, _nrt=False)
+def _block_gap(phi, q, lo, p):
+    """The largest q-step gap |phi[j+q] - phi[j]| over the p values of j from lo."""
+    g = 0.0
+    for j in range(lo, lo + p):
+        g = max(g, _circle_gap(phi, j, q))
+    return g
+
+
+@njit(cache=True, _nrt=False)
+def converging_to_divisor(phi, p):
+    """The smallest proper divisor q of p onto whose cycle the row, p-periodic to the test's
+    tolerance, is in truth still converging; 0 if none.
+
+    A stable period-q cycle with multiplier m near -1 is approached as phi_j = phi* + c m^j:
+    the 2q-step gaps, c m^j (m^2 - 1), fall below the tolerance long before the q-step ones,
+    c m^j (m - 1), so the tail passes for period 2q.  Its q-step gaps shrink geometrically
+    towards 0: the largest over the last p values of j is below SHRINK times that over the
+    first p, at a steady rate (last / middle at most 1.2 times middle / first).  On a settled
+    period-p cycle they repeat with period p and do not shrink; on one still being
+    approached they shrink towards its nonzero gaps, the rate slowing (last / middle nearer
+    1): p is kept."""
+    L = phi.shape[0]
+    for q in range(1, p):
+        if p % q != 0 or L - q < 2 * p:
+            continue
+        a = _block_gap(phi, q, 0, p)
+        m = _block_gap(phi, q, (L - q - p) // 2, p)
+        b = _block_gap(phi, q, L - q - p, p)
+        if b < SHRINK * a and b * a <= 1.2 * m * m:
+            return q
+    return 0
 
 
 @njit(cache=True, _nrt=False)
 def period_of(phi, max_p, tol):
     """The smallest p <= max_p with |phi[j+p] - phi[j]| (on the circle) <= tol for every j of
-    the row phi, 0 if none or if it holds a non-finite phase."""
+    the row phi, 0 if none or if the row holds a non-finite phase; where the row is still
+    converging geometrically onto a cycle of a proper divisor q of that p
+    (``converging_to_divisor``), q: the minimal period of the cycle it approaches (p is
+    then an artefact of the tolerance, not the orbit's period)."""
     L = phi.shape[0]
     for j in range(L):
         if not math.isfinite(phi[j]):
@@ -29,12 +76,12 @@ def period_of(phi, max_p, tol):
     for p in range(1, max_p + 1):
         ok = True
         for j in range(L - p):
-            d = phi[j + p] - phi[j]
-            if not abs((d + math.pi) % _TWO_PI - math.pi) <= tol:
+            if not _circle_gap(phi, j, p) <= tol:
                 ok = False
                 break
         if ok:
-            return p
+            q = converging_to_divisor(phi, p)
+            return q if q > 0 else p
     return 0
 
 
