@@ -5,7 +5,7 @@ The count is taken in a subprocess with the kernels run as Python (NUMBA_DISABLE
 search's ``evaluate`` wrapped by a counter: a count, not a timing.  Before the root location
 started from the search's point and stopped on the curvature bound's proof, an event took
 14.9 evaluations (one mass, these runs; 10.9 after) and 16.2 (the 2-DOF system of
-test_ndof; 12.8 after).
+test_ndof; 12.8 after); the look-ahead (``ndof._reach``) took them to 9.0 and 10.4.
 """
 
 import json
@@ -49,7 +49,7 @@ def counts():
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("name, most", [("one mass", 12.0), ("two masses", 14.0)])
+@pytest.mark.parametrize("name, most", [("one mass", 9.5), ("two masses", 11.0)])
 def test_evaluations_per_event(counts, name, most):
     calls, events = counts[name]
     assert events >= 20

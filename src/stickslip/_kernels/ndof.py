@@ -26,6 +26,18 @@ g decreases on [0, h_up] (g' + b h < 0 there), so its zero there is unique and i
 event when no other function can vanish before h_up; it is then found by Newton steps
 kept inside the bracket, to rounding (``_locate``: the last step is proved by the curvature
 bound, not evaluated).  Every loop is bounded (``max_steps``).
+
+Look-ahead (``_reach``; the 1-DOF engine's lever, ``events.back_reach``).  Where a function's
+safe step h limits the step, the next evaluation is at u + y, y = min(LOOK h, window,
+u_max - u), not at u + h.  b (from u) holds on all of [u, u + window] (the bound list above:
+the modal bound for every later u, or over the window; the safe path's over the window),
+so Taylor's theorem taken backwards from u + y bounds each g_i below on [u, u + y] by a
+concave quadratic; where it is positive back to the end of g_i's own safe step, g_i > 0 on
+all of [u, u + y] and the evaluation there is kept as the next point.  Otherwise the search
+goes on from the farthest point proved for every function (at least u + h), evaluated
+afresh: the backward bound's root where u + y overshot a zero.  For a g with constant
+curvature the backward proof covers less than twice the safe step, so LOOK < 2 (1.5: the
+fewest evaluations, measured, as in the 1-DOF engine).
 """
 
 import cmath
@@ -41,6 +53,8 @@ NO_EVENT = 1    # none in (0, u_max]
 STEP_LIMIT = 2  # max_steps safe steps without reaching u_max or an event
 
 _EPS = 2.220446049250313e-16
+# the look-ahead point: at most LOOK safe steps beyond the search's point
+LOOK = 1.5
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -273,8 +287,23 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
     gl = glw[:nf]
     gl1 = gl1w[:nf]
     u = u_start
+    y = 0.0     # > 0: the evaluation is at the look-ahead point u + y (the module text)
     for step in range(max_steps):
-        evaluate(u, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, 0, nf)
+        evaluate(u + y, lam, acoef, p, l, P, w, modal, A, L, LA, c0, z, g, g1, e, eh, wk, 0,
+                 nf)
+        if y > 0.0:
+            # hs, b still from u, g, g1 at u + y: proved to u + r
+            r = y
+            for i in range(nf):
+                r = min(r, _reach(g[i], g1[i], hs[i], y, b[i]))
+            if r < y:
+                u += r          # proved to there, not evaluated there
+                y = 0.0
+                continue
+            if y >= u_max - u:
+                return NO_EVENT, u_max, -1, step
+            u += y              # proved to u + y: the point is kept, with its evaluation
+            y = 0.0
         curvature_bounds(u, lam, lam2, absA, bP, modal, LA2n, mu, window, z, b)
         tol = 4.0 * _EPS * (abs(t0) + u + 1.0)       # time resolution at this u
         h = min(u_max - u, window)
@@ -302,8 +331,40 @@ def search(t0, u_start, u_max, lam, acoef, p, l, P, w, modal, A, L, LA, LA2n, mu
                                       modal, A, L, LA, c0, z, gl, gl1, e, eh, wk), i, step
         if first < 0 and h >= u_max - u:
             return NO_EVENT, u_max, -1, step
-        u += h
+        # look ahead beyond the safe step (kept if proved) unless the window or u_max
+        # limits the step
+        y = min(LOOK * h, window, u_max - u)
+        if first < 0 or not y > h:
+            u += h
+            y = 0.0
     return STEP_LIMIT, u, -1, max_steps
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _reach(gy, g1y, hs, y, b):
+    """How far one function's g, g' at the look-ahead point u + y prove it positive, with
+    its safe step hs from u (g > 0 on [u, u + hs)) and b >= |g''| on [u, u + window]
+    (y <= window): g > 0 on [u, u + r) for the r returned (y: on all of [u, u + y]).
+
+    Looking back from u + y, Taylor's theorem gives g(u + y - d) >= L(d) = gy - g1y d -
+    b d^2 / 2 for 0 <= d <= y.  L is concave: L(0) = gy > 0 and L(D) > 0 at D = y - hs
+    make L > 0 on [0, D] (a concave function lies above its chord), so g > 0 on
+    [u + hs, u + y] too.  With gy <= 0 < L(D) (u + y overshot a zero), L crosses zero once
+    in [0, D), upwards, at its smaller root u1 (written without cancellation: a = -g1y > 0,
+    as L(D) > 0 >= gy needs): g > 0 on [u + hs, u + y - u1), and the search goes on from
+    there.  hs >= y: the safe step alone covers [u, u + y] (a gy <= 0 there is a zero to
+    rounding, found at u + y as at the end of any safe step).  Anything else proves
+    nothing beyond hs.
+    """
+    if hs >= y:
+        return y
+    d = y - hs
+    a = -g1y
+    if not gy + d * (a - 0.5 * b * d) > 0.0:
+        return hs
+    if gy > 0.0:
+        return y
+    return max(hs, y + 2.0 * gy / (a + math.sqrt(max(a * a + 2.0 * b * gy, 0.0))))
 
 
 @njit(cache=True, _nrt=False, inline="always")
