@@ -60,6 +60,25 @@ def test_one_mass_system_matches_the_oscillator(osc):
     np.testing.assert_allclose(gen(t)[1, 0], one(t)[1], rtol=0, atol=1e-10)
 
 
+def test_an_oscillators_system_is_made_once():
+    """``osc.system`` is one System per oscillator (both immutable), so its runs share the
+    modes the first one built; another oscillator gets its own, and equality, hashing and
+    pickling of the oscillator are unchanged by the cached System."""
+    import dataclasses
+    import pickle
+
+    osc = Oscillator(lam=0.1)
+    s = osc.system
+    assert osc.system is s
+    assert dataclasses.replace(osc, lam=0.2).system is not s
+    assert Oscillator(lam=0.1).system is not s
+    assert osc == Oscillator(lam=0.1) and hash(osc) == hash(Oscillator(lam=0.1))
+    back = pickle.loads(pickle.dumps(osc))
+    assert back == osc
+    np.testing.assert_array_equal(simulate(back.system, 30.0).events.time,
+                                  simulate(s, 30.0).events.time)
+
+
 def test_the_critical_mode_takes_the_safe_path():
     """A repeated eigenvalue (critical damping) is not diagonalised."""
     s = Oscillator(lam=2.0).system

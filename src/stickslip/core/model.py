@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from numbers import Integral, Real
 
 import numpy as np
@@ -326,10 +327,12 @@ class Oscillator:
         return new_row(self.lam, self.xfk, self.xfs, self.xv, self.omega, amps, mults, phases,
                        law=self.friction.row_params())
 
-    @property
+    @cached_property
     def system(self) -> System:
         """This oscillator as a one-mass :class:`System` (mass 1, stiffness 1, damping lam,
-        one Coulomb contact on a belt at xv, its harmonics), for the n-DOF engine."""
+        one Coulomb contact on a belt at xv, its harmonics), for the n-DOF engine.  Made
+        once per oscillator (both are immutable): its runs share the modes the first one
+        builds (about 1.8 ms for the two), as the runs of one System do."""
         return from_oscillator(self)
 
     @property
