@@ -20,6 +20,7 @@ wall clock counts the other sessions' work), best of three unless said.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import time
@@ -58,8 +59,8 @@ def one_mass(t_end=20000.0):
     """Part 1: per round, the best of two runs of each engine, one after the other; the
     table gives medians over the rounds (a change of the machine's load falls on both).
     Each model is built once, before the rounds: the Oscillator, and the System with its
-    two modes (``osc.system`` makes a new System, whose modes a first run builds: a cost
-    per System, reported apart, not per event)."""
+    two modes (a new System's first run builds them: a cost per System, reported apart,
+    not per event)."""
     print(f"1. one mass to t = {t_end:g}, System / 1-DOF engine per event ({ROUNDS} "
           "alternated rounds, medians):")
     for name, kw in ONE_MASS.items():
@@ -70,7 +71,7 @@ def one_mass(t_end=20000.0):
         for _ in range(ROUNDS):
             a, t1 = best(lambda: simulate(osc, t_end), 2)
             b, t2 = best(lambda: simulate(system, t_end), 2)
-            _, t3 = best(lambda: simulate(osc.system, 10.0), 2)
+            _, t3 = best(lambda: simulate(dataclasses.replace(osc).system, 10.0), 2)
             ta.append(t1 / len(a.events))
             tb.append(t2 / len(b.events))
             tf.append(t3)
