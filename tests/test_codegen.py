@@ -50,8 +50,8 @@ def test_a_module_compiled_scalar_has_one_rolled_scalar_loop_and_the_same_result
 
 def test_every_n_dof_kernel_compiles_scalar():
     """Every compiled function of the two n-DOF kernel modules is wrapped (a kernel added
-    without it would compile with the vectorizer), and the 1-DOF engine's are not (they
-    were measured no faster without it)."""
+    without it would compile with vector and unrolled loops), and the 1-DOF engine's are
+    not (they were measured no faster without them)."""
     from stickslip._kernels import engine
 
     for mod in (ndof, ndof_loop):

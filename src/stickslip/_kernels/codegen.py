@@ -7,8 +7,9 @@ checks, unrolled copies and remainder loops, code that such short loops never ru
 crowds the registers of ``ndof_loop._loop`` (the search, the root location and the mode
 resolution are inlined into it).  Compiled afresh (``benchmarks/ndof_code_shape.py``) the loop
 is 25 955 instructions as Numba compiles it, 22 765 without the vectorizer and 11 256 without
-the unroller and interleaver too; a one-mass System's event then costs 0.7x, a 5-block chain
-0.8x (the same process, the compilations alternated: ``docs/benchmarks.md``).  The results
+the unroller and interleaver too; a one-mass System's event then costs 0.71-0.72x, a 5-block
+chain 0.85x, a 10-block one the same within the noise (the same process, the compilations
+alternated: ``docs/benchmarks.md``).  The results
 are bit for bit the same: without fast-math LLVM reorders no floating-point operation, so no
 sum changes its order.  The 1-DOF engine's kernels, straight-line code, were measured no
 faster this way and are compiled as Numba does.

@@ -416,4 +416,4 @@ def _locate(i, x, gx, g1x, lo, hi, b, m1, t0, lam, acoef, p, l, P, w, modal, A, 
     return hi if has_hi else lo
 
 
-compile_scalar(globals())       # every kernel above without the loop vectorizer (``codegen``)
+compile_scalar(globals())       # every kernel above with scalar, rolled loops (``codegen``)

@@ -925,4 +925,4 @@ def final_state(t, qs, vs, sig, stuck, t_at, sysa, tab):
     return q, v
 
 
-compile_scalar(globals())       # every kernel above without the loop vectorizer (``codegen``)
+compile_scalar(globals())       # every kernel above with scalar, rolled loops (``codegen``)
